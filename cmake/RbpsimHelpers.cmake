@@ -1,0 +1,25 @@
+# Shared build helpers: warning flags and one-library-per-module wiring.
+
+add_library(rbpsim_warnings INTERFACE)
+target_compile_options(rbpsim_warnings INTERFACE -Wall -Wextra -Wpedantic -Wno-unused-parameter)
+
+# rbpsim_add_library(NAME rbpsim_x SRCS a.cc b.cc PUBLIC_LINK_LIBS ... PRIVATE_LINK_LIBS ...)
+# Builds a static library whose public include root is src/ (and the repository
+# root for renderer/), so headers are included as "core/pose.h", "renderer/raycaster.h".
+function(rbpsim_add_library)
+  cmake_parse_arguments(ARG "" "NAME" "SRCS;PUBLIC_LINK_LIBS;PRIVATE_LINK_LIBS" ${ARGN})
+  add_library(${ARG_NAME} STATIC ${ARG_SRCS})
+  target_include_directories(${ARG_NAME} PUBLIC ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR})
+  target_link_libraries(${ARG_NAME} PUBLIC ${ARG_PUBLIC_LINK_LIBS} PRIVATE ${ARG_PRIVATE_LINK_LIBS} rbpsim_warnings)
+endfunction()
+
+# rbpsim_add_test(NAME shapes/deform_test SRCS deform_test.cc LINK_LIBS rbpsim_shapes)
+# One executable per test file; the CTest name mirrors the source tree.
+function(rbpsim_add_test)
+  cmake_parse_arguments(ARG "" "NAME" "SRCS;LINK_LIBS" ${ARGN})
+  string(REPLACE "/" "_" target ${ARG_NAME})
+  add_executable(${target} ${ARG_SRCS})
+  target_link_libraries(${target} PRIVATE ${ARG_LINK_LIBS} GTest::gtest GTest::gmock GTest::gtest_main rbpsim_warnings)
+  target_compile_definitions(${target} PRIVATE RBPSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_test(NAME ${ARG_NAME} COMMAND ${target} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+endfunction()

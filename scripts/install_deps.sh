@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages rbpsim needs. Idempotent: packages already
+# present are skipped, so it is cheap to run before every build.
+set -euo pipefail
+
+PACKAGES=(
+  build-essential cmake pkg-config
+  libembree-dev            # Embree 3.13 ray tracing
+  libtorch-dev             # LibTorch 1.13 (CPU)
+  libopenblas0-pthread     # without it LibTorch falls back to reference BLAS (~50x slower)
+  libopencv-dev libopenexr-dev
+  libtinygltf-dev libassimp-dev libeigen3-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+  nlohmann-json3-dev libyaml-cpp-dev libcli11-dev libspdlog-dev libfmt-dev libtbb-dev
+)
+# Optional helpers: python3-torch builds the official-layout checkpoint fixture,
+# npm runs the Khronos glTF validator in a test. Neither is a runtime dependency.
+OPTIONAL=(python3-torch python3-numpy)
+
+missing=()
+for p in "${PACKAGES[@]}" "${OPTIONAL[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+
+SUDO=""
+[ "$(id -u)" -ne 0 ] && SUDO="sudo"
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "install_deps: installing ${missing[*]}"
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${PACKAGES[@]}"
+  # Optional packages may be absent from a mirror; their tests skip without them.
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${OPTIONAL[@]}" || \
+    echo "install_deps: optional packages not installed (their tests will skip)"
+else
+  echo "install_deps: all packages present"
+fi
+
+# Make sure the pthread OpenBLAS is the BLAS that libblas.so.3 resolves to.
+blas=$(update-alternatives --query libblas.so.3-x86_64-linux-gnu 2>/dev/null | awk '/^Value:/{print $2}')
+case "$blas" in
+  *openblas*) ;;
+  *) cand=$(update-alternatives --list libblas.so.3-x86_64-linux-gnu 2>/dev/null | grep openblas-pthread | head -1)
+     [ -n "$cand" ] && $SUDO update-alternatives --set libblas.so.3-x86_64-linux-gnu "$cand" ;;
+esac
+
+# Node.js/npm may come from outside Debian (it conflicts with Debian's npm); only
+# install Debian's when there is none.
+if ! command -v npm >/dev/null 2>&1; then
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends npm || true
+fi
+
+# gltf-validator (npm, pinned in tools/package.json) for the glTF export test;
+# without npm or the registry the test skips.
+tools_dir="$(cd "$(dirname "$0")/../tools" && pwd)"
+if command -v npm >/dev/null 2>&1 && [ ! -f "$tools_dir/node_modules/gltf-validator/index.js" ]; then
+  (cd "$tools_dir" && npm install --no-audit --no-fund --silent >/dev/null 2>&1) || \
+    echo "install_deps: gltf-validator not installed (its test will skip)"
+fi

@@ -1,0 +1,19 @@
+#pragma once
+// Each subcommand lives in its own cmd_<name>.cc and registers itself on the
+// top-level CLI11 app here. A command parses into an options struct and runs
+// from its callback; bad input throws InputError, which main turns into exit 2.
+
+#include <CLI/CLI.hpp>
+
+namespace rbpsim::app {
+
+/// Options every command shares, filled before any callback runs.
+struct GlobalOptions {
+  int threads = 2;                ///< worker threads for TBB and LibTorch (0 = all cores)
+  std::string log_level = "info";
+};
+GlobalOptions& Globals();
+
+void AddInfoCommand(CLI::App& app);
+
+}  // namespace rbpsim::app
