@@ -11,6 +11,9 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(RBPSIM_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(RBPSIM_WITH_TORCH "Build src/pose (LibTorch) and the commands that need it" ON)
+# Restrict a build to some modules (e.g. -DRBPSIM_ONLY="renderer;src/shapes") to
+# iterate on one module quickly; core and app are always built.
+set(RBPSIM_ONLY "" CACHE STRING "Semicolon list of module folders to build (empty = all)")
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(RbpsimHelpers)
@@ -28,6 +31,9 @@ add_subdirectory(src/core)
 foreach(module renderer src/shapes src/scene src/dataset src/pose src/eval src/report)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     if(module STREQUAL "src/pose" AND NOT RBPSIM_WITH_TORCH)
+      continue()
+    endif()
+    if(RBPSIM_ONLY AND NOT module IN_LIST RBPSIM_ONLY)
       continue()
     endif()
     add_subdirectory(${module})

@@ -1,9 +1,23 @@
-# The rbpsim binary. Each module contributes its commands (cmd_<name>.cc);
-# a command's file is built only when its module is part of the build.
+# The rbpsim binary. Each module contributes its commands (cmd_<name>.cc); they
+# are compiled in when the module's library is part of the build, and main.cc
+# registers them under the matching RBPSIM_HAVE_<MODULE> definition.
 set(APP_SRCS main.cc cmd_info.cc)
-set(APP_LIBS rbpsim_core CLI11::CLI11 TBB::tbb)
+set(APP_LIBS rbpsim_core CLI11::CLI11 TBB::tbb nlohmann_json::nlohmann_json)
+set(APP_DEFS "")
+
+# rbpsim_app_module(<library target> <definition> <command sources...>)
+macro(rbpsim_app_module target definition)
+  if(TARGET ${target})
+    list(APPEND APP_SRCS ${ARGN})
+    list(APPEND APP_LIBS ${target})
+    list(APPEND APP_DEFS ${definition})
+  endif()
+endmacro()
+
+# One line per module, e.g.:
+# rbpsim_app_module(rbpsim_shapes RBPSIM_HAVE_SHAPES cmd_shapes.cc cmd_priors.cc)
 
 add_executable(rbpsim ${APP_SRCS})
 target_link_libraries(rbpsim PRIVATE ${APP_LIBS} rbpsim_warnings)
 target_include_directories(rbpsim PRIVATE ${PROJECT_SOURCE_DIR}/src)
-target_compile_definitions(rbpsim PRIVATE RBPSIM_VERSION="${PROJECT_VERSION}")
+target_compile_definitions(rbpsim PRIVATE RBPSIM_VERSION="${PROJECT_VERSION}" ${APP_DEFS})

@@ -30,6 +30,7 @@ int main(int argc, char** argv) {
   app.parse_complete_callback([&globals] { SetupLogging(globals.log_level); });
 
   app::AddInfoCommand(app);
+  // One block per module; keep them in the CLI table's order (architecture.md).
 
   try {
     app.parse(argc, argv);
