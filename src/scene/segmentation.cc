@@ -1,0 +1,169 @@
+#include "scene/segmentation.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/error.h"
+#include "core/rng.h"
+#include "scene/distance_transform.h"
+
+namespace rbpsim::scene {
+namespace {
+
+struct Box {
+  int u0, v0, u1, v1;  // inclusive
+};
+
+// Smooth unit-variance noise: N(0,1) on a grid of spacing `scale` anchored at
+// (u0, v0), bilinearly interpolated (the variance dips between nodes; the
+// field's job is a plausible wobble, not exact statistics).
+class NoiseField {
+ public:
+  NoiseField(Rng& rng, int width, int height, double scale) : scale_(scale) {
+    nu_ = static_cast<int>(std::ceil(width / scale)) + 2;
+    nv_ = static_cast<int>(std::ceil(height / scale)) + 2;
+    values_.resize(static_cast<size_t>(nu_) * nv_);
+    for (double& x : values_) x = rng.Normal();
+  }
+  double At(int u, int v) const {
+    const double gu = u / scale_, gv = v / scale_;
+    const int iu = static_cast<int>(gu), iv = static_cast<int>(gv);
+    const double fu = gu - iu, fv = gv - iv;
+    auto node = [&](int a, int b) { return values_[static_cast<size_t>(b) * nu_ + a]; };
+    return (1 - fv) * ((1 - fu) * node(iu, iv) + fu * node(iu + 1, iv)) +
+           fv * ((1 - fu) * node(iu, iv + 1) + fu * node(iu + 1, iv + 1));
+  }
+
+ private:
+  double scale_;
+  int nu_, nv_;
+  std::vector<double> values_;
+};
+
+}  // namespace
+
+void MaskErrorOptions::Check() const {
+  if (!(miss_prob >= 0 && miss_prob <= 1))
+    ThrowInputError("segmentation: miss_prob must lie in [0, 1] (got {})", miss_prob);
+  if (min_visible_px < 0)
+    ThrowInputError("segmentation: min_visible_px must be >= 0 (got {})", min_visible_px);
+  if (!(dilate_min_px <= dilate_max_px && std::fabs(dilate_min_px) <= 100 &&
+        std::fabs(dilate_max_px) <= 100))
+    ThrowInputError(
+        "segmentation: dilate range must satisfy min <= max within ±100 px (got [{}, {}])",
+        dilate_min_px, dilate_max_px);
+  if (!(jitter_px >= 0 && jitter_px <= 50))
+    ThrowInputError("segmentation: jitter must lie in [0, 50] px (got {})", jitter_px);
+  if (!(jitter_scale_px >= 1 && jitter_scale_px <= 1000))
+    ThrowInputError("segmentation: jitter_scale must lie in [1, 1000] px (got {})",
+                    jitter_scale_px);
+  if (!(bleed_background_px >= 0 && bleed_background_px <= 100))
+    ThrowInputError("segmentation: bleed_background must lie in [0, 100] px (got {})",
+                    bleed_background_px);
+  if (!(bleed_behind_px >= 0 && bleed_behind_px <= 100))
+    ThrowInputError("segmentation: bleed_behind must lie in [0, 100] px (got {})", bleed_behind_px);
+}
+
+bool MaskErrorOptions::IsIdentity() const {
+  return miss_prob == 0 && min_visible_px == 0 && dilate_min_px == 0 && dilate_max_px == 0 &&
+         jitter_px == 0 && bleed_background_px == 0 && bleed_behind_px == 0;
+}
+
+SegmentationModel::SegmentationModel(const MaskErrorOptions& options) : options_(options) {
+  options_.Check();
+}
+
+std::vector<DetectedMask> SegmentationModel::Apply(const LabelImage& instances,
+                                                   const DepthImage& depth,
+                                                   const std::vector<int>& ids, double level,
+                                                   uint64_t seed, uint64_t frame) const {
+  RBPSIM_CHECK_EQ(instances.width, depth.width);
+  RBPSIM_CHECK_EQ(instances.height, depth.height);
+  RBPSIM_CHECK_GE(level, 0.0);
+  const int w = instances.width, h = instances.height;
+  const MaskErrorOptions& o = options_;
+  std::vector<DetectedMask> out;
+  out.reserve(ids.size());
+  for (int id : ids) {
+    DetectedMask det;
+    det.instance = id;
+    Rng rng = Rng::Derive(seed, {frame, kMaskStream, static_cast<uint64_t>(id)});
+    // Exact mask, its box and median depth.
+    Box box{w, h, -1, -1};
+    std::vector<float> depths;
+    for (int v = 0; v < h; ++v) {
+      for (int u = 0; u < w; ++u) {
+        if (instances.at(u, v) != id) continue;
+        box = {std::min(box.u0, u), std::min(box.v0, v), std::max(box.u1, u), std::max(box.v1, v)};
+        depths.push_back(depth.at(u, v));
+      }
+    }
+    const int visible = static_cast<int>(depths.size());
+    // Draw the miss first so the stream position does not depend on the mask.
+    const bool missed = rng.Bernoulli(std::min(1.0, level * o.miss_prob));
+    if (visible == 0 || visible < o.min_visible_px || missed) {
+      out.push_back(std::move(det));
+      continue;
+    }
+    det.detected = true;
+    det.mask = MaskImage(w, h, 1, 0);
+    const double k = level * rng.Uniform(o.dilate_min_px, o.dilate_max_px);
+    const double jitter = level * o.jitter_px;
+    if (level == 0 || o.IsIdentity() ||
+        (k == 0 && jitter == 0 && o.bleed_background_px == 0 && o.bleed_behind_px == 0)) {
+      for (size_t i = 0; i < instances.data.size(); ++i) det.mask.data[i] = instances.data[i] == id;
+      det.pixel_count = visible;
+      out.push_back(std::move(det));
+      continue;
+    }
+    std::nth_element(depths.begin(), depths.begin() + depths.size() / 2, depths.end());
+    const float median_depth = depths[depths.size() / 2];
+    const double grow =
+        std::max(0.0, k) + 3 * jitter + level * std::max(o.bleed_background_px, o.bleed_behind_px);
+    const int pad = static_cast<int>(std::ceil(grow)) + 2;
+    const Box crop{std::max(0, box.u0 - pad), std::max(0, box.v0 - pad),
+                   std::min(w - 1, box.u1 + pad), std::min(h - 1, box.v1 + pad)};
+    const int cw = crop.u1 - crop.u0 + 1, ch = crop.v1 - crop.v0 + 1;
+    std::vector<uint8_t> inside(static_cast<size_t>(cw) * ch), outside(inside.size());
+    for (int v = 0; v < ch; ++v) {
+      for (int u = 0; u < cw; ++u) {
+        const bool in = instances.at(crop.u0 + u, crop.v0 + v) == id;
+        inside[static_cast<size_t>(v) * cw + u] = in;
+        outside[static_cast<size_t>(v) * cw + u] = !in;
+      }
+    }
+    const std::vector<float> d2_out = SquaredDistanceTransform(inside, cw, ch);
+    const std::vector<float> d2_in = SquaredDistanceTransform(outside, cw, ch);
+    NoiseField noise(rng, cw, ch, o.jitter_scale_px);
+    for (int v = 0; v < ch; ++v) {
+      for (int u = 0; u < cw; ++u) {
+        const size_t i = static_cast<size_t>(v) * cw + u;
+        const int gu = crop.u0 + u, gv = crop.v0 + v;
+        const double offset = k + (jitter > 0 ? jitter * noise.At(u, v) : 0.0);
+        bool keep;
+        if (inside[i]) {
+          keep = offset >= 0 || d2_in[i] > offset * offset;
+        } else {
+          const int label = instances.at(gu, gv);
+          double bleed = 0;
+          if (label == 0) {
+            bleed = level * o.bleed_background_px;
+          } else if (depth.at(gu, gv) > median_depth) {
+            bleed = level * o.bleed_behind_px;
+          }
+          const double reach = offset + bleed;
+          keep = reach > 0 && d2_out[i] <= reach * reach;
+        }
+        if (keep) {
+          det.mask.at(gu, gv) = 1;
+          ++det.pixel_count;
+        }
+      }
+    }
+    if (det.pixel_count == 0) det.detected = false;  // eroded away: the detector saw nothing
+    out.push_back(std::move(det));
+  }
+  return out;
+}
+
+}  // namespace rbpsim::scene

@@ -1,0 +1,284 @@
+// Dropout stages: incidence-angle dropout, edge dropout, projector shadow,
+// random holes, the range clip and quantization (formats_and_sensors.md §3).
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "core/error.h"
+#include "scene/sensor.h"
+
+namespace rbpsim::scene {
+namespace {
+
+class IncidenceDropout : public DepthStage {
+ public:
+  explicit IncidenceDropout(const IncidenceDropoutOptions& options) : options_(options) {}
+  std::string Name() const override { return "incidence_dropout"; }
+  void Apply(const SensorContext& context, Rng& rng, DepthImage* depth) const override {
+    if (context.level <= 0 || !context.incidence) return;
+    for (int v = 0; v < depth->height; ++v) {
+      for (int u = 0; u < depth->width; ++u) {
+        float& z = depth->at(u, v);
+        if (z <= 0) continue;
+        const double p =
+            IncidenceDropoutProbability(options_, context.level, context.Incidence(u, v));
+        if (p > 0 && rng.Bernoulli(p)) z = 0.0f;
+      }
+    }
+  }
+
+ private:
+  IncidenceDropoutOptions options_;
+};
+
+class EdgeDropout : public DepthStage {
+ public:
+  explicit EdgeDropout(const EdgeDropoutOptions& options) : options_(options) {}
+  std::string Name() const override { return "edge_dropout"; }
+  void Apply(const SensorContext& context, Rng& rng, DepthImage* depth) const override {
+    const double p = std::min(1.0, context.level * options_.prob);
+    if (p <= 0) return;
+    const int w = depth->width, h = depth->height;
+    Image<uint8_t> edge(w, h, 1, 0);
+    const float jump = static_cast<float>(options_.jump_m);
+    for (int v = 0; v < h; ++v) {
+      for (int u = 0; u < w; ++u) {
+        const float z = depth->at(u, v);
+        if (z <= 0) continue;
+        const int du[4] = {1, -1, 0, 0}, dv[4] = {0, 0, 1, -1};
+        for (int k = 0; k < 4; ++k) {
+          const int nu = u + du[k], nv = v + dv[k];
+          if (!depth->Contains(nu, nv)) continue;
+          const float zn = depth->at(nu, nv);
+          if (zn <= 0 || std::fabs(zn - z) > jump) {
+            edge.at(u, v) = 1;
+            break;
+          }
+        }
+      }
+    }
+    const int r = options_.width_px - 1;
+    for (int v = 0; v < h; ++v) {
+      for (int u = 0; u < w; ++u) {
+        float& z = depth->at(u, v);
+        if (z <= 0) continue;
+        bool near_edge = false;
+        for (int dv = -r; dv <= r && !near_edge; ++dv) {
+          for (int du = -r; du <= r && !near_edge; ++du) {
+            near_edge = edge.Contains(u + du, v + dv) && edge.at(u + du, v + dv);
+          }
+        }
+        if (near_edge && rng.Bernoulli(p)) z = 0.0f;
+      }
+    }
+  }
+
+ private:
+  EdgeDropoutOptions options_;
+};
+
+class Shadow : public DepthStage {
+ public:
+  explicit Shadow(const ShadowOptions& options) : options_(options) {}
+  std::string Name() const override { return "shadow"; }
+
+  void Apply(const SensorContext& context, Rng& rng, DepthImage* depth) const override {
+    if (context.level <= 0) return;
+    const int w = depth->width;
+    const double fb = context.camera.fx * options_.baseline_m;
+    const float inf = std::numeric_limits<float>::infinity();
+    std::vector<double> up(w);
+    std::vector<uint8_t> shadowed(w);
+    std::vector<float> zbuf;
+    for (int v = 0; v < depth->height; ++v) {
+      float* row = &depth->at(0, v);
+      double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+      for (int u = 0; u < w; ++u) {
+        if (row[u] <= 0) continue;
+        up[u] = u - fb / row[u];  // projector column lighting this pixel
+        lo = std::min(lo, up[u]);
+        hi = std::max(hi, up[u]);
+      }
+      if (!(lo <= hi)) continue;
+      // Per-row projector z-buffer, one bin per projector column, bin b covering
+      // [lo + b, lo + b + 1). Each pair of neighbouring pixels on one surface
+      // fills the bins between their projector columns, interpolating depth.
+      const int bins = static_cast<int>(std::floor(hi - lo)) + 2;
+      zbuf.assign(bins, inf);
+      auto bin_of = [lo](double x) { return static_cast<int>(std::floor(x - lo)); };
+      auto same_surface = [&](int a, int b) {
+        return row[a] > 0 && row[b] > 0 && std::fabs(row[a] - row[b]) <= options_.jump_m;
+      };
+      for (int u = 0; u < w; ++u) {
+        if (row[u] <= 0) continue;
+        float& own = zbuf[bin_of(up[u])];
+        own = std::min(own, row[u]);
+        if (u + 1 < w && same_surface(u, u + 1)) {
+          const double a = std::min(up[u], up[u + 1]), b = std::max(up[u], up[u + 1]);
+          const double za = up[u] <= up[u + 1] ? row[u] : row[u + 1];
+          const double zb = up[u] <= up[u + 1] ? row[u + 1] : row[u];
+          for (int k = bin_of(a); k <= bin_of(b); ++k) {
+            const double centre = std::clamp(lo + k + 0.5, a, b);
+            const double t = b > a ? (centre - a) / (b - a) : 0.0;
+            zbuf[k] = std::min(zbuf[k], static_cast<float>(za + t * (zb - za)));
+          }
+        }
+      }
+      for (int u = 0; u < w; ++u) {
+        shadowed[u] = 0;
+        if (row[u] <= 0) continue;
+        // Slack for the pixel's own surface sampled half a bin away.
+        double slope = 0;
+        if (u > 0 && same_surface(u, u - 1)) slope = std::fabs(row[u] - row[u - 1]);
+        if (u + 1 < w && same_surface(u, u + 1))
+          slope = std::max<double>(slope, std::fabs(row[u] - row[u + 1]));
+        shadowed[u] = zbuf[bin_of(up[u])] < row[u] - options_.tolerance_m - slope;
+      }
+      for (int u = 0; u < w; ++u) {
+        if (shadowed[u]) row[u] = 0.0f;
+      }
+    }
+  }
+
+ private:
+  ShadowOptions options_;
+};
+
+class RandomHoles : public DepthStage {
+ public:
+  explicit RandomHoles(const RandomHolesOptions& options) : options_(options) {}
+  std::string Name() const override { return "holes"; }
+  void Apply(const SensorContext& context, Rng& rng, DepthImage* depth) const override {
+    if (context.level <= 0) return;
+    const int count = SamplePoisson(rng, context.level * options_.mean_count);
+    for (int i = 0; i < count; ++i) {
+      const double cu = rng.Uniform(0, depth->width), cv = rng.Uniform(0, depth->height);
+      const double r = rng.Uniform(options_.radius_min_px, options_.radius_max_px);
+      const int r_int = static_cast<int>(std::ceil(r));
+      for (int v = static_cast<int>(cv) - r_int; v <= static_cast<int>(cv) + r_int; ++v) {
+        for (int u = static_cast<int>(cu) - r_int; u <= static_cast<int>(cu) + r_int; ++u) {
+          const double du = u + 0.5 - cu, dv = v + 0.5 - cv;
+          if (depth->Contains(u, v) && du * du + dv * dv <= r * r) depth->at(u, v) = 0.0f;
+        }
+      }
+    }
+    const double p = std::min(1.0, context.level * options_.pixel_prob);
+    if (p <= 0) return;
+    for (float& z : depth->data) {
+      if (z > 0 && rng.Bernoulli(p)) z = 0.0f;
+    }
+  }
+
+ private:
+  RandomHolesOptions options_;
+};
+
+class RangeClip : public DepthStage {
+ public:
+  explicit RangeClip(const RangeClipOptions& options) : options_(options) {}
+  std::string Name() const override { return "range_clip"; }
+  void Apply(const SensorContext&, Rng&, DepthImage* depth) const override {
+    for (float& z : depth->data) {
+      if (z < options_.min_m || z > options_.max_m) z = 0.0f;
+    }
+  }
+
+ private:
+  RangeClipOptions options_;
+};
+
+class Quantize : public DepthStage {
+ public:
+  explicit Quantize(const QuantizeOptions& options) : options_(options) {}
+  std::string Name() const override { return "quantize"; }
+  void Apply(const SensorContext&, Rng&, DepthImage* depth) const override {
+    const double step = options_.step_m;
+    for (float& z : depth->data) {
+      if (z > 0) z = static_cast<float>(std::round(z / step) * step);
+    }
+  }
+
+ private:
+  QuantizeOptions options_;
+};
+
+void CheckProbability(const char* stage, const char* key, double p) {
+  if (!(p >= 0 && p <= 1)) ThrowInputError("{}: {} must lie in [0, 1] (got {})", stage, key, p);
+}
+
+}  // namespace
+
+double IncidenceDropoutProbability(const IncidenceDropoutOptions& options, double level,
+                                   double theta) {
+  const double base = std::max(0.0, 1.0 - std::cos(theta));
+  return std::clamp(level * options.scale * std::pow(base, options.power), 0.0, 1.0);
+}
+
+void IncidenceDropoutOptions::Check() const {
+  if (!(scale >= 0 && std::isfinite(scale)))
+    ThrowInputError("incidence_dropout: scale must be finite and >= 0 (got {})", scale);
+  if (!(power > 0 && std::isfinite(power)))
+    ThrowInputError("incidence_dropout: power must be positive (got {})", power);
+}
+
+void EdgeDropoutOptions::Check() const {
+  if (!(jump_m > 0)) ThrowInputError("edge_dropout: jump must be positive (got {})", jump_m);
+  CheckProbability("edge_dropout", "prob", prob);
+  if (width_px < 1 || width_px > 16)
+    ThrowInputError("edge_dropout: width must lie in [1, 16] px (got {})", width_px);
+}
+
+void ShadowOptions::Check() const {
+  if (!std::isfinite(baseline_m) || std::fabs(baseline_m) > 1.0)
+    ThrowInputError("shadow: baseline must be finite and at most 1 m (got {})", baseline_m);
+  if (!(tolerance_m >= 0)) ThrowInputError("shadow: tolerance must be >= 0 (got {})", tolerance_m);
+  if (!(jump_m > 0)) ThrowInputError("shadow: jump must be positive (got {})", jump_m);
+}
+
+void RandomHolesOptions::Check() const {
+  if (!(mean_count >= 0 && mean_count <= 1000))
+    ThrowInputError("holes: count must lie in [0, 1000] (got {})", mean_count);
+  if (!(radius_min_px > 0 && radius_min_px <= radius_max_px && radius_max_px <= 1000))
+    ThrowInputError("holes: radius range must satisfy 0 < min <= max <= 1000 px (got [{}, {}])",
+                    radius_min_px, radius_max_px);
+  CheckProbability("holes", "pixel_prob", pixel_prob);
+}
+
+void RangeClipOptions::Check() const {
+  if (!(min_m >= 0 && min_m < max_m && std::isfinite(max_m)))
+    ThrowInputError("range_clip: need 0 <= min < max (got [{}, {}])", min_m, max_m);
+}
+
+void QuantizeOptions::Check() const {
+  if (!(step_m > 0 && std::isfinite(step_m)))
+    ThrowInputError("quantize: step must be positive (got {})", step_m);
+}
+
+std::unique_ptr<DepthStage> MakeIncidenceDropout(const IncidenceDropoutOptions& options) {
+  options.Check();
+  return std::make_unique<IncidenceDropout>(options);
+}
+std::unique_ptr<DepthStage> MakeEdgeDropout(const EdgeDropoutOptions& options) {
+  options.Check();
+  return std::make_unique<EdgeDropout>(options);
+}
+std::unique_ptr<DepthStage> MakeShadow(const ShadowOptions& options) {
+  options.Check();
+  return std::make_unique<Shadow>(options);
+}
+std::unique_ptr<DepthStage> MakeRandomHoles(const RandomHolesOptions& options) {
+  options.Check();
+  return std::make_unique<RandomHoles>(options);
+}
+std::unique_ptr<DepthStage> MakeRangeClip(const RangeClipOptions& options) {
+  options.Check();
+  return std::make_unique<RangeClip>(options);
+}
+std::unique_ptr<DepthStage> MakeQuantize(const QuantizeOptions& options) {
+  options.Check();
+  return std::make_unique<Quantize>(options);
+}
+
+}  // namespace rbpsim::scene
