@@ -1,0 +1,4 @@
+rbpsim_add_library(
+  NAME rbpsim_eval
+  SRCS average_precision.cc box_iou.cc pose_error.cc record.cc summary.cc
+  PUBLIC_LINK_LIBS rbpsim_core)

@@ -1,0 +1,3 @@
+foreach(name box_iou_test pose_error_test average_precision_test summary_test)
+  rbpsim_add_test(NAME eval/${name} SRCS ${name}.cc LINK_LIBS rbpsim_eval)
+endforeach()
