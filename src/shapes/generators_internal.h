@@ -1,0 +1,27 @@
+#pragma once
+// Per-category mesh builders (generate.cc calls them). `res` scales every
+// tessellation count; counts depend on `res` only, never on the parameters.
+
+#include <vector>
+
+#include "shapes/mesh_builder.h"
+#include "shapes/shape_instance.h"
+
+namespace rbpsim::shapes::internal {
+
+/// Laptop articulation in build coordinates (before normalization).
+struct BuildArticulation {
+  Vec3d hinge = Vec3d::Zero();
+  double opening_angle = 0.0;
+  Vec3d base_lo, base_hi;
+  std::array<Vec3d, 8> lid_corners{};
+};
+
+BuiltMesh BuildBottle(const std::vector<double>& p, double res);
+BuiltMesh BuildBowl(const std::vector<double>& p, double res);
+BuiltMesh BuildCan(const std::vector<double>& p, double res);
+BuiltMesh BuildMug(const std::vector<double>& p, double res);
+BuiltMesh BuildCamera(const std::vector<double>& p, double res);
+BuiltMesh BuildLaptop(const std::vector<double>& p, double res, BuildArticulation* art);
+
+}  // namespace rbpsim::shapes::internal
