@@ -7,7 +7,10 @@ set(SCENE_SRCS
   segmentation.cc
   sensor.cc
   sensor_dropout.cc
-  sensor_noise.cc)
+  sensor_noise.cc
+  suite.cc
+  suite_parse.cc
+  yaml_reader.cc)
 
 rbpsim_add_library(
   NAME rbpsim_scene
