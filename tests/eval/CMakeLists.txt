@@ -1,3 +1,5 @@
 foreach(name box_iou_test pose_error_test average_precision_test summary_test)
   rbpsim_add_test(NAME eval/${name} SRCS ${name}.cc LINK_LIBS rbpsim_eval)
 endforeach()
+rbpsim_add_test(NAME eval/official_agreement_test SRCS official_agreement_test.cc
+                LINK_LIBS rbpsim_eval nlohmann_json::nlohmann_json)
