@@ -1,0 +1,112 @@
+#include "shapes/gltf_io.h"
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdlib>
+
+#include "core/error.h"
+#include "shapes/deform.h"
+#include "shapes/generate.h"
+#include "shapes/mesh_import.h"
+
+namespace rbpsim::shapes {
+namespace {
+
+fs::path TempDir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("rbpsim_" + name + "_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  return dir;
+}
+
+ShapeInstance Sample(Category c, uint64_t seed, DeformMode mode = DeformMode::kNonLinear) {
+  Rng rng(seed);
+  ShapeInstance inst = Generate(c, Family::kHeldOut, rng);
+  return Deform(inst, SampleDeformation(c, mode, {}, rng));
+}
+
+TEST(Glb, RoundTripKeepsGeometryAndMetadata) {
+  for (Category c : kAllCategories) {
+    const ShapeInstance a = Sample(c, 17);
+    const ShapeInstance b = DecodeGlb(EncodeGlb(a), "memory");
+    SCOPED_TRACE(CategoryName(c));
+    ASSERT_EQ(a.mesh.NumVertices(), b.mesh.NumVertices());
+    float worst = 0;
+    for (size_t i = 0; i < a.mesh.NumVertices(); ++i) {
+      worst = std::max(worst, (a.mesh.vertices[i] - b.mesh.vertices[i]).norm());
+    }
+    EXPECT_LE(worst, 1e-6f);
+    EXPECT_EQ(a.mesh.faces, b.mesh.faces);
+    EXPECT_EQ(a.face_part, b.face_part);
+    EXPECT_EQ(a.category, b.category);
+    EXPECT_EQ(a.family, b.family);
+    ASSERT_EQ(a.params.size(), b.params.size());
+    for (size_t i = 0; i < a.params.size(); ++i) EXPECT_NEAR(a.params[i], b.params[i], 1e-12);
+    EXPECT_NEAR(a.scale, b.scale, 1e-12);
+    EXPECT_LT((a.size - b.size).norm(), 1e-12);
+    EXPECT_EQ(a.deformation.kind, b.deformation.kind);
+    EXPECT_NEAR(a.deformation.gamma_max, b.deformation.gamma_max, 1e-12);
+    EXPECT_NEAR(a.deformation.lid_angle, b.deformation.lid_angle, 1e-12);
+    EXPECT_LT((a.deformation.center - b.deformation.center).norm(), 1e-12);
+    EXPECT_EQ(a.articulation.valid, b.articulation.valid);
+    EXPECT_NEAR(a.articulation.opening_angle, b.articulation.opening_angle, 1e-12);
+    EXPECT_LT((a.articulation.lid_corners[7] - b.articulation.lid_corners[7]).norm(), 1e-12);
+  }
+}
+
+TEST(Glb, SameInstanceSameBytes) {
+  EXPECT_EQ(EncodeGlb(Sample(Category::kMug, 3)), EncodeGlb(Sample(Category::kMug, 3)));
+  EXPECT_NE(EncodeGlb(Sample(Category::kMug, 3)), EncodeGlb(Sample(Category::kMug, 4)));
+}
+
+TEST(Glb, AssimpReadsTheExportToo) {
+  const fs::path dir = TempDir("glb_assimp");
+  const ShapeInstance a = Sample(Category::kCamera, 5);
+  WriteGlb(dir / "camera.glb", a);
+  const ImportedMesh m = ImportMesh(dir / "camera.glb");
+  EXPECT_EQ(m.mesh.NumFaces(), a.mesh.NumFaces());
+  EXPECT_NEAR(m.source_diag, 1.0, 1e-6);
+  EXPECT_NEAR(m.mesh.SignedVolume(), a.mesh.SignedVolume(), 1e-6);
+  fs::remove_all(dir);
+}
+
+TEST(Glb, BadFilesAreInputErrors) {
+  const fs::path dir = TempDir("glb_bad");
+  EXPECT_THROW(ReadGlb(dir / "missing.glb"), InputError);
+  WriteFileAtomic(dir / "garbage.glb", "not a glb at all");
+  EXPECT_THROW(ReadGlb(dir / "garbage.glb"), InputError);
+  std::string bytes = EncodeGlb(Sample(Category::kCan, 1));
+  EXPECT_THROW(DecodeGlb(bytes.substr(0, bytes.size() / 2), "truncated"), InputError);
+  // A valid glTF without rbpsim metadata.
+  EXPECT_THROW(ReadGlb(fs::path(RBPSIM_SOURCE_DIR) / "tests/shapes/data/two_tetra_nodes.gltf"),
+               InputError);
+  fs::remove_all(dir);
+}
+
+// Khronos validator through tools/validate_gltf.js; skipped without node or the module.
+TEST(Glb, PassesTheKhronosValidator) {
+  if (std::system("node --version > /dev/null 2>&1") != 0) GTEST_SKIP() << "node not installed";
+  const fs::path script = fs::path(RBPSIM_SOURCE_DIR) / "tools/validate_gltf.js";
+  const fs::path dir = TempDir("glb_validator");
+  std::string files;
+  for (Category c : kAllCategories) {
+    for (DeformMode mode : {DeformMode::kNone, DeformMode::kNonLinear}) {
+      const fs::path p = dir / (std::string(CategoryName(c)) + std::to_string(static_cast<int>(mode)) + ".glb");
+      WriteGlb(p, Sample(c, 8, mode));
+      files += " " + p.string();
+    }
+  }
+  const fs::path log = dir / "report.txt";
+  const int status = std::system(("node " + script.string() + files + " > " + log.string() + " 2>&1").c_str());
+  const int code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  const std::string report = ReadFile(log);
+  fs::remove_all(dir);
+  if (code == 3) GTEST_SKIP() << "gltf-validator not installed: " << report;
+  EXPECT_EQ(code, 0) << report;
+  EXPECT_NE(report.find("errors=0"), std::string::npos) << report;
+  EXPECT_EQ(report.find("errors=1"), std::string::npos) << report;
+  std::printf("%s", report.c_str());
+}
+
+}  // namespace
+}  // namespace rbpsim::shapes
