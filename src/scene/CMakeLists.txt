@@ -12,8 +12,19 @@ set(SCENE_SRCS
   suite_parse.cc
   yaml_reader.cc)
 
+set(SCENE_LIBS rbpsim_core)
+# Scene sampling and frame synthesis need the shape generators and the
+# ray-caster; without them the library still offers suites and sensor models.
+if(TARGET rbpsim_shapes AND TARGET rbpsim_renderer)
+  list(APPEND SCENE_SRCS sampler.cc synthesis.cc)
+  list(APPEND SCENE_LIBS rbpsim_shapes rbpsim_renderer)
+endif()
+
 rbpsim_add_library(
   NAME rbpsim_scene
   SRCS ${SCENE_SRCS}
-  PUBLIC_LINK_LIBS rbpsim_core
+  PUBLIC_LINK_LIBS ${SCENE_LIBS}
   PRIVATE_LINK_LIBS yaml-cpp)
+if(TARGET rbpsim_shapes AND TARGET rbpsim_renderer)
+  target_compile_definitions(rbpsim_scene PUBLIC RBPSIM_SCENE_HAVE_SYNTHESIS=1)
+endif()

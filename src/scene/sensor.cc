@@ -56,7 +56,10 @@ SensorModel MakeKinectV1Model(double range_min_m) {
   model.Add(MakeKinectNoise({}));
   model.Add(MakeDisparityQuantization({}));
   IncidenceDropoutOptions incidence;
-  incidence.scale = 0.3;
+  // Cubic in (1 - cos theta): about 0 below 30 degrees, 1/8 at 60, 1/2 at 80, so
+  // grazing surfaces (the far table) thin out while facing ones stay dense.
+  incidence.scale = 1.0;
+  incidence.power = 3.0;
   model.Add(MakeIncidenceDropout(incidence));
   model.Add(MakeEdgeDropout({}));
   model.Add(MakeRandomHoles({}));

@@ -173,7 +173,7 @@ struct QuantizeOptions {
 std::unique_ptr<DepthStage> MakeQuantize(const QuantizeOptions& options);
 
 /// The Kinect-v1-like default chain: shadow, kinect noise, disparity
-/// quantization, incidence dropout (scale 0.3), edge dropout, holes, range clip
+/// quantization, incidence dropout (scale 1, power 3), edge dropout, holes, range clip
 /// [range_min_m, 4 m], mm quantization.
 SensorModel MakeKinectV1Model(double range_min_m = 0.25);
 

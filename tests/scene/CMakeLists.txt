@@ -1,3 +1,6 @@
 foreach(name sensor_noise_test sensor_dropout_test segmentation_test suite_test)
   rbpsim_add_test(NAME scene/${name} SRCS ${name}.cc LINK_LIBS rbpsim_scene)
 endforeach()
+if(TARGET rbpsim_renderer AND TARGET rbpsim_shapes)
+  rbpsim_add_test(NAME scene/synthesis_test SRCS synthesis_test.cc LINK_LIBS rbpsim_scene)
+endif()
