@@ -3,3 +3,10 @@ foreach(name box_iou_test pose_error_test average_precision_test summary_test)
 endforeach()
 rbpsim_add_test(NAME eval/official_agreement_test SRCS official_agreement_test.cc
                 LINK_LIBS rbpsim_eval nlohmann_json::nlohmann_json)
+
+# Benchmark (not a ctest): eval_summary_bench.
+find_package(benchmark QUIET)
+if(benchmark_FOUND)
+  add_executable(eval_summary_bench summary_bench.cc)
+  target_link_libraries(eval_summary_bench PRIVATE rbpsim_eval benchmark::benchmark rbpsim_warnings)
+endif()
