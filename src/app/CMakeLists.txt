@@ -16,6 +16,7 @@ endmacro()
 
 # One line per module, e.g.:
 # rbpsim_app_module(rbpsim_shapes RBPSIM_HAVE_SHAPES cmd_shapes.cc cmd_priors.cc)
+rbpsim_app_module(rbpsim_shapes RBPSIM_HAVE_SHAPES cmd_shapes.cc cmd_priors.cc)
 
 add_executable(rbpsim ${APP_SRCS})
 target_link_libraries(rbpsim PRIVATE ${APP_LIBS} rbpsim_warnings)

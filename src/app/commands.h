@@ -15,5 +15,7 @@ struct GlobalOptions {
 GlobalOptions& Globals();
 
 void AddInfoCommand(CLI::App& app);
+void AddShapesCommand(CLI::App& app);  // cmd_shapes.cc (RBPSIM_HAVE_SHAPES)
+void AddPriorsCommand(CLI::App& app);  // cmd_priors.cc (RBPSIM_HAVE_SHAPES)
 
 }  // namespace rbpsim::app

@@ -31,6 +31,10 @@ int main(int argc, char** argv) {
 
   app::AddInfoCommand(app);
   // One block per module; keep them in the CLI table's order (architecture.md).
+#ifdef RBPSIM_HAVE_SHAPES
+  app::AddShapesCommand(app);
+  app::AddPriorsCommand(app);
+#endif
 
   try {
     app.parse(argc, argv);

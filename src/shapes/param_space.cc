@@ -48,11 +48,11 @@ const std::vector<ParamSpec> kCan = {
     {"lid_recess", 0.010, 0.030, 0.010, 0.030, "lid recess depth below the rim / height"},
 };
 const std::vector<ParamSpec> kLaptop = {
-    {"base_depth", 0.65, 0.80, 0.55, 0.62, "base depth (x) / width (z)"},
+    {"base_depth", 0.62, 0.75, 0.52, 0.60, "base depth (x) / width (z)"},
     {"base_thickness", 0.020, 0.035, 0.020, 0.035, "base thickness (y) / width"},
     {"lid_length", 0.90, 1.00, 0.90, 1.00, "lid length / base depth"},
     {"lid_thickness", 0.010, 0.020, 0.010, 0.020, "lid thickness / width"},
-    {"opening_angle_deg", 80.0, 125.0, 130.0, 155.0, "angle between base and lid (deg)"},
+    {"opening_angle_deg", 105.0, 135.0, 75.0, 100.0, "angle between base and lid (deg)"},
 };
 const std::vector<ParamSpec> kMug = {
     {"radius", 0.55, 0.72, 0.40, 0.52, "outer top radius / height"},

@@ -166,10 +166,10 @@ TEST(A2, BaseStaysFixedAndLidRotatesExactly) {
 
 TEST(A2, AngleIsClampedToTheOpeningRange) {
   Rng rng(12);
-  const ShapeInstance laptop = Generate(Category::kLaptop, Family::kHeldOut, rng);
+  const ShapeInstance laptop = Generate(Category::kLaptop, Family::kTrain, rng);
   DeformationRecord d;
   d.kind = DeformKind::kLidRotation;
-  d.lid_angle = 1.0;  // would open past 175 degrees
+  d.lid_angle = 2.0;  // would open past 175 degrees
   const ShapeInstance out = Deform(laptop, d);
   EXPECT_NEAR(out.articulation.opening_angle, 175.0 * M_PI / 180.0, 1e-12);
   Rng r2(0);
