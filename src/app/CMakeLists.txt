@@ -17,6 +17,9 @@ endmacro()
 # One line per module, e.g.:
 # rbpsim_app_module(rbpsim_shapes RBPSIM_HAVE_SHAPES cmd_shapes.cc cmd_priors.cc)
 rbpsim_app_module(rbpsim_shapes RBPSIM_HAVE_SHAPES cmd_shapes.cc cmd_priors.cc)
+# `rbpsim bench` is always built; each module adds its section under its RBPSIM_HAVE_ definition.
+list(APPEND APP_SRCS cmd_bench.cc)
+rbpsim_app_module(rbpsim_renderer RBPSIM_HAVE_RENDERER)
 
 add_executable(rbpsim ${APP_SRCS})
 target_link_libraries(rbpsim PRIVATE ${APP_LIBS} rbpsim_warnings)

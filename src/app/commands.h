@@ -17,5 +17,6 @@ GlobalOptions& Globals();
 void AddInfoCommand(CLI::App& app);
 void AddShapesCommand(CLI::App& app);  // cmd_shapes.cc (RBPSIM_HAVE_SHAPES)
 void AddPriorsCommand(CLI::App& app);  // cmd_priors.cc (RBPSIM_HAVE_SHAPES)
+void AddBenchCommand(CLI::App& app);  // cmd_bench.cc: one section per module
 
 }  // namespace rbpsim::app

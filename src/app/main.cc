@@ -35,6 +35,7 @@ int main(int argc, char** argv) {
   app::AddShapesCommand(app);
   app::AddPriorsCommand(app);
 #endif
+  app::AddBenchCommand(app);  // last in the CLI table; always built (sections per module)
 
   try {
     app.parse(argc, argv);

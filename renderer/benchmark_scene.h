@@ -1,0 +1,51 @@
+#pragma once
+// The benchmark frame of issue 3: a 640x480 CAMERA25 view of 6 objects of
+// ~10k triangles each (~60k in all) standing on a table plane, and the timing
+// loop that `rbpsim bench` and tests/renderer/raycaster_bench.cc share, so the
+// two report the same figures.
+
+#include <cstdint>
+#include <string>
+
+#include "renderer/raycaster.h"
+
+namespace rbpsim::renderer {
+
+struct BenchmarkScene {
+  RenderScene scene;
+  Camera camera;
+  size_t object_triangles = 0;  ///< sum over the 6 objects
+  MeshId deform_mesh = -1;      ///< a ~10k-triangle mesh for the rebuild timing
+};
+
+/// Adds 6 procedural NOCS-frame meshes (bumpy spheres and tessellated
+/// cylinders; 3 of each so instancing is exercised) to `raycaster` and places
+/// them on a table seen from 0.78 m at 45 degrees.
+BenchmarkScene MakeBenchmarkScene(Raycaster* raycaster);
+
+struct RaycasterBenchmarkOptions {
+  int repeats = 30;  ///< timed frames per figure (the median is reported)
+  int warmup = 3;    ///< untimed frames first
+  void Check() const;
+};
+
+struct RaycasterBenchmarkResult {
+  int packet_width = 0;
+  int64_t rays = 0;         ///< primary rays per frame (W * H)
+  double hit_rate = 0.0;    ///< fraction of primary rays that hit
+  size_t triangles = 0;     ///< object triangles in the frame
+  double bare_ms = 0.0;     ///< bare rtcIntersect16/8 loop, nothing written
+  double depth_ms = 0.0;    ///< Render(DepthOnly)
+  double all_ms = 0.0;      ///< Render(all outputs, incl. amodal masks of 6 objects)
+  int64_t amodal_box_pixels = 0;  ///< pixels of the 6 amodal boxes (upper bound of extra rays)
+  double rebuild_ms = 0.0;  ///< UpdateMeshVertices of one ~10k-triangle mesh
+  size_t rebuild_triangles = 0;
+
+  double Mrays(double ms) const { return ms > 0 ? rays / (ms * 1e3) : 0.0; }
+};
+
+/// Times the frame in the calling thread's TBB arena (set the thread count
+/// with core ThreadLimit around the call).
+RaycasterBenchmarkResult RunRaycasterBenchmark(const RaycasterBenchmarkOptions& options = {});
+
+}  // namespace rbpsim::renderer

@@ -1,0 +1,900 @@
+// The only file that includes Embree. Layout: mesh storage (one Embree scene
+// per mesh, so it can be instanced), per-frame instance scenes, a packet
+// tracer templated on the packet width, and the three passes of a frame
+// (visible surface, per-object counts, amodal masks).
+
+#include "renderer/raycaster.h"
+
+#include <embree3/rtcore.h>
+#include <fmt/format.h>
+#include <pmmintrin.h>
+#include <spdlog/spdlog.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <xmmintrin.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <mutex>
+
+#include "core/error.h"
+#include "renderer/primitive_meshes.h"
+
+namespace rbpsim::renderer {
+namespace {
+
+// Sets flush-to-zero and denormals-are-zero for the current thread (Embree's
+// CPU recommendation: denormals slow traversal) and restores MXCSR on exit.
+class FlushDenormalsScope {
+ public:
+  FlushDenormalsScope() : saved_(_mm_getcsr()) {
+    _MM_SET_FLUSH_ZERO_MODE(_MM_FLUSH_ZERO_ON);
+    _MM_SET_DENORMALS_ZERO_MODE(_MM_DENORMALS_ZERO_ON);
+  }
+  ~FlushDenormalsScope() { _mm_setcsr(saved_); }
+
+ private:
+  unsigned int saved_;
+};
+
+void EmbreeError(void* /*user*/, RTCError code, const char* message) {
+  spdlog::error("embree error {}: {}", static_cast<int>(code), message ? message : "");
+}
+
+RTCBuildQuality ToEmbree(BuildQuality q) {
+  switch (q) {
+    case BuildQuality::kLow: return RTC_BUILD_QUALITY_LOW;
+    case BuildQuality::kMedium: return RTC_BUILD_QUALITY_MEDIUM;
+    case BuildQuality::kHigh: return RTC_BUILD_QUALITY_HIGH;
+  }
+  return RTC_BUILD_QUALITY_MEDIUM;
+}
+
+const char* Name(BuildQuality q) {
+  switch (q) {
+    case BuildQuality::kLow: return "low";
+    case BuildQuality::kMedium: return "medium";
+    case BuildQuality::kHigh: return "high";
+  }
+  return "?";
+}
+
+// Releases an Embree scene at the end of a frame.
+struct SceneHandle {
+  RTCScene scene = nullptr;
+  SceneHandle() = default;
+  explicit SceneHandle(RTCScene s) : scene(s) {}
+  SceneHandle(SceneHandle&& o) noexcept : scene(o.scene) { o.scene = nullptr; }
+  SceneHandle& operator=(SceneHandle&& o) noexcept {
+    std::swap(scene, o.scene);
+    return *this;
+  }
+  SceneHandle(const SceneHandle&) = delete;
+  ~SceneHandle() {
+    if (scene) rtcReleaseScene(scene);
+  }
+};
+
+// A stored mesh: an Embree scene holding one triangle geometry (geomID 0),
+// which instances reference. Vertex and index buffers are Embree-owned (they
+// carry the padding Embree's SIMD loads need) and read back for shading.
+struct MeshRecord {
+  RTCScene scene = nullptr;
+  RTCGeometry geometry = nullptr;
+  float* vertices = nullptr;         // 3 floats per vertex
+  const uint32_t* indices = nullptr;  // 3 per face
+  size_t num_vertices = 0;
+  size_t num_faces = 0;
+  std::vector<float> face_normals;  // 3 per face, unit; 0 for degenerate faces
+  std::vector<uint16_t> parts;      // per face, or empty
+  int num_parts = 0;
+  Vec3f lo = Vec3f::Zero(), hi = Vec3f::Zero();
+
+  void RecomputeNormalsAndBounds() {
+    face_normals.assign(3 * num_faces, 0.0f);
+    for (size_t f = 0; f < num_faces; ++f) {
+      const float* a = vertices + 3 * indices[3 * f];
+      const float* b = vertices + 3 * indices[3 * f + 1];
+      const float* c = vertices + 3 * indices[3 * f + 2];
+      const Vec3d e1(b[0] - a[0], b[1] - a[1], b[2] - a[2]);
+      const Vec3d e2(c[0] - a[0], c[1] - a[1], c[2] - a[2]);
+      const Vec3d n = e1.cross(e2);
+      const double len = n.norm();
+      if (len > 0.0) {
+        for (int k = 0; k < 3; ++k) face_normals[3 * f + k] = static_cast<float>(n[k] / len);
+      }
+    }
+    lo = hi = Vec3f(vertices[0], vertices[1], vertices[2]);
+    for (size_t i = 0; i < num_vertices; ++i) {
+      const Vec3f v(vertices[3 * i], vertices[3 * i + 1], vertices[3 * i + 2]);
+      lo = lo.cwiseMin(v);
+      hi = hi.cwiseMax(v);
+    }
+  }
+};
+
+// What a hit on instance geomID i means, for one frame.
+struct InstanceInfo {
+  const MeshRecord* mesh = nullptr;
+  int object_index = -1;  // -1 = support geometry
+  uint16_t instance_id = 0;
+  uint16_t category_id = 0;
+  Mat3f normal_from_mesh;  // inverse transpose of the linear part (up to scale)
+  Mat3f linear;            // camera_from_mesh linear part (R * scale)
+  Vec3f translation;
+};
+
+// 16-wide (4x4 pixels) or 8-wide (4x2) packets.
+template <int N>
+struct Packet;
+template <>
+struct Packet<16> {
+  using RayHit = RTCRayHit16;
+  static constexpr int kW = 4, kH = 4;
+  static void Intersect(const int* valid, RTCScene s, RTCIntersectContext* c, RayHit* rh) {
+    rtcIntersect16(valid, s, c, rh);
+  }
+};
+template <>
+struct Packet<8> {
+  using RayHit = RTCRayHit8;
+  static constexpr int kW = 4, kH = 2;
+  static void Intersect(const int* valid, RTCScene s, RTCIntersectContext* c, RayHit* rh) {
+    rtcIntersect8(valid, s, c, rh);
+  }
+};
+
+// Ray directions ((u - cx)/fx, (v - cy)/fy, 1): with dz = 1 the hit distance
+// tfar IS the depth z. Computed the same way in every pass so that a pixel
+// gets the same ray in the full frame and in an object's amodal render.
+struct RayGen {
+  double fx, fy, cx, cy;
+  explicit RayGen(const Camera& c) : fx(c.fx), fy(c.fy), cx(c.cx), cy(c.cy) {}
+  float Dx(int u) const { return static_cast<float>((u - cx) / fx); }
+  float Dy(int v) const { return static_cast<float>((v - cy) / fy); }
+};
+
+// A pixel rectangle [x0, x1) x [y0, y1) cut into square tiles.
+struct TileGrid {
+  int x0, y0, x1, y1, tile;
+  int nx() const { return (x1 - x0 + tile - 1) / tile; }
+  int ny() const { return (y1 - y0 + tile - 1) / tile; }
+  int count() const { return x1 > x0 && y1 > y0 ? nx() * ny() : 0; }
+};
+
+// Traces tiles [begin, end) of `grid` in packets of kW x kH pixels. A lane
+// is traced when its pixel lies in the tile and want(u, v) holds; then
+// on_packet(px, py, in_tile, valid, rayhit) sees the whole packet (lanes not
+// traced keep geomID = RTC_INVALID_GEOMETRY_ID), so it can write misses too.
+template <int N, typename Want, typename OnPacket>
+void TraceTiles(RTCScene scene, const RayGen& gen, const TileGrid& grid, int begin, int end,
+                Want&& want, OnPacket&& on_packet) {
+  using P = Packet<N>;
+  alignas(64) typename P::RayHit rh;
+  alignas(64) int valid[N];
+  alignas(64) int in_tile[N];
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  for (int t = begin; t < end; ++t) {
+    const int tx0 = grid.x0 + (t % grid.nx()) * grid.tile;
+    const int ty0 = grid.y0 + (t / grid.nx()) * grid.tile;
+    const int tx1 = std::min(tx0 + grid.tile, grid.x1);
+    const int ty1 = std::min(ty0 + grid.tile, grid.y1);
+    for (int py = ty0; py < ty1; py += P::kH) {
+      for (int px = tx0; px < tx1; px += P::kW) {
+        bool any = false;
+        for (int i = 0; i < N; ++i) {
+          const int u = px + i % P::kW, v = py + i / P::kW;
+          in_tile[i] = u < tx1 && v < ty1;
+          const bool ok = in_tile[i] && want(u, v);
+          valid[i] = ok ? -1 : 0;
+          any |= ok;
+          rh.ray.org_x[i] = 0.0f;
+          rh.ray.org_y[i] = 0.0f;
+          rh.ray.org_z[i] = 0.0f;
+          rh.ray.dir_x[i] = gen.Dx(u);
+          rh.ray.dir_y[i] = gen.Dy(v);
+          rh.ray.dir_z[i] = 1.0f;
+          rh.ray.tnear[i] = 0.0f;
+          rh.ray.tfar[i] = std::numeric_limits<float>::infinity();
+          rh.ray.time[i] = 0.0f;
+          rh.ray.mask[i] = 0xFFFFFFFFu;
+          rh.ray.id[i] = static_cast<unsigned>(i);
+          rh.ray.flags[i] = 0;
+          rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
+          rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
+        }
+        if (any) P::Intersect(valid, scene, &context, &rh);
+        on_packet(px, py, in_tile, valid, rh);
+      }
+    }
+  }
+}
+
+// For N lanes (N % 4 == 0), 4 at a time with SSE: normalize n, turn it to
+// face the camera (n . d < 0) and set inc = acos(|n . d| / |d|), times hit
+// (0 or 1). Zero normals stay zero. The same instructions run for every
+// pixel whatever the thread count, so the result is reproducible.
+template <int N>
+void NormalizeAndIncidence(const float* dir_x, const float* dir_y, const float* hit, float* nx,
+                           float* ny, float* nz, float* inc) {
+  static_assert(N % 4 == 0, "SSE lanes");
+  const __m128 one = _mm_set1_ps(1.0f), zero = _mm_setzero_ps(), tiny = _mm_set1_ps(1e-30f);
+  const __m128 sign_bit = _mm_set1_ps(-0.0f);
+  for (int i = 0; i < N; i += 4) {
+    __m128 x = _mm_load_ps(nx + i), y = _mm_load_ps(ny + i), z = _mm_load_ps(nz + i);
+    const __m128 dx = _mm_loadu_ps(dir_x + i), dy = _mm_loadu_ps(dir_y + i);
+    const __m128 len2 =
+        _mm_add_ps(_mm_add_ps(_mm_mul_ps(x, x), _mm_mul_ps(y, y)), _mm_mul_ps(z, z));
+    const __m128 inv = _mm_div_ps(one, _mm_sqrt_ps(_mm_max_ps(len2, tiny)));
+    const __m128 dlen2 = _mm_add_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)), one);
+    const __m128 dinv = _mm_div_ps(one, _mm_sqrt_ps(dlen2));
+    const __m128 dot = _mm_add_ps(_mm_add_ps(_mm_mul_ps(x, dx), _mm_mul_ps(y, dy)), z);
+    const __m128 c = _mm_mul_ps(_mm_mul_ps(dot, inv), dinv);
+    // flip = -inv where c > 0, else inv
+    const __m128 flip = _mm_xor_ps(inv, _mm_and_ps(_mm_cmpgt_ps(c, zero), sign_bit));
+    x = _mm_mul_ps(x, flip);
+    y = _mm_mul_ps(y, flip);
+    z = _mm_mul_ps(z, flip);
+    const __m128 a = _mm_min_ps(_mm_andnot_ps(sign_bit, c), one);
+    // acos(a) = sqrt(1 - a) * poly(a) on [0, 1], |error| <= 2e-8 (Abramowitz &
+    // Stegun 4.4.46); std::acos per pixel costs as much as the ray itself.
+    __m128 p = _mm_set1_ps(-0.0012624911f);
+    p = _mm_add_ps(_mm_mul_ps(p, a), _mm_set1_ps(0.0066700901f));
+    p = _mm_add_ps(_mm_mul_ps(p, a), _mm_set1_ps(-0.0170881256f));
+    p = _mm_add_ps(_mm_mul_ps(p, a), _mm_set1_ps(0.0308918810f));
+    p = _mm_add_ps(_mm_mul_ps(p, a), _mm_set1_ps(-0.0501743046f));
+    p = _mm_add_ps(_mm_mul_ps(p, a), _mm_set1_ps(0.0889789874f));
+    p = _mm_add_ps(_mm_mul_ps(p, a), _mm_set1_ps(-0.2145988016f));
+    p = _mm_add_ps(_mm_mul_ps(p, a), _mm_set1_ps(1.5707963050f));
+    const __m128 angle = _mm_mul_ps(_mm_sqrt_ps(_mm_max_ps(_mm_sub_ps(one, a), zero)), p);
+    _mm_store_ps(inc + i, _mm_mul_ps(angle, _mm_load_ps(hit + i)));
+    _mm_store_ps(nx + i, x);
+    _mm_store_ps(ny + i, y);
+    _mm_store_ps(nz + i, z);
+  }
+}
+
+// Per-task visible-pixel statistics, merged under a lock at the end of each
+// task. Sums, minima and maxima do not depend on the merge order, so the
+// result is the same whatever the thread count.
+struct VisibleStats {
+  std::vector<int64_t> count;
+  std::vector<int> x0, y0, x1, y1;
+  std::vector<int64_t> parts;  // flattened: part_offset[k] + label
+
+  VisibleStats(size_t objects, size_t total_parts)
+      : count(objects, 0),
+        x0(objects, std::numeric_limits<int>::max()),
+        y0(objects, std::numeric_limits<int>::max()),
+        x1(objects, -1),
+        y1(objects, -1),
+        parts(total_parts, 0) {}
+  void Add(int k, int u, int v) {
+    ++count[k];
+    x0[k] = std::min(x0[k], u);
+    y0[k] = std::min(y0[k], v);
+    x1[k] = std::max(x1[k], u);
+    y1[k] = std::max(y1[k], v);
+  }
+  void Merge(const VisibleStats& o) {
+    for (size_t k = 0; k < count.size(); ++k) {
+      count[k] += o.count[k];
+      x0[k] = std::min(x0[k], o.x0[k]);
+      y0[k] = std::min(y0[k], o.y0[k]);
+      x1[k] = std::max(x1[k], o.x1[k]);
+      y1[k] = std::max(y1[k], o.y1[k]);
+    }
+    for (size_t i = 0; i < parts.size(); ++i) parts[i] += o.parts[i];
+  }
+};
+
+template <typename T>
+void Ensure(Image<T>* image, int w, int h, int c, bool wanted) {
+  if (!wanted) {
+    *image = Image<T>();
+  } else if (image->width != w || image->height != h || image->channels != c) {
+    *image = Image<T>(w, h, c);  // every pixel is written by the pass
+  }
+}
+
+Mat3f ToFloat(const Mat3d& m) { return m.cast<float>(); }
+
+
+void CheckPose(const Pose& pose, const char* what, size_t index) {
+  if (!pose.IsFinite()) ThrowInputError("render scene: {} {} has a non-finite pose", what, index);
+  const double orth = (pose.R.transpose() * pose.R - Mat3d::Identity()).cwiseAbs().maxCoeff();
+  if (orth > 1e-4 || pose.R.determinant() < 0.0) {
+    ThrowInputError("render scene: {} {} rotation is not a rotation (|RtR - I| = {:.3g})", what,
+                    index, orth);
+  }
+}
+
+}  // namespace
+
+SupportPrimitive SupportPrimitive::Plane(const Pose& camera_from_plane, double size_x,
+                                         double size_z) {
+  return {SupportKind::kPlane, camera_from_plane, Vec3d(size_x, 1.0, size_z)};
+}
+SupportPrimitive SupportPrimitive::Box(const Pose& camera_from_box, const Vec3d& size) {
+  return {SupportKind::kBox, camera_from_box, size};
+}
+SupportPrimitive SupportPrimitive::Cylinder(const Pose& camera_from_cylinder, double radius,
+                                            double height) {
+  return {SupportKind::kCylinder, camera_from_cylinder, Vec3d(2 * radius, height, 2 * radius)};
+}
+SupportPrimitive SupportPrimitive::Background(double z, double tan_half_fov_x,
+                                              double tan_half_fov_y) {
+  // The unit quad lies in y = 0; turn it to face the camera (plane z = const).
+  Pose camera_from_plane;
+  camera_from_plane.R = AxisAngle(Vec3d::UnitX(), -0.5 * 3.14159265358979323846);
+  camera_from_plane.t = Vec3d(0, 0, z);
+  const double margin = 1.2;
+  return Plane(camera_from_plane, 2 * margin * z * tan_half_fov_x, 2 * margin * z * tan_half_fov_y);
+}
+
+RenderOptions RenderOptions::DepthOnly() {
+  RenderOptions o;
+  o.labels = o.nocs = o.normals = o.object_stats = o.amodal_masks = false;
+  return o;
+}
+
+void RenderOptions::Check() const {
+  if (tile_size < 4 || tile_size % 4 != 0 || tile_size > 256) {
+    ThrowInputError("render options: tile_size must be a multiple of 4 in [4, 256] (got {})",
+                    tile_size);
+  }
+  if (!(amodal_margin >= 0.0 && amodal_margin <= 8.0)) {
+    ThrowInputError("render options: amodal_margin must be in [0, 8] (got {})", amodal_margin);
+  }
+}
+
+void RaycasterOptions::Check() const {
+  if (packet_width != 0 && packet_width != 8 && packet_width != 16) {
+    ThrowInputError("raycaster options: packet_width must be 0, 8 or 16 (got {})", packet_width);
+  }
+}
+
+struct Raycaster::Impl {
+  RaycasterOptions options;
+  RTCDevice device = nullptr;
+  int packet_width = 16;
+  std::vector<std::unique_ptr<MeshRecord>> meshes;  // user meshes
+  MeshRecord quad, box, cylinder;                   // support prototypes
+  size_t stored_triangles = 0;
+
+  ~Impl() {
+    for (auto& m : meshes) Release(m.get());
+    Release(&quad);
+    Release(&box);
+    Release(&cylinder);
+    if (device) rtcReleaseDevice(device);
+  }
+
+  static void Release(MeshRecord* m) {
+    if (m->scene) rtcReleaseScene(m->scene);
+    m->scene = nullptr;
+  }
+
+  void Build(const TriangleMesh& mesh, MeshRecord* rec) {
+    rec->num_vertices = mesh.NumVertices();
+    rec->num_faces = mesh.NumFaces();
+    rec->geometry = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
+    rec->vertices = static_cast<float*>(rtcSetNewGeometryBuffer(
+        rec->geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float),
+        rec->num_vertices));
+    auto* idx = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(
+        rec->geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(uint32_t),
+        rec->num_faces));
+    if (!rec->vertices || !idx) ThrowInputError("embree: cannot allocate mesh buffers");
+    for (size_t i = 0; i < rec->num_vertices; ++i) {
+      for (int k = 0; k < 3; ++k) rec->vertices[3 * i + k] = mesh.vertices[i][k];
+    }
+    for (size_t f = 0; f < rec->num_faces; ++f) {
+      for (int k = 0; k < 3; ++k) idx[3 * f + k] = static_cast<uint32_t>(mesh.faces[f][k]);
+    }
+    rec->indices = idx;
+    rtcSetGeometryBuildQuality(rec->geometry, ToEmbree(options.mesh_build_quality));
+    rtcCommitGeometry(rec->geometry);
+    rec->scene = rtcNewScene(device);
+    if (options.robust) rtcSetSceneFlags(rec->scene, RTC_SCENE_FLAG_ROBUST);
+    rtcSetSceneBuildQuality(rec->scene, ToEmbree(options.mesh_build_quality));
+    rtcAttachGeometryByID(rec->scene, rec->geometry, 0);
+    rtcReleaseGeometry(rec->geometry);  // the scene holds the reference
+    {
+      FlushDenormalsScope ftz;
+      rtcCommitScene(rec->scene);
+    }
+    rec->RecomputeNormalsAndBounds();
+  }
+
+  const MeshRecord& Support(SupportKind kind) const {
+    switch (kind) {
+      case SupportKind::kPlane: return quad;
+      case SupportKind::kBox: return box;
+      case SupportKind::kCylinder: return cylinder;
+    }
+    return quad;
+  }
+
+  // Validates the scene and lists what each instance geomID means.
+  std::vector<InstanceInfo> Instances(const RenderScene& scene) const {
+    std::vector<InstanceInfo> infos;
+    infos.reserve(scene.objects.size() + scene.supports.size());
+    std::vector<uint16_t> ids;
+    for (size_t i = 0; i < scene.objects.size(); ++i) {
+      const ObjectInstance& o = scene.objects[i];
+      if (o.mesh < 0 || o.mesh >= static_cast<int>(meshes.size())) {
+        ThrowInputError("render scene: object {} uses mesh {}, but {} meshes are stored", i, o.mesh,
+                        meshes.size());
+      }
+      CheckPose(o.camera_from_object, "object", i);
+      if (!(std::isfinite(o.scale) && o.scale > 0.0)) {
+        ThrowInputError("render scene: object {} scale must be positive and finite (got {})", i,
+                        o.scale);
+      }
+      if (o.instance_id == 0) ThrowInputError("render scene: object {} has instance_id 0", i);
+      ids.push_back(o.instance_id);
+      InstanceInfo info;
+      info.mesh = meshes[o.mesh].get();
+      info.object_index = static_cast<int>(i);
+      info.instance_id = o.instance_id;
+      info.category_id = o.category_id;
+      info.linear = ToFloat(o.camera_from_object.R * o.scale);
+      info.normal_from_mesh = ToFloat(o.camera_from_object.R);
+      info.translation = o.camera_from_object.t.cast<float>();
+      infos.push_back(info);
+    }
+    std::sort(ids.begin(), ids.end());
+    if (std::adjacent_find(ids.begin(), ids.end()) != ids.end()) {
+      ThrowInputError("render scene: instance ids must be unique (id {} repeats)",
+                      *std::adjacent_find(ids.begin(), ids.end()));
+    }
+    for (size_t i = 0; i < scene.supports.size(); ++i) {
+      const SupportPrimitive& s = scene.supports[i];
+      CheckPose(s.camera_from_primitive, "support", i);
+      Vec3d size = s.size;
+      if (s.kind == SupportKind::kPlane) size.y() = 1.0;
+      if (!(size.allFinite() && (size.array() > 0.0).all())) {
+        ThrowInputError("render scene: support {} size must be positive and finite", i);
+      }
+      InstanceInfo info;
+      info.mesh = &Support(s.kind);
+      info.linear = ToFloat(s.camera_from_primitive.R * size.asDiagonal());
+      info.normal_from_mesh = ToFloat(s.camera_from_primitive.R * size.cwiseInverse().asDiagonal());
+      info.translation = s.camera_from_primitive.t.cast<float>();
+      infos.push_back(info);
+    }
+    return infos;
+  }
+
+  // A top-level scene of instances: all of them, or only `only` (>= 0).
+  SceneHandle MakeScene(const std::vector<InstanceInfo>& infos, int only = -1) const {
+    SceneHandle handle(rtcNewScene(device));
+    rtcSetSceneBuildQuality(handle.scene, RTC_BUILD_QUALITY_MEDIUM);
+    for (size_t i = 0; i < infos.size(); ++i) {
+      if (only >= 0 && static_cast<int>(i) != only) continue;
+      const InstanceInfo& info = infos[i];
+      RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_INSTANCE);
+      rtcSetGeometryInstancedScene(g, info.mesh->scene);
+      float xfm[12];  // column-major 3x4
+      for (int c = 0; c < 3; ++c) {
+        for (int r = 0; r < 3; ++r) xfm[3 * c + r] = info.linear(r, c);
+      }
+      for (int r = 0; r < 3; ++r) xfm[9 + r] = info.translation[r];
+      rtcSetGeometryTransform(g, 0, RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR, xfm);
+      rtcCommitGeometry(g);
+      rtcAttachGeometryByID(handle.scene, g, static_cast<unsigned>(i));
+      rtcReleaseGeometry(g);
+    }
+    FlushDenormalsScope ftz;
+    rtcCommitScene(handle.scene);
+    return handle;
+  }
+
+  template <int N>
+  void RenderN(const RenderScene& scene, const Camera& camera, const RenderOptions& options,
+               Frame* frame) const;
+  template <int N>
+  int64_t TraceBareN(const RenderScene& scene, const Camera& camera,
+                     const RenderOptions& options) const;
+  template <int N>
+  void AmodalPass(const std::vector<InstanceInfo>& infos, const Camera& camera,
+                  const RenderOptions& options, Frame* frame) const;
+};
+
+template <int N>
+void Raycaster::Impl::RenderN(const RenderScene& scene, const Camera& camera,
+                              const RenderOptions& options, Frame* frame) const {
+  using RayHit = typename Packet<N>::RayHit;
+  constexpr int kW = Packet<N>::kW;
+  const std::vector<InstanceInfo> infos = Instances(scene);
+  const SceneHandle top = MakeScene(infos);
+  const int w = camera.width, h = camera.height;
+  const bool stats = options.object_stats;
+  const bool labels = options.labels || stats;
+  const size_t num_objects = scene.objects.size();
+  std::vector<size_t> part_offset(num_objects + 1, 0);
+  for (size_t k = 0; k < num_objects; ++k) {
+    part_offset[k + 1] = part_offset[k] + infos[k].mesh->num_parts;
+  }
+  const bool any_parts = part_offset[num_objects] > 0;
+
+  Ensure(&frame->depth, w, h, 1, true);
+  Ensure(&frame->instance_ids, w, h, 1, labels);
+  Ensure(&frame->category_ids, w, h, 1, labels);
+  Ensure(&frame->part_ids, w, h, 1, labels && any_parts);
+  Ensure(&frame->nocs, w, h, 3, options.nocs);
+  Ensure(&frame->normals, w, h, 3, options.normals);
+  Ensure(&frame->incidence, w, h, 1, options.normals);
+  frame->objects.clear();
+
+  const RayGen gen(camera);
+  const TileGrid grid{0, 0, w, h, options.tile_size};
+  float* depth = frame->depth.data.data();
+  uint16_t* inst_map = labels ? frame->instance_ids.data.data() : nullptr;
+  uint16_t* cat_map = labels ? frame->category_ids.data.data() : nullptr;
+  uint16_t* part_map = frame->part_ids.empty() ? nullptr : frame->part_ids.data.data();
+  float* nocs = options.nocs ? frame->nocs.data.data() : nullptr;
+  float* normals = options.normals ? frame->normals.data.data() : nullptr;
+  float* incidence = options.normals ? frame->incidence.data.data() : nullptr;
+  const bool depth_only = !labels && !nocs && !normals;
+  const InstanceInfo* info_table = infos.data();
+  auto all = [](int, int) { return true; };
+
+  VisibleStats visible(stats ? num_objects : 0, part_offset[num_objects]);
+  std::mutex merge;
+  tbb::parallel_for(tbb::blocked_range<int>(0, grid.count()), [&](const tbb::blocked_range<int>& r) {
+    FlushDenormalsScope ftz;
+    VisibleStats local(stats ? num_objects : 0, part_offset[num_objects]);
+    if (depth_only) {
+      TraceTiles<N>(top.scene, gen, grid, r.begin(), r.end(), all,
+                    [&](int px, int py, const int* in_tile, const int*, const RayHit& rh) {
+                      for (int i = 0; i < N; ++i) {
+                        if (!in_tile[i]) continue;
+                        const bool hit = rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID;
+                        depth[static_cast<size_t>(py + i / kW) * w + px + i % kW] =
+                            hit ? rh.ray.tfar[i] : 0.0f;
+                      }
+                    });
+    } else {
+      TraceTiles<N>(top.scene, gen, grid, r.begin(), r.end(), all, [&](int px, int py,
+                                                                        const int* in_tile,
+                                                                        const int*,
+                                                                        const RayHit& rh) {
+        alignas(64) float nx[N], ny[N], nz[N], hitf[N];
+        // Scalar part: what was hit, NOCS by barycentric interpolation (exact
+        // on the triangle, in mesh units), the face normal to the camera frame.
+        for (int i = 0; i < N; ++i) {
+          nx[i] = ny[i] = nz[i] = hitf[i] = 0.0f;
+          if (!in_tile[i]) continue;
+          const int u = px + i % kW, v = py + i / kW;
+          const size_t p = static_cast<size_t>(v) * w + u;
+          uint16_t inst = 0, cat = 0, part = 0;
+          float nocs_value[3] = {0.0f, 0.0f, 0.0f};
+          if (rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID) {
+            depth[p] = rh.ray.tfar[i];
+            const InstanceInfo& info = info_table[rh.hit.instID[0][i]];
+            const MeshRecord& mesh = *info.mesh;
+            const unsigned prim = rh.hit.primID[i];
+            if (info.object_index >= 0) {
+              inst = info.instance_id;
+              cat = info.category_id;
+              if (mesh.num_parts) part = static_cast<uint16_t>(mesh.parts[prim] + 1);
+              if (stats) {
+                local.Add(info.object_index, u, v);
+                if (part) ++local.parts[part_offset[info.object_index] + part - 1];
+              }
+              if (nocs) {
+                const float bu = rh.hit.u[i], bv = rh.hit.v[i];
+                const float* a = mesh.vertices + 3 * mesh.indices[3 * prim];
+                const float* b = mesh.vertices + 3 * mesh.indices[3 * prim + 1];
+                const float* c = mesh.vertices + 3 * mesh.indices[3 * prim + 2];
+                for (int k = 0; k < 3; ++k) {
+                  nocs_value[k] = a[k] + bu * (b[k] - a[k]) + bv * (c[k] - a[k]) + 0.5f;
+                }
+              }
+            }
+            if (normals) {
+              const float* f = &mesh.face_normals[3 * prim];
+              const Mat3f& m = info.normal_from_mesh;
+              nx[i] = m(0, 0) * f[0] + m(0, 1) * f[1] + m(0, 2) * f[2];
+              ny[i] = m(1, 0) * f[0] + m(1, 1) * f[1] + m(1, 2) * f[2];
+              nz[i] = m(2, 0) * f[0] + m(2, 1) * f[1] + m(2, 2) * f[2];
+              hitf[i] = 1.0f;
+            }
+          } else {
+            depth[p] = 0.0f;
+          }
+          if (inst_map) {
+            inst_map[p] = inst;
+            cat_map[p] = cat;
+            if (part_map) part_map[p] = part;
+          }
+          if (nocs) {
+            for (int k = 0; k < 3; ++k) nocs[3 * p + k] = nocs_value[k];
+          }
+        }
+        if (!normals) return;
+        alignas(64) float inc[N];
+        NormalizeAndIncidence<N>(rh.ray.dir_x, rh.ray.dir_y, hitf, nx, ny, nz, inc);
+        for (int i = 0; i < N; ++i) {
+          if (!in_tile[i]) continue;
+          const size_t p = static_cast<size_t>(py + i / kW) * w + px + i % kW;
+          normals[3 * p] = nx[i];
+          normals[3 * p + 1] = ny[i];
+          normals[3 * p + 2] = nz[i];
+          incidence[p] = inc[i];
+        }
+      });
+    }
+    if (stats) {
+      std::lock_guard<std::mutex> lock(merge);
+      visible.Merge(local);
+    }
+  });
+
+  if (stats) {
+    frame->objects.resize(num_objects);
+    for (size_t k = 0; k < num_objects; ++k) {
+      ObjectStats& s = frame->objects[k];
+      s.instance_id = scene.objects[k].instance_id;
+      s.px_count_visib = visible.count[k];
+      if (s.px_count_visib > 0) {
+        s.bbox_visib = {visible.x0[k], visible.y0[k], visible.x1[k] - visible.x0[k] + 1,
+                        visible.y1[k] - visible.y0[k] + 1};
+      }
+      s.part_px_visib.assign(visible.parts.begin() + part_offset[k],
+                             visible.parts.begin() + part_offset[k + 1]);
+      s.part_px_all.assign(part_offset[k + 1] - part_offset[k], 0);
+    }
+    AmodalPass<N>(infos, camera, options, frame);
+  }
+  if (!options.labels) {  // computed only for the statistics
+    frame->instance_ids = {};
+    frame->category_ids = {};
+    frame->part_ids = {};
+  }
+}
+
+// Each object rendered alone over its projected bbox, in enlarged-image
+// coordinates (BOP counts the truncated part too). Inside the image the full
+// frame already answers most pixels: where the object is visible it is hit,
+// and where the full-frame ray missed everything it cannot be hit. Only the
+// remaining pixels (behind other geometry, or outside the image) are traced,
+// against a single-instance scene (the mesh BVH is shared).
+template <int N>
+void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const Camera& camera,
+                                 const RenderOptions& options, Frame* frame) const {
+  using RayHit = typename Packet<N>::RayHit;
+  constexpr int kW = Packet<N>::kW;
+  const RayGen gen(camera);
+  const int w = camera.width, h = camera.height;
+  const int lim_x0 = -static_cast<int>(std::ceil(options.amodal_margin * w));
+  const int lim_y0 = -static_cast<int>(std::ceil(options.amodal_margin * h));
+  const int lim_x1 = w - lim_x0, lim_y1 = h - lim_y0;
+  const float* depth = frame->depth.data.data();
+  const uint16_t* inst_map = frame->instance_ids.data.data();
+  const uint16_t* part_map = frame->part_ids.empty() ? nullptr : frame->part_ids.data.data();
+  for (size_t k = 0; k < frame->objects.size(); ++k) {
+    const InstanceInfo& info = infos[k];
+    ObjectStats& stats = frame->objects[k];
+    // Screen bbox of the 8 corners of the mesh bbox; a corner at or behind
+    // the camera plane makes the projection unbounded: use the whole limit.
+    int bx0 = lim_x0, by0 = lim_y0, bx1 = lim_x1, by1 = lim_y1;
+    bool bounded = true;
+    double umin = 1e300, umax = -1e300, vmin = 1e300, vmax = -1e300;
+    for (int c = 0; c < 8; ++c) {
+      const Vec3f corner((c & 1) ? info.mesh->hi.x() : info.mesh->lo.x(),
+                         (c & 2) ? info.mesh->hi.y() : info.mesh->lo.y(),
+                         (c & 4) ? info.mesh->hi.z() : info.mesh->lo.z());
+      const Vec3d p = (info.linear * corner + info.translation).cast<double>();
+      if (!(p.z() > 1e-6)) {
+        bounded = false;
+        break;
+      }
+      const double u = camera.fx * p.x() / p.z() + camera.cx;
+      const double v = camera.fy * p.y() / p.z() + camera.cy;
+      umin = std::min(umin, u);
+      umax = std::max(umax, u);
+      vmin = std::min(vmin, v);
+      vmax = std::max(vmax, v);
+    }
+    if (bounded) {
+      // Pixel centres inside [umin, umax], plus one pixel for float rounding.
+      auto clamp = [](double x, int lo, int hi) {
+        return static_cast<int>(std::max<double>(lo, std::min<double>(hi, x)));
+      };
+      bx0 = clamp(std::floor(umin) - 1, lim_x0, lim_x1);
+      bx1 = clamp(std::ceil(umax) + 2, lim_x0, lim_x1);
+      by0 = clamp(std::floor(vmin) - 1, lim_y0, lim_y1);
+      by1 = clamp(std::ceil(vmax) + 2, lim_y0, lim_y1);
+    }
+    if (bx1 <= bx0 || by1 <= by0) continue;
+    stats.amodal_box = {bx0, by0, bx1 - bx0, by1 - by0};
+    const int bw = bx1 - bx0, bh = by1 - by0;
+    const uint16_t id = info.instance_id;
+    const MeshRecord& mesh = *info.mesh;
+    // 0 = miss, else part label + 1 (1 without parts); integer counts after.
+    std::vector<uint16_t> hits(static_cast<size_t>(bw) * bh, 0);
+    const SceneHandle alone = MakeScene(infos, static_cast<int>(k));
+    const TileGrid grid{bx0, by0, bx1, by1, options.tile_size};
+    auto in_image = [w, h](int u, int v) { return u >= 0 && v >= 0 && u < w && v < h; };
+    auto want = [&](int u, int v) {
+      if (!in_image(u, v)) return true;
+      const size_t p = static_cast<size_t>(v) * w + u;
+      return depth[p] > 0.0f && inst_map[p] != id;
+    };
+    tbb::parallel_for(tbb::blocked_range<int>(0, grid.count()), [&](const tbb::blocked_range<int>& r) {
+      FlushDenormalsScope ftz;
+      TraceTiles<N>(alone.scene, gen, grid, r.begin(), r.end(), want,
+                    [&](int px, int py, const int* in_tile, const int* valid, const RayHit& rh) {
+                      for (int i = 0; i < N; ++i) {
+                        if (!in_tile[i]) continue;
+                        const int u = px + i % kW, v = py + i / kW;
+                        uint16_t label = 0;
+                        if (valid[i]) {
+                          if (rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID) {
+                            label = mesh.num_parts ? mesh.parts[rh.hit.primID[i]] + 1 : 1;
+                          }
+                        } else {
+                          const size_t p = static_cast<size_t>(v) * w + u;
+                          if (inst_map[p] == id) label = mesh.num_parts ? part_map[p] : 1;
+                        }
+                        hits[static_cast<size_t>(v - by0) * bw + (u - bx0)] = label;
+                      }
+                    });
+    });
+    int x0 = bx1, y0 = by1, x1 = bx0 - 1, y1 = by0 - 1;
+    if (options.amodal_masks) stats.amodal_mask = MaskImage(bw, bh, 1, 0);
+    for (int j = 0; j < bh; ++j) {
+      for (int i = 0; i < bw; ++i) {
+        const uint16_t label = hits[static_cast<size_t>(j) * bw + i];
+        if (!label) continue;
+        ++stats.px_count_all;
+        if (mesh.num_parts) ++stats.part_px_all[label - 1];
+        if (options.amodal_masks) stats.amodal_mask.at(i, j) = 1;
+        x0 = std::min(x0, bx0 + i);
+        x1 = std::max(x1, bx0 + i);
+        y0 = std::min(y0, by0 + j);
+        y1 = std::max(y1, by0 + j);
+      }
+    }
+    if (stats.px_count_all > 0) {
+      stats.bbox_obj = {x0, y0, x1 - x0 + 1, y1 - y0 + 1};
+      stats.visib_fract =
+          static_cast<double>(stats.px_count_visib) / static_cast<double>(stats.px_count_all);
+    }
+  }
+}
+
+template <int N>
+int64_t Raycaster::Impl::TraceBareN(const RenderScene& scene, const Camera& camera,
+                                    const RenderOptions& options) const {
+  using RayHit = typename Packet<N>::RayHit;
+  const std::vector<InstanceInfo> infos = Instances(scene);
+  const SceneHandle top = MakeScene(infos);
+  const RayGen gen(camera);
+  const TileGrid grid{0, 0, camera.width, camera.height, options.tile_size};
+  std::atomic<int64_t> total{0};
+  tbb::parallel_for(tbb::blocked_range<int>(0, grid.count()), [&](const tbb::blocked_range<int>& r) {
+    FlushDenormalsScope ftz;
+    int64_t hits = 0;
+    TraceTiles<N>(top.scene, gen, grid, r.begin(), r.end(), [](int, int) { return true; },
+                  [&hits](int, int, const int* in_tile, const int*, const RayHit& rh) {
+                    for (int i = 0; i < N; ++i) {
+                      hits += in_tile[i] && rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID;
+                    }
+                  });
+    total += hits;
+  });
+  return total.load();
+}
+
+Raycaster::Raycaster(const RaycasterOptions& options) : impl_(std::make_unique<Impl>()) {
+  options.Check();
+  impl_->options = options;
+  impl_->device = rtcNewDevice(nullptr);
+  if (!impl_->device) ThrowInputError("embree: rtcNewDevice failed (error {})", rtcGetDeviceError(nullptr));
+  rtcSetDeviceErrorFunction(impl_->device, EmbreeError, nullptr);
+  const bool native16 = rtcGetDeviceProperty(impl_->device, RTC_DEVICE_PROPERTY_NATIVE_RAY16_SUPPORTED);
+  const bool avx512 = __builtin_cpu_supports("avx512f");
+  impl_->packet_width = options.packet_width ? options.packet_width : (native16 && avx512 ? 16 : 8);
+  impl_->Build(MakeUnitQuadXZ(), &impl_->quad);
+  impl_->Build(MakeUnitBox(), &impl_->box);
+  impl_->Build(MakeUnitCylinder(64), &impl_->cylinder);
+}
+
+Raycaster::~Raycaster() = default;
+
+MeshId Raycaster::AddMesh(const TriangleMesh& mesh, const std::vector<uint16_t>& face_parts) {
+  const std::string what = fmt::format("mesh {}", impl_->meshes.size());
+  mesh.Validate(what);
+  if (!face_parts.empty() && face_parts.size() != mesh.NumFaces()) {
+    ThrowInputError("{}: face_parts has {} labels for {} faces", what, face_parts.size(),
+                    mesh.NumFaces());
+  }
+  if (mesh.NumFaces() >= (size_t{1} << 31)) ThrowInputError("{}: too many faces", what);
+  auto rec = std::make_unique<MeshRecord>();
+  rec->parts = face_parts;
+  for (uint16_t p : face_parts) {
+    if (p == 65535) ThrowInputError("{}: part label 65535 is reserved", what);
+    rec->num_parts = std::max<int>(rec->num_parts, p + 1);
+  }
+  impl_->Build(mesh, rec.get());
+  impl_->stored_triangles += rec->num_faces;
+  impl_->meshes.push_back(std::move(rec));
+  return static_cast<MeshId>(impl_->meshes.size() - 1);
+}
+
+void Raycaster::UpdateMeshVertices(MeshId id, const std::vector<Vec3f>& vertices) {
+  if (id < 0 || id >= static_cast<int>(impl_->meshes.size())) {
+    ThrowInputError("UpdateMeshVertices: unknown mesh {}", id);
+  }
+  MeshRecord& rec = *impl_->meshes[id];
+  if (vertices.size() != rec.num_vertices) {
+    ThrowInputError("UpdateMeshVertices: mesh {} has {} vertices, got {}", id, rec.num_vertices,
+                    vertices.size());
+  }
+  for (size_t i = 0; i < vertices.size(); ++i) {
+    if (!vertices[i].allFinite()) ThrowInputError("UpdateMeshVertices: vertex {} is not finite", i);
+  }
+  for (size_t i = 0; i < vertices.size(); ++i) {
+    for (int k = 0; k < 3; ++k) rec.vertices[3 * i + k] = vertices[i][k];
+  }
+  rtcUpdateGeometryBuffer(rec.geometry, RTC_BUFFER_TYPE_VERTEX, 0);
+  rtcCommitGeometry(rec.geometry);
+  {
+    FlushDenormalsScope ftz;
+    rtcCommitScene(rec.scene);
+  }
+  rec.RecomputeNormalsAndBounds();
+}
+
+Frame Raycaster::Render(const RenderScene& scene, const Camera& camera,
+                        const RenderOptions& options) const {
+  Frame frame;
+  RenderInto(scene, camera, options, &frame);
+  return frame;
+}
+
+void Raycaster::RenderInto(const RenderScene& scene, const Camera& camera,
+                           const RenderOptions& options, Frame* frame) const {
+  RBPSIM_CHECK(frame != nullptr);
+  camera.Check();
+  options.Check();
+  if (impl_->packet_width == 16) {
+    impl_->RenderN<16>(scene, camera, options, frame);
+  } else {
+    impl_->RenderN<8>(scene, camera, options, frame);
+  }
+}
+
+int64_t Raycaster::TraceBare(const RenderScene& scene, const Camera& camera,
+                             const RenderOptions& options) const {
+  camera.Check();
+  options.Check();
+  return impl_->packet_width == 16 ? impl_->TraceBareN<16>(scene, camera, options)
+                                   : impl_->TraceBareN<8>(scene, camera, options);
+}
+
+size_t Raycaster::NumMeshes() const { return impl_->meshes.size(); }
+size_t Raycaster::NumStoredTriangles() const { return impl_->stored_triangles; }
+size_t Raycaster::NumTriangles(MeshId mesh) const {
+  RBPSIM_CHECK(mesh >= 0 && mesh < static_cast<int>(impl_->meshes.size()));
+  return impl_->meshes[mesh]->num_faces;
+}
+int Raycaster::PacketWidth() const { return impl_->packet_width; }
+
+std::string Raycaster::Description() const {
+  return fmt::format("embree {}.{}.{}, packets {} ({}), mesh build {}{}", RTC_VERSION_MAJOR,
+                     RTC_VERSION_MINOR, RTC_VERSION_PATCH, impl_->packet_width,
+                     __builtin_cpu_supports("avx512f") ? "avx512" : "no avx512",
+                     Name(impl_->options.mesh_build_quality),
+                     impl_->options.robust ? ", robust" : "");
+}
+
+}  // namespace rbpsim::renderer

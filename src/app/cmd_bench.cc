@@ -1,0 +1,167 @@
+// `rbpsim bench`: the project's performance figures in one table.
+//
+// Each module contributes one section: a function that measures and appends
+// rows to the table. To add one, write `void XSection(const BenchContext&,
+// BenchTable*)` below (guarded by the module's RBPSIM_HAVE_X definition from
+// src/app/CMakeLists.txt) and list it in Sections(). `--only a,b` runs a subset.
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <functional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "app/commands.h"
+#include "core/error.h"
+#include "core/log.h"
+
+#ifdef RBPSIM_HAVE_RENDERER
+#include "renderer/benchmark_scene.h"
+#endif
+
+namespace rbpsim::app {
+namespace {
+
+struct BenchContext {
+  int threads = 2;   ///< the --threads of the run (sections may add a 1-thread row)
+  int repeats = 30;  ///< timed repetitions per figure (medians are reported)
+};
+
+/// Rows of (section, figure, threads, value, unit, note), printed as one table.
+class BenchTable {
+ public:
+  void Add(const std::string& section, const std::string& figure, int threads, double value,
+           const std::string& unit, const std::string& note = "") {
+    rows_.push_back({section, figure, threads, value, unit, note});
+  }
+  void Print() const {
+    size_t wf = 6;
+    for (const Row& r : rows_) wf = std::max(wf, r.figure.size());
+    fmt::print("{:<10} {:<{}} {:>7} {:>11} {:<9} {}\n", "section", "figure", wf, "threads",
+               "value", "unit", "note");
+    fmt::print("{}\n", std::string(10 + wf + 7 + 11 + 9 + 8 + 10, '-'));
+    for (const Row& r : rows_) {
+      fmt::print("{:<10} {:<{}} {:>7} {:>11.3f} {:<9} {}\n", r.section, r.figure, wf,
+                 r.threads > 0 ? std::to_string(r.threads) : "-", r.value, r.unit, r.note);
+    }
+  }
+
+ private:
+  struct Row {
+    std::string section, figure;
+    int threads;
+    double value;
+    std::string unit, note;
+  };
+  std::vector<Row> rows_;
+};
+
+struct BenchSection {
+  std::string name;
+  std::string what;
+  std::function<void(const BenchContext&, BenchTable*)> run;
+};
+
+#ifdef RBPSIM_HAVE_RENDERER
+// Issue 3: 640x480 frame of 6 objects (~60k triangles) on a table, bare
+// Embree packet loop vs depth-only vs all outputs, on the same scene.
+void RendererSection(const BenchContext& context, BenchTable* table) {
+  std::vector<int> thread_counts = {1};
+  if (context.threads != 1) thread_counts.push_back(context.threads);
+  renderer::RaycasterBenchmarkOptions options;
+  options.repeats = context.repeats;
+  for (int threads : thread_counts) {
+    ThreadLimit limit(threads);
+    const int n = limit.threads();
+    const renderer::RaycasterBenchmarkResult r = renderer::RunRaycasterBenchmark(options);
+    const std::string scene =
+        fmt::format("{}x{} rays, {} tris, hit {:.1f}%, packets {}", 640, 480, r.triangles,
+                    100.0 * r.hit_rate, r.packet_width);
+    table->Add("renderer", "bare rtcIntersect loop", n, r.bare_ms, "ms/frame", scene);
+    table->Add("renderer", "bare rtcIntersect loop", n, r.Mrays(r.bare_ms), "Mrays/s",
+               fmt::format("{:.1f} Mrays/s per thread", r.Mrays(r.bare_ms) / n));
+    table->Add("renderer", "depth only", n, r.depth_ms, "ms/frame",
+               fmt::format("{:.2f} x bare throughput", r.bare_ms / r.depth_ms));
+    table->Add("renderer", "depth only", n, r.Mrays(r.depth_ms), "Mrays/s",
+               fmt::format("{:.1f} Mrays/s per thread", r.Mrays(r.depth_ms) / n));
+    table->Add("renderer", "all outputs", n, r.all_ms, "ms/frame",
+               fmt::format("{:.2f} x bare throughput; amodal boxes {} px", r.bare_ms / r.all_ms,
+                           r.amodal_box_pixels));
+    table->Add("renderer", "all outputs", n, r.Mrays(r.all_ms), "Mrays/s",
+               fmt::format("{:.1f} Mrays/s per thread (primary rays)", r.Mrays(r.all_ms) / n));
+    table->Add("renderer", "mesh vertex update", n, r.rebuild_ms, "ms",
+               fmt::format("rebuild BVH of {} tris", r.rebuild_triangles));
+  }
+}
+#endif
+
+std::vector<BenchSection> Sections() {
+  std::vector<BenchSection> sections;
+#ifdef RBPSIM_HAVE_RENDERER
+  sections.push_back({"renderer", "Embree frame: bare loop, depth only, all outputs",
+                      RendererSection});
+#endif
+  return sections;
+}
+
+std::vector<std::string> SplitComma(const std::string& list) {
+  std::vector<std::string> out;
+  std::stringstream ss(list);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    if (!item.empty()) out.push_back(item);
+  }
+  return out;
+}
+
+struct BenchOptions {
+  std::string only;  ///< comma list of section names; empty = all
+  int repeats = 30;
+  bool list = false;
+};
+
+void RunBench(const BenchOptions& options) {
+  if (options.repeats < 1) ThrowInputError("bench: --repeats must be >= 1 (got {})", options.repeats);
+  const std::vector<BenchSection> sections = Sections();
+  if (options.list) {
+    for (const BenchSection& s : sections) fmt::print("{:<10} {}\n", s.name, s.what);
+    return;
+  }
+  const std::vector<std::string> only = SplitComma(options.only);
+  for (const std::string& name : only) {
+    const bool known = std::any_of(sections.begin(), sections.end(),
+                                   [&](const BenchSection& s) { return s.name == name; });
+    if (!known) {
+      std::string names;
+      for (const BenchSection& s : sections) names += (names.empty() ? "" : ", ") + s.name;
+      ThrowInputError("bench: unknown section \"{}\" in --only (this build has: {})", name,
+                      names.empty() ? "none" : names);
+    }
+  }
+  BenchContext context;
+  context.threads = Globals().threads;
+  context.repeats = options.repeats;
+  BenchTable table;
+  for (const BenchSection& s : sections) {
+    if (!only.empty() && std::find(only.begin(), only.end(), s.name) == only.end()) continue;
+    spdlog::info("bench: {} ({})", s.name, s.what);
+    s.run(context, &table);
+  }
+  table.Print();
+}
+
+}  // namespace
+
+void AddBenchCommand(CLI::App& app) {
+  auto options = std::make_shared<BenchOptions>();
+  CLI::App* cmd = app.add_subcommand("bench", "Measure the performance figures, print one table");
+  cmd->add_option("--only", options->only, "Comma list of sections to run (default: all)");
+  cmd->add_option("--repeats", options->repeats, "Timed repetitions per figure (median)")
+      ->capture_default_str();
+  cmd->add_flag("--list", options->list, "List the sections this build has");
+  cmd->callback([options] { RunBench(*options); });
+}
+
+}  // namespace rbpsim::app

@@ -1,0 +1,211 @@
+// Bad input, empty results, determinism across runs and thread counts, and
+// vertex updates of a stored mesh.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include "core/error.h"
+#include "core/log.h"
+#include "renderer/benchmark_scene.h"
+#include "renderer/primitive_meshes.h"
+#include "renderer/raycaster.h"
+
+namespace rbpsim::renderer {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+RenderScene OneObject(MeshId mesh, const Vec3d& t) {
+  RenderScene scene;
+  ObjectInstance o;
+  o.mesh = mesh;
+  o.camera_from_object.t = t;
+  scene.objects.push_back(o);
+  return scene;
+}
+
+TEST(RaycasterApi, EmptySceneGivesAnEmptyFrame) {
+  Raycaster raycaster;
+  const Frame frame = raycaster.Render({}, Camera::Camera25());
+  ASSERT_EQ(frame.depth.width, 640);
+  for (float z : frame.depth.data) ASSERT_EQ(z, 0.0f);
+  for (uint16_t id : frame.instance_ids.data) ASSERT_EQ(id, 0);
+  EXPECT_TRUE(frame.objects.empty());
+  EXPECT_EQ(raycaster.TraceBare({}, Camera::Camera25()), 0);
+}
+
+TEST(RaycasterApi, BadCameraAndSceneThrowInputError) {
+  Raycaster raycaster;
+  const MeshId sphere = raycaster.AddMesh(MakeUvSphere(0.05, 32, 16));
+  Camera zero = Camera::Camera25();
+  zero.width = 0;
+  EXPECT_THROW(raycaster.Render({}, zero), InputError);
+  Camera nan_focal = Camera::Camera25();
+  nan_focal.fx = std::nan("");
+  EXPECT_THROW(raycaster.Render({}, nan_focal), InputError);
+
+  const Camera camera = Camera::Camera25();
+  RenderScene scene = OneObject(sphere, Vec3d(0, 0, 0.5));
+  scene.objects[0].camera_from_object.t.x() = std::numeric_limits<double>::infinity();
+  EXPECT_THROW(raycaster.Render(scene, camera), InputError);
+  scene = OneObject(sphere, Vec3d(0, 0, 0.5));
+  scene.objects[0].camera_from_object.R(0, 0) = std::nan("");
+  EXPECT_THROW(raycaster.Render(scene, camera), InputError);
+  scene = OneObject(sphere, Vec3d(0, 0, 0.5));
+  scene.objects[0].camera_from_object.R *= 2.0;  // not a rotation
+  EXPECT_THROW(raycaster.Render(scene, camera), InputError);
+  scene = OneObject(sphere + 1, Vec3d(0, 0, 0.5));
+  EXPECT_THROW(raycaster.Render(scene, camera), InputError);
+  scene = OneObject(sphere, Vec3d(0, 0, 0.5));
+  scene.objects[0].scale = 0.0;
+  EXPECT_THROW(raycaster.Render(scene, camera), InputError);
+  scene = OneObject(sphere, Vec3d(0, 0, 0.5));
+  scene.objects[0].instance_id = 0;
+  EXPECT_THROW(raycaster.Render(scene, camera), InputError);
+  scene = OneObject(sphere, Vec3d(0, 0, 0.5));
+  scene.objects.push_back(scene.objects[0]);  // duplicate id 1
+  EXPECT_THROW(raycaster.Render(scene, camera), InputError);
+  scene = {};
+  scene.supports.push_back(SupportPrimitive::Box(Pose(), Vec3d(0.1, -1.0, 0.1)));
+  EXPECT_THROW(raycaster.Render(scene, camera), InputError);
+  RenderOptions options;
+  options.tile_size = 6;
+  EXPECT_THROW(raycaster.Render({}, camera, options), InputError);
+}
+
+TEST(RaycasterApi, BadMeshesThrowAndDegenerateTrianglesNeverHit) {
+  Raycaster raycaster;
+  EXPECT_THROW(raycaster.AddMesh(TriangleMesh()), InputError);
+  TriangleMesh nan_mesh = MakeUvSphere(0.05, 8, 4);
+  nan_mesh.vertices[3].x() = std::nan("");
+  EXPECT_THROW(raycaster.AddMesh(nan_mesh), InputError);
+  TriangleMesh bad_index = MakeUvSphere(0.05, 8, 4);
+  bad_index.faces[0][1] = 10000;
+  EXPECT_THROW(raycaster.AddMesh(bad_index), InputError);
+  EXPECT_THROW(raycaster.AddMesh(MakeUvSphere(0.05, 8, 4), {1, 2}), InputError);
+
+  // Zero-area triangles (collinear and repeated vertices) are stored but never hit.
+  TriangleMesh flat;
+  flat.vertices = {Vec3f(-0.1f, 0, 0), Vec3f(0, 0, 0), Vec3f(0.1f, 0, 0), Vec3f(0, 0.1f, 0)};
+  flat.faces = {Vec3i(0, 1, 2), Vec3i(3, 3, 3), Vec3i(1, 1, 3)};
+  const MeshId id = raycaster.AddMesh(flat);
+  const Frame frame = raycaster.Render(OneObject(id, Vec3d(0, 0, 0.5)), Camera::Camera25());
+  for (float z : frame.depth.data) ASSERT_EQ(z, 0.0f);
+  ASSERT_EQ(frame.objects.size(), 1u);
+  EXPECT_EQ(frame.objects[0].px_count_all, 0);
+  EXPECT_EQ(frame.objects[0].visib_fract, 0.0);
+  EXPECT_TRUE(frame.objects[0].bbox_obj.empty());
+}
+
+TEST(RaycasterApi, ObjectBehindTheCameraIsEmpty) {
+  Raycaster raycaster;
+  const MeshId sphere = raycaster.AddMesh(MakeUvSphere(0.05, 32, 16));
+  const Frame frame = raycaster.Render(OneObject(sphere, Vec3d(0, 0, -0.5)), Camera::Camera25());
+  EXPECT_EQ(frame.objects[0].px_count_all, 0);
+  EXPECT_EQ(frame.objects[0].px_count_visib, 0);
+  // Straddling the camera plane: the amodal region is the enlarged image, no crash.
+  const Frame straddle =
+      raycaster.Render(OneObject(sphere, Vec3d(0, 0, 0.02)), Camera::Camera25());
+  EXPECT_GT(straddle.objects[0].px_count_visib, 0);
+  EXPECT_GE(straddle.objects[0].px_count_all, straddle.objects[0].px_count_visib);
+}
+
+template <typename T>
+bool SameBytes(const Image<T>& a, const Image<T>& b) {
+  return a.width == b.width && a.height == b.height && a.data.size() == b.data.size() &&
+         std::memcmp(a.data.data(), b.data.data(), a.data.size() * sizeof(T)) == 0;
+}
+
+void ExpectIdentical(const Frame& a, const Frame& b) {
+  EXPECT_TRUE(SameBytes(a.depth, b.depth));
+  EXPECT_TRUE(SameBytes(a.instance_ids, b.instance_ids));
+  EXPECT_TRUE(SameBytes(a.category_ids, b.category_ids));
+  EXPECT_TRUE(SameBytes(a.nocs, b.nocs));
+  EXPECT_TRUE(SameBytes(a.normals, b.normals));
+  EXPECT_TRUE(SameBytes(a.incidence, b.incidence));
+  ASSERT_EQ(a.objects.size(), b.objects.size());
+  for (size_t k = 0; k < a.objects.size(); ++k) {
+    EXPECT_EQ(a.objects[k].px_count_all, b.objects[k].px_count_all);
+    EXPECT_EQ(a.objects[k].px_count_visib, b.objects[k].px_count_visib);
+    EXPECT_TRUE(SameBytes(a.objects[k].amodal_mask, b.objects[k].amodal_mask));
+  }
+}
+
+TEST(RaycasterApi, BitIdenticalAcrossRunsAndThreadCounts) {
+  std::vector<Frame> frames;
+  for (int threads : {1, 2, 3, 1}) {
+    ThreadLimit limit(threads);
+    Raycaster raycaster;  // built under the limit too
+    const BenchmarkScene bench = MakeBenchmarkScene(&raycaster);
+    frames.push_back(raycaster.Render(bench.scene, bench.camera));
+    frames.push_back(raycaster.Render(bench.scene, bench.camera));
+  }
+  int64_t visible = 0;
+  for (const ObjectStats& s : frames[0].objects) visible += s.px_count_visib;
+  EXPECT_GT(visible, 20000);
+  for (size_t i = 1; i < frames.size(); ++i) {
+    SCOPED_TRACE(i);
+    ExpectIdentical(frames[0], frames[i]);
+  }
+}
+
+TEST(RaycasterApi, PacketWidthsAgree) {
+  RaycasterOptions o8, o16;
+  o8.packet_width = 8;
+  o16.packet_width = 16;
+  Raycaster r8(o8), r16(o16);
+  const BenchmarkScene b8 = MakeBenchmarkScene(&r8);
+  const BenchmarkScene b16 = MakeBenchmarkScene(&r16);
+  EXPECT_EQ(r8.PacketWidth(), 8);
+  const Frame f8 = r8.Render(b8.scene, b8.camera);
+  const Frame f16 = r16.Render(b16.scene, b16.camera);
+  // Same rays: identical except possibly ties at shared edges.
+  int64_t differ = 0;
+  for (size_t i = 0; i < f8.instance_ids.data.size(); ++i) {
+    differ += f8.instance_ids.data[i] != f16.instance_ids.data[i];
+  }
+  EXPECT_LE(differ, 10);
+  EXPECT_EQ(r8.TraceBare(b8.scene, b8.camera), r16.TraceBare(b16.scene, b16.camera));
+}
+
+TEST(RaycasterApi, UpdatedVerticesAreRendered) {
+  Raycaster raycaster;
+  TriangleMesh sphere = MakeUvSphere(0.03, 128, 64);
+  const MeshId id = raycaster.AddMesh(sphere);
+  const Camera camera = Camera::Camera25();
+  const Vec3d centre(0, 0, 0.6);
+  auto area = [&](double r) {
+    const double R = camera.fx * r / std::sqrt(centre.squaredNorm() - r * r);
+    return kPi * R * R;
+  };
+  const RenderScene scene = OneObject(id, centre);
+  const Frame before = raycaster.Render(scene, camera);
+  EXPECT_NEAR(before.objects[0].px_count_visib, area(0.03), 0.01 * area(0.03));
+  for (Vec3f& v : sphere.vertices) v *= 2.0f;
+  raycaster.UpdateMeshVertices(id, sphere.vertices);
+  const Frame after = raycaster.Render(scene, camera);
+  EXPECT_NEAR(after.objects[0].px_count_visib, area(0.06), 0.01 * area(0.06));
+  EXPECT_NEAR(after.depth.at(319, 239), 0.6 - 0.06, 1e-4);
+  EXPECT_EQ(after.objects[0].px_count_all, after.objects[0].px_count_visib);
+  EXPECT_THROW(raycaster.UpdateMeshVertices(id, {Vec3f::Zero()}), InputError);
+  EXPECT_THROW(raycaster.UpdateMeshVertices(id + 5, sphere.vertices), InputError);
+}
+
+TEST(RaycasterApi, DepthOnlyMatchesFullRenderDepth) {
+  Raycaster raycaster;
+  const BenchmarkScene bench = MakeBenchmarkScene(&raycaster);
+  const Frame depth = raycaster.Render(bench.scene, bench.camera, RenderOptions::DepthOnly());
+  const Frame all = raycaster.Render(bench.scene, bench.camera);
+  EXPECT_TRUE(SameBytes(depth.depth, all.depth));
+  EXPECT_TRUE(depth.instance_ids.empty());
+  EXPECT_TRUE(depth.objects.empty());
+  int64_t hits = 0;
+  for (float z : depth.depth.data) hits += z > 0;
+  EXPECT_EQ(hits, raycaster.TraceBare(bench.scene, bench.camera));
+}
+
+}  // namespace
+}  // namespace rbpsim::renderer
