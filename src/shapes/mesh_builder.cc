@@ -1,8 +1,6 @@
 #include "shapes/mesh_builder.h"
 
 #include <cmath>
-#include <map>
-#include <tuple>
 
 #include "core/error.h"
 
@@ -70,18 +68,18 @@ void AddRevolution(const Profile& profile, int segments, uint8_t part, BuiltMesh
 void AddBox(const Vec3d& lo, const Vec3d& hi, const Vec3i& n, uint8_t part, BuiltMesh* out,
             const std::function<Vec3d(const Vec3d&)>& place) {
   RBPSIM_CHECK((n.array() >= 1).all());
-  std::map<std::tuple<int, int, int>, int> index;
+  // Dense lattice index (-1 = not created yet); surface vertices are shared.
+  std::vector<int> index(static_cast<size_t>(n[0] + 1) * (n[1] + 1) * (n[2] + 1), -1);
   std::vector<Vec3d> v;
   std::vector<Vec3i> f;
   auto vertex = [&](const Vec3i& g) {
-    const auto key = std::make_tuple(g[0], g[1], g[2]);
-    auto it = index.find(key);
-    if (it != index.end()) return it->second;
+    int& slot = index[(static_cast<size_t>(g[0]) * (n[1] + 1) + g[1]) * (n[2] + 1) + g[2]];
+    if (slot >= 0) return slot;
     Vec3d x;
     for (int a = 0; a < 3; ++a) x[a] = lo[a] + (hi[a] - lo[a]) * g[a] / n[a];
     v.push_back(place ? place(x) : x);
-    index.emplace(key, static_cast<int>(v.size()) - 1);
-    return static_cast<int>(v.size()) - 1;
+    slot = static_cast<int>(v.size()) - 1;
+    return slot;
   };
   for (int a = 0; a < 3; ++a) {
     // (b, c) cyclic after a, so e_b x e_c = e_a: counter-clockwise seen from +a.

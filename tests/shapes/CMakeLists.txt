@@ -1,4 +1,4 @@
-foreach(name generate_test deform_test gltf_io_test import_test priors_test)
+foreach(name generate_test deform_test gltf_io_test import_test priors_test topology_test)
   rbpsim_add_test(NAME shapes/${name} SRCS ${name}.cc LINK_LIBS rbpsim_shapes)
 endforeach()
 
@@ -8,4 +8,18 @@ if(OpenCV_FOUND)
   add_executable(shapes_preview_tool preview_tool.cc)
   target_link_libraries(shapes_preview_tool PRIVATE rbpsim_shapes ${OpenCV_LIBS} rbpsim_warnings)
   target_include_directories(shapes_preview_tool PRIVATE ${OpenCV_INCLUDE_DIRS})
+endif()
+
+# Runs the rbpsim binary (exit codes, manifest, determinism).
+if(TARGET rbpsim)
+  rbpsim_add_test(NAME shapes/cli_test SRCS cli_test.cc LINK_LIBS rbpsim_shapes nlohmann_json::nlohmann_json)
+  target_compile_definitions(shapes_cli_test PRIVATE RBPSIM_BIN="$<TARGET_FILE:rbpsim>")
+  add_dependencies(shapes_cli_test rbpsim)
+endif()
+
+# Generation time per instance (not in ctest): shapes_bench [--benchmark_filter=...]
+find_package(benchmark QUIET)
+if(benchmark_FOUND)
+  add_executable(shapes_bench shapes_bench.cc)
+  target_link_libraries(shapes_bench PRIVATE rbpsim_shapes benchmark::benchmark rbpsim_warnings)
 endif()

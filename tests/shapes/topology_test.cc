@@ -1,0 +1,97 @@
+#include "shapes/mesh_topology.h"
+
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+#include "shapes/generate.h"
+
+namespace rbpsim::shapes {
+namespace {
+
+TriangleMesh Tetra(const Vec3f& offset = Vec3f::Zero()) {
+  TriangleMesh m;
+  m.vertices = {Vec3f(0, 0, 0) + offset, Vec3f(1, 0, 0) + offset, Vec3f(0, 1, 0) + offset,
+                Vec3f(0, 0, 1) + offset};
+  m.faces = {Vec3i(0, 2, 1), Vec3i(0, 1, 3), Vec3i(0, 3, 2), Vec3i(1, 2, 3)};
+  return m;
+}
+
+TEST(Topology, ClosedTetrahedronPasses) {
+  const TopologyReport r = AnalyzeTopology(Tetra());
+  EXPECT_TRUE(r.ClosedOutward());
+  EXPECT_EQ(r.num_edges, 6);
+  ASSERT_EQ(r.shell_volumes.size(), 1u);
+  EXPECT_NEAR(r.shell_volumes[0], 1.0 / 6.0, 1e-9);
+}
+
+TEST(Topology, DetectsHolesFlipsAndInvertedShells) {
+  TriangleMesh open = Tetra();
+  open.faces.pop_back();
+  EXPECT_EQ(AnalyzeTopology(open).open_or_nonmanifold_edges, 3);
+  EXPECT_FALSE(AnalyzeTopology(open).ClosedManifold());
+
+  TriangleMesh flipped = Tetra();
+  std::swap(flipped.faces[0][1], flipped.faces[0][2]);
+  EXPECT_EQ(AnalyzeTopology(flipped).inconsistent_edges, 3);
+
+  TriangleMesh inverted = Tetra();
+  for (Vec3i& f : inverted.faces) std::swap(f[1], f[2]);
+  const TopologyReport r = AnalyzeTopology(inverted);
+  EXPECT_TRUE(r.ClosedManifold());
+  EXPECT_FALSE(r.ClosedOutward());
+
+  // Two shells, one inverted: the whole mesh is rejected though the sum is 0.
+  TriangleMesh two = Tetra();
+  two.Append(inverted);
+  EXPECT_EQ(AnalyzeTopology(two).shell_volumes.size(), 2u);
+  EXPECT_FALSE(AnalyzeTopology(two).ClosedOutward());
+
+  TriangleMesh degenerate = Tetra();
+  degenerate.faces.emplace_back(0, 0, 1);
+  EXPECT_EQ(AnalyzeTopology(degenerate).degenerate_faces, 1);
+}
+
+TEST(Topology, DetectsNonManifoldVertex) {
+  // Two tetrahedra sharing only vertex 0: every edge is fine, the vertex is not.
+  TriangleMesh m = Tetra();
+  TriangleMesh other = Tetra();
+  for (Vec3f& v : other.vertices) v = -v;
+  m.Append(other);
+  for (Vec3i& f : m.faces) {
+    for (int k = 0; k < 3; ++k) {
+      if (f[k] == 4) f[k] = 0;
+    }
+  }
+  const TopologyReport r = AnalyzeTopology(m);
+  EXPECT_EQ(r.open_or_nonmanifold_edges, 0);
+  EXPECT_EQ(r.nonmanifold_vertices, 1);
+}
+
+TEST(Topology, MultiPartInstancesHaveOneShellPerPart) {
+  Rng rng(1);
+  int shells = 0;
+  FaceShells(Generate(Category::kMug, Family::kTrain, rng).mesh, &shells);
+  EXPECT_EQ(shells, 2);  // cup + handle
+  FaceShells(Generate(Category::kCamera, Family::kTrain, rng).mesh, &shells);
+  EXPECT_EQ(shells, 5);  // body, lens, grip, viewfinder, button
+  FaceShells(Generate(Category::kBottle, Family::kTrain, rng).mesh, &shells);
+  EXPECT_EQ(shells, 1);
+}
+
+TEST(Topology, NormalizeToNocs) {
+  TriangleMesh m = Tetra(Vec3f(2, 3, 4));
+  Vec3d centre;
+  double diag;
+  NormalizeToNocs(&m, "tetra", &centre, &diag);
+  EXPECT_LT((centre - Vec3d(2.5, 3.5, 4.5)).norm(), 1e-6);
+  EXPECT_NEAR(diag, std::sqrt(3.0), 1e-6);
+  TriangleMesh flat;
+  flat.vertices = {Vec3f(1, 1, 1), Vec3f(1, 1, 1), Vec3f(1, 1, 1)};
+  flat.faces = {Vec3i(0, 1, 2)};
+  EXPECT_THROW(NormalizeToNocs(&flat, "point", nullptr, nullptr), InputError);
+  TriangleMesh empty;
+  EXPECT_THROW(NormalizeToNocs(&empty, "empty", nullptr, nullptr), InputError);
+}
+
+}  // namespace
+}  // namespace rbpsim::shapes
