@@ -1,0 +1,4 @@
+rbpsim_add_library(
+  NAME rbpsim_report
+  SRCS metrics_json.cc records_io.cc
+  PUBLIC_LINK_LIBS rbpsim_eval nlohmann_json::nlohmann_json)
