@@ -1,0 +1,20 @@
+# rbpsim_dataset: dataset files.
+#  * image_io, preview: EXR/PNG I/O and preview PNGs (core only; usable alone).
+#  * BOP and NOCS-layout writers/readers: they write scene::Observation, so
+#    they are built when the scene module has frame synthesis.
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(OpenEXR REQUIRED)
+
+set(DATASET_SRCS image_io.cc preview.cc)
+set(DATASET_LIBS rbpsim_core)
+if(TARGET rbpsim_scene AND TARGET rbpsim_renderer AND TARGET rbpsim_shapes)
+  list(APPEND DATASET_SRCS bop_models.cc bop_png.cc bop_reader.cc bop_writer.cc nocs_reader.cc
+       nocs_writer.cc)
+  list(APPEND DATASET_LIBS rbpsim_scene)
+endif()
+
+rbpsim_add_library(
+  NAME rbpsim_dataset
+  SRCS ${DATASET_SRCS}
+  PUBLIC_LINK_LIBS ${DATASET_LIBS} nlohmann_json::nlohmann_json
+  PRIVATE_LINK_LIBS opencv_core opencv_imgproc opencv_imgcodecs OpenEXR::OpenEXR)

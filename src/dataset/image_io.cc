@@ -1,0 +1,188 @@
+#include "dataset/image_io.h"
+
+#include <Iex.h>
+#include <ImfChannelList.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfIO.h>
+#include <ImfInputFile.h>
+#include <ImfOutputFile.h>
+
+#include <algorithm>
+#include <cstring>
+#include <opencv2/imgcodecs.hpp>
+#include <set>
+
+#include "core/error.h"
+
+namespace rbpsim::dataset {
+namespace {
+
+// OpenEXR streams over a std::string, so files go through WriteFileAtomic
+// and are parsed from memory (no half-written file, one read syscall).
+class StringOStream : public Imf::OStream {
+ public:
+  StringOStream() : Imf::OStream("memory") {}
+  void write(const char c[], int n) override {
+    if (pos_ + n > bytes_.size()) bytes_.resize(pos_ + n);
+    std::memcpy(&bytes_[pos_], c, n);
+    pos_ += n;
+  }
+  uint64_t tellp() override { return pos_; }
+  void seekp(uint64_t pos) override { pos_ = pos; }
+  const std::string& bytes() const { return bytes_; }
+
+ private:
+  std::string bytes_;
+  uint64_t pos_ = 0;
+};
+
+class StringIStream : public Imf::IStream {
+ public:
+  StringIStream(const std::string& bytes, const std::string& name)
+      : Imf::IStream(name.c_str()), bytes_(bytes) {}
+  bool read(char c[], int n) override {
+    if (pos_ + n > bytes_.size()) throw Iex::InputExc("unexpected end of file");
+    std::memcpy(c, bytes_.data() + pos_, n);
+    pos_ += n;
+    return pos_ < bytes_.size();
+  }
+  uint64_t tellg() override { return pos_; }
+  void seekg(uint64_t pos) override { pos_ = pos; }
+  void clear() override {}
+
+ private:
+  const std::string& bytes_;
+  uint64_t pos_ = 0;
+};
+
+void CheckChannels(const fs::path& path, const std::vector<std::string>& channels, int image_channels) {
+  if (channels.empty()) ThrowInputError("{}: no EXR channel names given", path.string());
+  if (static_cast<int>(channels.size()) != image_channels) {
+    ThrowInputError("{}: {} channel names for an image of {} channels", path.string(),
+                    channels.size(), image_channels);
+  }
+  std::set<std::string> unique(channels.begin(), channels.end());
+  if (unique.size() != channels.size() || unique.count("")) {
+    ThrowInputError("{}: EXR channel names must be non-empty and distinct", path.string());
+  }
+}
+
+}  // namespace
+
+void WriteExr(const fs::path& path, const Image<float>& image,
+              const std::vector<std::string>& channels) {
+  CheckChannels(path, channels, image.channels);
+  if (image.width <= 0 || image.height <= 0) {
+    ThrowInputError("{}: cannot write an empty {}x{} EXR", path.string(), image.width, image.height);
+  }
+  StringOStream stream;
+  try {
+    Imf::Header header(image.width, image.height);
+    header.compression() = Imf::ZIP_COMPRESSION;
+    Imf::FrameBuffer buffer;
+    const size_t xs = sizeof(float) * image.channels;
+    const size_t ys = xs * image.width;
+    for (size_t c = 0; c < channels.size(); ++c) {
+      header.channels().insert(channels[c], Imf::Channel(Imf::FLOAT));
+      // OpenEXR takes a non-const base pointer; it only reads on output.
+      char* base = reinterpret_cast<char*>(const_cast<float*>(image.data.data() + c));
+      buffer.insert(channels[c], Imf::Slice(Imf::FLOAT, base, xs, ys));
+    }
+    Imf::OutputFile file(stream, header);
+    file.setFrameBuffer(buffer);
+    file.writePixels(image.height);
+  } catch (const Iex::BaseExc& e) {
+    ThrowInputError("{}: OpenEXR write failed: {}", path.string(), e.what());
+  }
+  WriteFileAtomic(path, stream.bytes());
+}
+
+Image<float> ReadExr(const fs::path& path, const std::vector<std::string>& channels) {
+  CheckChannels(path, channels, static_cast<int>(channels.size()));
+  const std::string bytes = ReadFile(path);
+  try {
+    StringIStream stream(bytes, path.string());
+    Imf::InputFile file(stream);
+    const Imath::Box2i window = file.header().dataWindow();
+    const int w = window.max.x - window.min.x + 1;
+    const int h = window.max.y - window.min.y + 1;
+    if (w <= 0 || h <= 0) ThrowInputError("{}: EXR has an empty data window", path.string());
+    for (const std::string& name : channels) {
+      if (!file.header().channels().findChannel(name)) {
+        std::string have;
+        for (auto it = file.header().channels().begin(); it != file.header().channels().end();
+             ++it) {
+          have += (have.empty() ? "" : ", ") + std::string(it.name());
+        }
+        ThrowInputError("{}: EXR has no channel \"{}\" (channels: {})", path.string(), name,
+                        have.empty() ? "none" : have);
+      }
+    }
+    Image<float> image(w, h, static_cast<int>(channels.size()), 0.0f);
+    Imf::FrameBuffer buffer;
+    const size_t xs = sizeof(float) * image.channels;
+    const size_t ys = xs * w;
+    for (size_t c = 0; c < channels.size(); ++c) {
+      // Slices address absolute pixel coordinates: offset by the window origin.
+      char* base = reinterpret_cast<char*>(image.data.data() + c) -
+                   static_cast<ptrdiff_t>(window.min.x) * xs -
+                   static_cast<ptrdiff_t>(window.min.y) * ys;
+      buffer.insert(channels[c], Imf::Slice(Imf::FLOAT, base, xs, ys));
+    }
+    file.setFrameBuffer(buffer);
+    file.readPixels(window.min.y, window.max.y);
+    return image;
+  } catch (const Iex::BaseExc& e) {
+    ThrowInputError("{}: not a readable OpenEXR file: {}", path.string(), e.what());
+  }
+}
+
+void WriteDepthExr(const fs::path& path, const DepthImage& depth) {
+  WriteExr(path, depth, {"Z"});
+}
+DepthImage ReadDepthExr(const fs::path& path) { return ReadExr(path, {"Z"}); }
+
+void WriteNocsExr(const fs::path& path, const Image<float>& nocs) {
+  WriteExr(path, nocs, {"R", "G", "B"});
+}
+Image<float> ReadNocsExr(const fs::path& path) { return ReadExr(path, {"R", "G", "B"}); }
+
+void WriteLabelPng16(const fs::path& path, const LabelImage& labels, int level) {
+  if (labels.channels != 1 || labels.width <= 0 || labels.height <= 0) {
+    ThrowInputError("{}: label PNG needs a non-empty 1-channel image ({}x{}x{})", path.string(),
+                    labels.width, labels.height, labels.channels);
+  }
+  if (level < 0 || level > 9) ThrowInputError("{}: PNG level must be 0-9 (got {})", path.string(), level);
+  const cv::Mat mat(labels.height, labels.width, CV_16UC1,
+                    const_cast<uint16_t*>(labels.data.data()));
+  std::vector<uchar> bytes;
+  if (!cv::imencode(".png", mat, bytes, {cv::IMWRITE_PNG_COMPRESSION, level})) {
+    ThrowInputError("{}: PNG encoding failed", path.string());
+  }
+  WriteFileAtomic(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+}
+
+LabelImage ReadLabelPng16(const fs::path& path) {
+  const std::string bytes = ReadFile(path);
+  const cv::Mat raw(1, static_cast<int>(bytes.size()), CV_8UC1,
+                    const_cast<char*>(bytes.data()));
+  cv::Mat mat;
+  try {
+    mat = cv::imdecode(raw, cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception& e) {
+    ThrowInputError("{}: not a readable PNG: {}", path.string(), e.what());
+  }
+  if (mat.empty()) ThrowInputError("{}: not a readable PNG", path.string());
+  if (mat.type() != CV_16UC1) {
+    ThrowInputError("{}: expected a 16-bit single-channel PNG (got depth {} with {} channels)",
+                    path.string(), mat.depth() == CV_8U ? "8-bit" : "other", mat.channels());
+  }
+  LabelImage labels(mat.cols, mat.rows, 1, 0);
+  for (int v = 0; v < mat.rows; ++v) {
+    std::memcpy(&labels.at(0, v), mat.ptr<uint16_t>(v), sizeof(uint16_t) * mat.cols);
+  }
+  return labels;
+}
+
+}  // namespace rbpsim::dataset
