@@ -30,6 +30,17 @@ struct ShapesOptions {
   std::string out;        ///< output folder (replaced when complete)
 };
 
+// An existing output folder is replaced only when it is an earlier output of
+// this command (it holds `marker`) or empty, so a mistyped --out never wipes
+// unrelated files.
+void CheckReplaceable(const std::string& out, const char* marker) {
+  std::error_code ec;
+  if (!fs::exists(out, ec)) return;
+  if (!fs::is_directory(out, ec)) ThrowInputError("{}: exists and is not a folder", out);
+  if (fs::exists(fs::path(out) / marker, ec) || fs::is_empty(out, ec)) return;
+  ThrowInputError("{}: exists and holds no {}; refusing to replace it", out, marker);
+}
+
 void RunShapes(const ShapesOptions& o) {
   using namespace shapes;
   std::vector<Category> categories;
@@ -52,6 +63,7 @@ void RunShapes(const ShapesOptions& o) {
   gen.target_triangles = o.triangles;
   gen.Check();
 
+  CheckReplaceable(o.out, "manifest.json");
   StagingDir staging(o.out);
   nlohmann::json instances = nlohmann::json::array();
   for (Category c : categories) {

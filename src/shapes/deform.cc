@@ -156,6 +156,10 @@ ShapeInstance Deform(const ShapeInstance& in, const DeformationRecord& record,
   CheckDeformation(record);
   if (record.kind == DeformKind::kNone) return in;
   RequireArticulation(record, &in.articulation);
+  if (in.face_part.size() != in.mesh.NumFaces()) {
+    ThrowInputError("instance has {} faces but {} part labels", in.mesh.NumFaces(), in.face_part.size());
+  }
+  in.mesh.Validate("deformed instance");
   DeformationRecord d = record;
   if (d.kind == DeformKind::kLidRotation) d.lid_angle = ClampLidAngle(d.lid_angle, in.articulation, options);
   Vec3d lo, hi;

@@ -105,6 +105,9 @@ json InstanceMetadata(const ShapeInstance& inst) {
   for (const ParamSpec& p : ParamSpecs(inst.category)) names.push_back(p.name);
   meta["param_names"] = names;
   meta["params"] = inst.params;
+  json named = json::object();  // readable copy; "params" is authoritative
+  for (size_t i = 0; i < inst.params.size() && i < names.size(); ++i) named[names[i].get<std::string>()] = inst.params[i];
+  meta["parameters"] = named;
   meta["scale_m"] = inst.scale;
   meta["size_m"] = Vec(inst.size);
   meta["triangles"] = inst.mesh.NumFaces();

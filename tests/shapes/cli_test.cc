@@ -41,6 +41,12 @@ TEST_F(Cli, BadInputExitsTwoAndWritesNothing) {
   EXPECT_FALSE(fs::exists(out));
   WriteFileAtomic(kTmp / "file", "x");  // parent is a file
   EXPECT_EQ(RunRbpsim("shapes --count 1 --category can --out " + (kTmp / "file" / "sub").string()), 2);
+  // An unrelated folder is never replaced.
+  fs::create_directories(kTmp / "mine");
+  WriteFileAtomic(kTmp / "mine" / "notes.txt", "keep");
+  EXPECT_EQ(RunRbpsim("shapes --count 1 --category can --out " + (kTmp / "mine").string()), 2);
+  EXPECT_EQ(RunRbpsim("priors --instances 1 --out " + (kTmp / "mine").string()), 2);
+  EXPECT_EQ(ReadFile(kTmp / "mine" / "notes.txt"), "keep");
   // Nothing staged is left behind either.
   for (const auto& e : fs::directory_iterator(kTmp)) {
     EXPECT_EQ(e.path().filename().string().find("staging"), std::string::npos) << e.path();
@@ -52,6 +58,8 @@ TEST_F(Cli, ShapesWritesEveryCategoryAndIsDeterministic) {
     const fs::path a = kTmp / "a", b = kTmp / "b";
     const std::string args = std::string("shapes --category all --count 2 --deform nonlinear --triangles 2000 --seed 5 --family ") + family;
     ASSERT_EQ(RunRbpsim(args + " --out " + a.string()), 0) << ReadFile(kTmp / "log.txt");
+    ASSERT_EQ(RunRbpsim(args + " --out " + b.string()), 0);
+    // Rerunning into an earlier output folder replaces it.
     ASSERT_EQ(RunRbpsim(args + " --out " + b.string()), 0);
     const auto manifest = nlohmann::json::parse(ReadFile(a / "manifest.json"));
     ASSERT_EQ(manifest["instances"].size(), 12u);
