@@ -1,0 +1,78 @@
+#include "dataset/bop_png.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <vector>
+
+#include "core/error.h"
+
+namespace rbpsim::dataset {
+namespace {
+
+template <typename T>
+std::string Encode(const Image<T>& image, int depth, int level) {
+  RBPSIM_CHECK(image.channels == 1 || image.channels == 3);
+  RBPSIM_CHECK(level >= 0 && level <= 9);
+  cv::Mat mat(image.height, image.width, CV_MAKETYPE(depth, image.channels),
+              const_cast<T*>(image.data.data()));
+  cv::Mat bgr = mat;
+  if (image.channels == 3) cv::cvtColor(mat, bgr, cv::COLOR_RGB2BGR);
+  std::vector<uchar> buffer;
+  const std::vector<int> params = {cv::IMWRITE_PNG_COMPRESSION, level};
+  RBPSIM_CHECK(cv::imencode(".png", bgr, buffer, params));
+  return std::string(buffer.begin(), buffer.end());
+}
+
+template <typename T>
+Image<T> Decode(const std::string& bytes, int depth, const std::string& what) {
+  const cv::Mat raw(1, static_cast<int>(bytes.size()), CV_8U, const_cast<char*>(bytes.data()));
+  cv::Mat mat = cv::imdecode(raw, cv::IMREAD_UNCHANGED);
+  if (mat.empty()) ThrowInputError("{}: not a readable PNG", what);
+  if (mat.depth() != depth)
+    ThrowInputError("{}: expected a {}-bit PNG", what, depth == CV_8U ? 8 : 16);
+  if (mat.channels() == 4) cv::cvtColor(mat, mat, cv::COLOR_BGRA2BGR);
+  if (mat.channels() == 3) cv::cvtColor(mat, mat, cv::COLOR_BGR2RGB);
+  Image<T> image(mat.cols, mat.rows, mat.channels());
+  for (int v = 0; v < mat.rows; ++v) {
+    std::memcpy(&image.at(0, v), mat.ptr(v), sizeof(T) * mat.cols * mat.channels());
+  }
+  return image;
+}
+
+}  // namespace
+
+std::string EncodePng8(const Image<uint8_t>& image, int level) {
+  return Encode(image, CV_8U, level);
+}
+std::string EncodePng16(const Image<uint16_t>& image, int level) {
+  return Encode(image, CV_16U, level);
+}
+Image<uint8_t> DecodePng8(const std::string& bytes, const std::string& what) {
+  return Decode<uint8_t>(bytes, CV_8U, what);
+}
+Image<uint16_t> DecodePng16(const std::string& bytes, const std::string& what) {
+  return Decode<uint16_t>(bytes, CV_16U, what);
+}
+
+Image<uint16_t> DepthToU16(const DepthImage& depth, double depth_scale_mm) {
+  Image<uint16_t> out(depth.width, depth.height, 1, 0);
+  for (size_t i = 0; i < depth.data.size(); ++i) {
+    const double units = std::round(depth.data[i] * 1000.0 / depth_scale_mm);
+    out.data[i] = static_cast<uint16_t>(std::clamp(units, 0.0, 65535.0));
+  }
+  return out;
+}
+
+DepthImage U16ToDepth(const Image<uint16_t>& image, double depth_scale_mm) {
+  DepthImage out(image.width, image.height, 1, 0.0f);
+  for (size_t i = 0; i < image.data.size(); ++i) {
+    out.data[i] = static_cast<float>(image.data[i] * depth_scale_mm / 1000.0);
+  }
+  return out;
+}
+
+}  // namespace rbpsim::dataset

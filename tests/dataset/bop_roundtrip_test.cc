@@ -1,0 +1,164 @@
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "core/fs.h"
+#include "dataset/bop_models.h"
+#include "dataset/bop_png.h"
+#include "dataset/bop_reader.h"
+#include "dataset/bop_writer.h"
+#include "scene/synthesis.h"
+
+namespace rbpsim::dataset {
+namespace {
+
+using nlohmann::json;
+
+scene::Suite SmallSuite() {
+  return scene::ParseSuite(R"(
+seed: 3
+frames: 2
+camera: {K: [295.5, 295.1, 161.3, 122.1], width: 320, height: 240}
+objects: {count: [3, 4], triangles: 1200, categories: [mug, can, laptop, bottle]}
+occluders: {probability: 0.5, visib_fract: [0.4, 0.7]}
+sensor: {preset: kinect_v1}
+segmentation: {miss_prob: 0.3, dilate_px: [-1, 2], jitter_px: 1}
+sweep: {axes: {noise_level: [1, 2]}}
+)",
+                           "bop_test.yaml");
+}
+
+class BopRoundTrip : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    root_ = fs::temp_directory_path() / fmt::format("rbpsim_bop_test_{}", ::getpid());
+    fs::remove_all(root_);
+  }
+  void TearDown() override { fs::remove_all(root_); }
+  fs::path root_;
+};
+
+TEST_F(BopRoundTrip, EveryFieldAndPixelComesBack) {
+  const scene::Suite suite = SmallSuite();
+  const scene::FrameSynthesizer synth(suite);
+  BopWriter writer(root_, suite.camera);
+  writer.WriteCamera();
+  std::vector<scene::Observation> frames;
+  for (int k : {2, 3}) {  // cell 1 (noise_level 2), images 0 and 1
+    frames.push_back(synth.Synthesize(k));
+    EXPECT_FALSE(writer.FrameDone(1, k - 2));
+    writer.WriteFrame(frames.back(), 1, k - 2);
+    EXPECT_TRUE(writer.FrameDone(1, k - 2));
+  }
+  EXPECT_FALSE(writer.FinalizeScene(1, 3));  // frame 2 missing: no merge
+  ASSERT_TRUE(writer.FinalizeScene(1, 2));
+  ASSERT_TRUE(writer.FinalizeModels({{1, 2}}));
+
+  const json camera = json::parse(ReadFile(root_ / "camera.json"));
+  EXPECT_EQ(camera.at("fx").get<double>(), 295.5);
+  EXPECT_EQ(camera.at("cy").get<double>(), 122.1);
+  EXPECT_EQ(camera.at("width").get<int>(), 320);
+  EXPECT_EQ(camera.at("depth_scale").get<double>(), 1.0);
+
+  const BopReader reader(root_);
+  ASSERT_EQ(reader.Images().size(), 2u);
+  const json info = json::parse(ReadFile(root_ / "test/000001/scene_gt_info.json"));
+  const json models = json::parse(ReadFile(root_ / "models/models_info.json"));
+  int missed = 0;
+  for (int im = 0; im < 2; ++im) {
+    const scene::Observation& obs = frames[im];
+    EXPECT_EQ(reader.Images()[im], std::make_pair(std::string("000001"), im));
+    const DatasetFrame f = reader.Read("000001", im);
+    EXPECT_EQ(f.frame, obs.frame);
+    EXPECT_EQ(f.camera.fx, obs.camera.fx);
+    EXPECT_EQ(f.camera.cy, obs.camera.cy);
+    EXPECT_EQ(f.camera.width, obs.camera.width);
+    // Depth: exactly the mm the writer rounded to (the sensor already quantized).
+    EXPECT_EQ(DepthToU16(f.depth, 1.0).data, DepthToU16(obs.depth, 1.0).data);
+    for (size_t p = 0; p < f.depth.data.size(); ++p)
+      ASSERT_NEAR(f.depth.data[p], obs.depth.data[p], 5e-4);
+    ASSERT_EQ(f.objects.size(), obs.objects.size());
+    for (size_t i = 0; i < obs.objects.size(); ++i) {
+      const scene::ObjectTruth& t = obs.objects[i];
+      const DatasetObject& o = f.objects[i];
+      EXPECT_EQ(o.instance_id, t.instance_id);
+      EXPECT_EQ(o.obj_id, BopObjId(obs.frame, t.instance_id));
+      ASSERT_TRUE(o.category.has_value());
+      EXPECT_EQ(*o.category, t.category);
+      ASSERT_TRUE(o.gt.has_value());
+      EXPECT_LT((o.gt->camera_from_object.R - t.box.camera_from_object.R).norm(), 1e-12);
+      EXPECT_LT((o.gt->camera_from_object.t - t.box.camera_from_object.t).norm(), 1e-12);
+      EXPECT_EQ(o.gt->size, t.box.size);
+      EXPECT_EQ(o.scale, t.scale);
+      EXPECT_EQ(o.handle_visible, t.handle_visible);
+      EXPECT_EQ(o.visib_fract, t.stats.visib_fract);
+      EXPECT_EQ(o.factors, obs.cell.factors);
+      EXPECT_EQ(o.factors.at("noise_level"), "2");
+      for (size_t p = 0; p < o.mask_visib.data.size(); ++p)
+        ASSERT_EQ(o.mask_visib.data[p], obs.render.instance_ids.data[p] == t.instance_id);
+      if (obs.masks[i].detected) {
+        EXPECT_EQ(o.mask_pred.data, obs.masks[i].mask.data);
+      } else {
+        EXPECT_TRUE(o.mask_pred.empty());
+        ++missed;
+      }
+      const json& gi = info.at(std::to_string(im)).at(i);
+      EXPECT_EQ(gi.at("px_count_all").get<int64_t>(), t.stats.px_count_all);
+      EXPECT_EQ(gi.at("px_count_visib").get<int64_t>(), t.stats.px_count_visib);
+      EXPECT_EQ(gi.at("px_count_valid").get<int64_t>(), t.px_count_valid);
+      EXPECT_LE(t.px_count_valid, t.stats.px_count_visib);
+      EXPECT_EQ(gi.at("bbox_visib")[2].get<int>(), t.stats.bbox_visib.w);
+      EXPECT_EQ(gi.at("bbox_obj")[0].get<int>(), t.stats.bbox_obj.x);
+      // Amodal mask in the image.
+      const std::string name = fmt::format("{:06d}_{:06d}.png", im, i);
+      const Image<uint8_t> amodal = DecodePng8(ReadFile(root_ / "test/000001/mask" / name), name);
+      int64_t amodal_in_image = 0;
+      for (uint8_t m : amodal.data) amodal_in_image += m == 255;
+      EXPECT_LE(amodal_in_image, t.stats.px_count_all);
+      EXPECT_GE(amodal_in_image, t.stats.px_count_visib);
+      // The model: PLY in mm, models_info extents and symmetries.
+      const int obj_id = BopObjId(obs.frame, t.instance_id);
+      const fs::path ply = root_ / "models" / fmt::format("obj_{:06d}.ply", obj_id);
+      const TriangleMesh mesh = DecodePly(ReadFile(ply), ply.string());
+      const TriangleMesh& src = obs.scene.objects[i].shape.mesh;
+      ASSERT_EQ(mesh.NumVertices(), src.NumVertices());
+      ASSERT_EQ(mesh.faces, src.faces);
+      for (size_t v = 0; v < src.NumVertices(); v += 97)
+        EXPECT_NEAR((mesh.vertices[v] - src.vertices[v] * t.scale * 1000).norm(), 0, 1e-3);
+      const json& mi = models.at(std::to_string(obj_id));
+      EXPECT_NEAR(mi.at("size_y").get<double>(), t.box.size.y() * 1000, 1e-2);
+      EXPECT_GE(mi.at("diameter").get<double>(), t.box.size.norm() * 1000 * 0.8);
+      EXPECT_EQ(mi.contains("symmetries_continuous"), IsYSymmetric(t.category));
+      EXPECT_EQ(mi.contains("symmetries_discrete"), t.category == Category::kCan);
+    }
+  }
+  EXPECT_GT(missed, 0) << "the seed must exercise missed detections";
+  // Detected masks become ObjectSamples; missed ones do not.
+  const DatasetFrame f0 = reader.Read("000001", 0);
+  const auto samples = ToObjectSamples(f0, /*use_pred_masks=*/true);
+  int detected = 0;
+  for (const auto& m : frames[0].masks) detected += m.detected;
+  EXPECT_LE(static_cast<int>(samples.size()), detected);
+}
+
+TEST_F(BopRoundTrip, DepthIsClippedNotWrapped) {
+  DepthImage d(3, 1);
+  d.data = {70.0f, 65.535f, 0.0004f};
+  const Image<uint16_t> u = DepthToU16(d, 1.0);
+  EXPECT_EQ(u.data[0], 65535);
+  EXPECT_EQ(u.data[1], 65535);
+  EXPECT_EQ(u.data[2], 0);
+  EXPECT_EQ(DepthToU16(d, 0.1).data[1], 65535);
+}
+
+TEST_F(BopRoundTrip, MissingOrBrokenFilesAreInputErrors) {
+  EXPECT_THROW(BopReader(root_ / "nothing"), InputError);
+  fs::create_directories(root_ / "test/000000");
+  WriteFileAtomic(root_ / "test/000000/scene_gt.json", "{\"0\": [");
+  EXPECT_THROW(BopReader{root_}, InputError);
+  EXPECT_THROW(DecodePly("ply\nformat ascii 1.0\n", "x.ply"), InputError);
+  EXPECT_THROW(DecodePng8("not a png", "x.png"), InputError);
+}
+
+}  // namespace
+}  // namespace rbpsim::dataset
