@@ -1,0 +1,5 @@
+rbpsim_add_test(NAME baselines/kd_tree_test SRCS kd_tree_test.cc LINK_LIBS rbpsim_baselines)
+rbpsim_add_test(NAME baselines/icp_test SRCS icp_test.cc LINK_LIBS rbpsim_baselines)
+if(TARGET rbpsim_eval)
+  rbpsim_add_test(NAME baselines/oracle_test SRCS oracle_test.cc LINK_LIBS rbpsim_baselines rbpsim_eval)
+endif()
