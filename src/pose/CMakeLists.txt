@@ -1,0 +1,13 @@
+# rbpsim_pose: RBP-Pose in LibTorch. Only this module includes torch headers.
+# Debian's libtorch-dev installs TorchConfig.cmake in /usr/lib/x86_64-linux-gnu/cmake/Torch.
+# GLOBAL: the imported torch targets must be visible where rbpsim_pose is linked (src/app, tests/pose).
+find_package(Torch REQUIRED GLOBAL)
+
+# Torch-free helpers (cheap to compile), then the torch translation units (~20 s each).
+rbpsim_add_library(
+  NAME rbpsim_pose
+  SRCS net_config.cc rotation.cc pool_subset.cc gcn3d_kernels.cc pickle_reader.cc
+       point_io.cc preprocess.cc
+       gcn3d.cc posenet.cc fast_inference.cc checkpoint.cc rbp_pose.cc
+  PUBLIC_LINK_LIBS rbpsim_core ${TORCH_LIBRARIES}
+  PRIVATE_LINK_LIBS nlohmann_json::nlohmann_json TBB::tbb)

@@ -1,0 +1,130 @@
+#include "pose/point_io.h"
+
+#include <cstring>
+#include <regex>
+#include <sstream>
+#include <vector>
+
+#include "core/error.h"
+#include "core/fs.h"
+
+namespace rbpsim::pose {
+namespace {
+
+Points3f FromRows(const std::vector<float>& v) {
+  Points3f p(static_cast<Eigen::Index>(v.size() / 3), 3);
+  std::memcpy(p.data(), v.data(), v.size() * sizeof(float));
+  return p;
+}
+
+NpyArray ParseNpy(const std::string& path, const std::string& bytes) {
+  // Format 1.0/2.0: magic, version, header length (2 or 4 bytes LE), header dict.
+  if (bytes.size() < 10 || bytes.compare(0, 6, "\x93NUMPY") != 0) ThrowInputError("{}: not a .npy file", path);
+  const int major = static_cast<uint8_t>(bytes[6]);
+  size_t header_len = 0, start = 0;
+  if (major == 1) {
+    header_len = static_cast<uint8_t>(bytes[8]) | (static_cast<uint8_t>(bytes[9]) << 8);
+    start = 10;
+  } else {
+    if (bytes.size() < 12) ThrowInputError("{}: truncated .npy header", path);
+    for (int k = 3; k >= 0; --k) header_len = (header_len << 8) | static_cast<uint8_t>(bytes[8 + k]);
+    start = 12;
+  }
+  if (start + header_len > bytes.size()) ThrowInputError("{}: truncated .npy header", path);
+  const std::string header = bytes.substr(start, header_len);
+  std::smatch m;
+  if (!std::regex_search(header, m, std::regex("'descr':\\s*'([<|=]f[48])'"))) {
+    ThrowInputError("{}: .npy dtype must be little-endian float32 or float64 ({})", path, header);
+  }
+  const bool f8 = m[1].str().back() == '8';
+  if (header.find("'fortran_order': False") == std::string::npos) {
+    ThrowInputError("{}: .npy must be C order", path);
+  }
+  if (!std::regex_search(header, m, std::regex("'shape':\\s*\\(([0-9, ]*)\\)"))) {
+    ThrowInputError("{}: .npy header without shape ({})", path, header);
+  }
+  NpyArray a;
+  size_t n = 1;
+  const std::string dims = m[1].str();
+  const std::regex number("[0-9]+");
+  for (std::sregex_iterator it(dims.begin(), dims.end(), number), end; it != end; ++it) {
+    a.shape.push_back(std::stoll(it->str()));
+    n *= static_cast<size_t>(a.shape.back());
+  }
+  const size_t data = start + header_len;
+  const size_t need = n * (f8 ? 8 : 4);
+  if (bytes.size() - data < need) ThrowInputError("{}: truncated .npy data ({} of {} bytes)", path, bytes.size() - data, need);
+  a.data.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    if (f8) {
+      double d;
+      std::memcpy(&d, bytes.data() + data + 8 * i, 8);
+      a.data[i] = static_cast<float>(d);
+    } else {
+      std::memcpy(&a.data[i], bytes.data() + data + 4 * i, 4);
+    }
+  }
+  return a;
+}
+
+}  // namespace
+
+NpyArray LoadNpyArray(const std::string& path) { return ParseNpy(path, ReadFile(path)); }
+
+Points3f LoadPointCloud(const std::string& path) {
+  const std::string bytes = ReadFile(path);
+  Points3f points;
+  if (bytes.compare(0, 6, "\x93NUMPY") == 0) {
+    const NpyArray a = ParseNpy(path, bytes);
+    if (a.shape.size() != 2 || a.shape[1] != 3) ThrowInputError("{}: .npy shape must be (N, 3)", path);
+    points = FromRows(a.data);
+  } else {
+    std::istringstream in(bytes);
+    std::string line;
+    std::vector<float> v;
+    int line_no = 0;
+    while (std::getline(in, line)) {
+      ++line_no;
+      if (const auto hash = line.find('#'); hash != std::string::npos) line.resize(hash);
+      for (char& ch : line) {
+        if (ch == ',') ch = ' ';
+      }
+      std::istringstream ls(line);
+      std::vector<float> row;
+      std::string tok;
+      while (ls >> tok) {
+        try {
+          size_t used = 0;
+          row.push_back(std::stof(tok, &used));
+          if (used != tok.size()) throw std::invalid_argument(tok);
+        } catch (const std::exception&) {
+          ThrowInputError("{}:{}: not a number: \"{}\"", path, line_no, tok);
+        }
+      }
+      if (row.empty()) continue;
+      if (row.size() != 3) ThrowInputError("{}:{}: expected 3 numbers (x y z), got {}", path, line_no, row.size());
+      v.insert(v.end(), row.begin(), row.end());
+    }
+    points = FromRows(v);
+  }
+  if (points.rows() == 0) ThrowInputError("{}: no points", path);
+  if (!points.allFinite()) ThrowInputError("{}: non-finite coordinates", path);
+  return points;
+}
+
+void SaveNpy(const std::string& path, const Points3f& points) {
+  std::string header = "{'descr': '<f4', 'fortran_order': False, 'shape': (" +
+                       std::to_string(points.rows()) + ", 3), }";
+  while ((10 + header.size() + 1) % 64 != 0) header += ' ';
+  header += '\n';
+  std::string out = "\x93NUMPY";
+  out += '\x01';
+  out += '\x00';
+  out += static_cast<char>(header.size() & 0xff);
+  out += static_cast<char>(header.size() >> 8);
+  out += header;
+  out.append(reinterpret_cast<const char*>(points.data()), points.size() * sizeof(float));
+  WriteFileAtomic(path, out);
+}
+
+}  // namespace rbpsim::pose

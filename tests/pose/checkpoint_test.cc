@@ -1,0 +1,98 @@
+// rbpsim's own checkpoint format: round trip and clear errors.
+
+#include "pose/checkpoint.h"
+
+#include <gtest/gtest.h>
+#include <torch/csrc/jit/serialization/pickle.h>
+
+#include "core/error.h"
+#include "core/fs.h"
+
+namespace rbpsim::pose {
+namespace {
+
+fs::path Tmp(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("rbpsim_ckpt_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  return dir / name;
+}
+
+NetConfig Small() {
+  NetConfig c = NetConfig::Cpu();
+  c.preset = "custom";
+  c.num_points = 128;
+  c.prior_points = 128;
+  return c;
+}
+
+TEST(Checkpoint, RoundTripKeepsEveryTensorConfigAndMetadata) {
+  torch::manual_seed(1);
+  PoseNet9D net(Small());
+  {
+    torch::NoGradGuard g;
+    net->rot_green->bn1->running_mean.normal_();
+  }
+  SaveCheckpoint(net, {{"stage", "1"}, {"note", "round trip"}}, Tmp("a.ckpt"));
+  const Checkpoint back = LoadCheckpoint(Tmp("a.ckpt"));
+  EXPECT_EQ(back.net->config, net->config);
+  EXPECT_EQ(back.metadata.at("stage"), "1");
+  EXPECT_EQ(back.metadata.at("note"), "round trip");
+  auto a = NamedState(net);
+  PoseNet9D loaded = back.net;
+  auto b = NamedState(loaded);
+  ASSERT_EQ(a.size(), b.size());
+  for (const auto& [k, t] : a) EXPECT_TRUE(torch::equal(t, b.at(k))) << k;
+  EXPECT_FALSE(back.net->is_training());
+  // LoadWeights accepts it for the same config and refuses another.
+  EXPECT_NO_THROW(LoadWeights(Tmp("a.ckpt").string(), Small()));
+  EXPECT_THROW(LoadWeights(Tmp("a.ckpt").string(), NetConfig::Cpu()), InputError);
+}
+
+TEST(Checkpoint, TruncatedFileIsAnInputErrorNamingTheFile) {
+  PoseNet9D net(Small());
+  SaveCheckpoint(net, {}, Tmp("b.ckpt"));
+  const std::string bytes = ReadFile(Tmp("b.ckpt"));
+  WriteFileAtomic(Tmp("c.ckpt"), bytes.substr(0, bytes.size() - 1000));
+  try {
+    LoadCheckpoint(Tmp("c.ckpt"));
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("c.ckpt"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(LoadCheckpoint(Tmp("missing.ckpt")), InputError);
+}
+
+TEST(Checkpoint, WrongShapeNamesTheKey) {
+  // Write a checkpoint whose stored config disagrees with one tensor.
+  PoseNet9D net(Small());
+  SaveCheckpoint(net, {}, Tmp("d.ckpt"));
+  const auto root = torch::pickle_load([&] {
+    const std::string s = ReadFile(Tmp("d.ckpt"));
+    return std::vector<char>(s.begin(), s.end());
+  }());
+  auto dict = root.toGenericDict();
+  auto tensors = dict.at("tensors").toGenericDict();
+  tensors.insert_or_assign("ts.conv4.bias", torch::zeros({7}));
+  const auto out = torch::pickle_save(root);
+  WriteFileAtomic(Tmp("e.ckpt"), std::string_view(out.data(), out.size()));
+  try {
+    LoadCheckpoint(Tmp("e.ckpt"));
+    FAIL();
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("\"ts.conv4.bias\" has shape [7]"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("expects [6]"), std::string::npos) << msg;
+  }
+  tensors.erase("ts.conv4.bias");
+  const auto out2 = torch::pickle_save(root);
+  WriteFileAtomic(Tmp("f.ckpt"), std::string_view(out2.data(), out2.size()));
+  try {
+    LoadCheckpoint(Tmp("f.ckpt"));
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("lacks tensor \"ts.conv4.bias\""), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace rbpsim::pose

@@ -1,0 +1,134 @@
+// RBP-Pose latency and training-step cost (a benchmark, not a test):
+//   build-pose/tests/pose/pose_bench [--threads 2] [--iters 20] [--sweep]
+// Prints per-object inference latency at batch 1 and 8 for the paper and cpu
+// presets (fast path, with the share of each stage, and the reference modules
+// for comparison), and the forward+backward time of one training step at batch 32.
+// --sweep also times the candidate cpu widths behind NetConfig::Cpu().
+
+#include <ATen/Parallel.h>
+#include <torch/torch.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "pose/fast_inference.h"
+#include "pose/posenet.h"
+
+namespace {
+
+using namespace rbpsim;
+using namespace rbpsim::pose;
+using Clock = std::chrono::steady_clock;
+
+double Ms(Clock::time_point a) { return std::chrono::duration<double, std::milli>(Clock::now() - a).count(); }
+
+PoseNetInputs Inputs(const NetConfig& c, int B, bool prior) {
+  PoseNetInputs in;
+  in.points = torch::randn({B, c.num_points, 3}) * 0.05 + torch::tensor({0.0f, 0.0f, 0.8f});
+  in.obj_id = torch::arange(B, torch::kLong) % 6;
+  in.mean_shape = torch::full({B, 3}, 0.1f);
+  std::vector<Rng> r;
+  for (int b = 0; b < B; ++b) r.emplace_back(b);
+  in.obs_subsets = MakePoolSubsets(c, c.num_points, PoolMode::kRandom, r);
+  if (prior) {
+    in.prior = torch::rand({B, c.prior_points, 3}) - 0.5;
+    in.prior_subsets = MakePoolSubsets(c, c.prior_points, PoolMode::kRandom, r);
+  }
+  return in;
+}
+
+void Inference(const NetConfig& c, int B, int iters) {
+  torch::manual_seed(0);
+  PoseNet9D net(c);
+  net->eval();
+  FastPoseNet fast(net);
+  const auto in = Inputs(c, B, false);
+  torch::NoGradGuard no_grad;
+  for (int i = 0; i < 2; ++i) fast.Infer(in.points, in.obj_id, in.mean_shape, in.obs_subsets);
+  StageTimes times;
+  auto t = Clock::now();
+  for (int i = 0; i < iters; ++i) fast.Infer(in.points, in.obj_id, in.mean_shape, in.obs_subsets, &times);
+  const double fast_ms = Ms(t) / iters / B;
+  // Reference modules (unfused, BN unfolded, full 1833-channel head inputs).
+  const int ref_iters = std::max(1, iters / 4);
+  net->Forward(in, ForwardOptions{});
+  t = Clock::now();
+  for (int i = 0; i < ref_iters; ++i) net->Forward(in, ForwardOptions{});
+  const double ref_ms = Ms(t) / ref_iters / B;
+  std::printf("| %-6s | %d | %8.2f | %8.2f |", c.preset.c_str(), B, fast_ms, ref_ms);
+  double total = 0;
+  for (const auto& [k, v] : times.ms) total += v;
+  for (const auto& [k, v] : times.ms) std::printf(" %s %.0f%%;", k.c_str(), 100 * v / total);
+  std::printf("\n");
+}
+
+double TrainStep(const NetConfig& c, int B, bool face, int iters) {
+  torch::manual_seed(0);
+  PoseNet9D net(c);
+  net->train();
+  torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(1e-4));
+  const auto in = Inputs(c, B, true);
+  ForwardOptions o;
+  o.prior_branch = true;
+  o.face_branch = face;
+  double best = 1e30;
+  for (int i = 0; i < iters + 1; ++i) {
+    const auto t = Clock::now();
+    opt.zero_grad();
+    const auto out = net->Forward(in, o);
+    // A stand-in loss touching every output a training stage uses.
+    auto loss = out.p_green_R.abs().sum() + out.p_red_R.abs().sum() + out.f_green_R.sum() +
+                out.f_red_R.sum() + out.Pred_T.abs().sum() + out.Pred_s.abs().sum() +
+                out.nocs_pred.abs().mean() + out.deform_field.abs().mean();
+    if (face) loss = loss + out.face_shift.abs().mean() + out.recon.abs().mean() + out.point_mask_conf.mean();
+    loss.backward();
+    opt.step();
+    if (i > 0) best = std::min(best, Ms(t));  // first step warms up allocations
+  }
+  return best;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int threads = 2, iters = 20;
+  bool sweep = false;
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--threads") && i + 1 < argc) threads = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--iters") && i + 1 < argc) iters = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--sweep")) sweep = true;
+  }
+  torch::set_num_threads(threads);
+  std::printf("threads %d\n\n| preset | batch | fast ms/object | reference ms/object | fast-path share |\n"
+              "|---|---|---|---|---|\n", threads);
+  for (const auto& c : {NetConfig::Paper(), NetConfig::Cpu()}) {
+    for (int B : {1, 8}) Inference(c, B, iters);
+  }
+  std::printf("\n| config | N | encoder | head | train step B=32, stage 1 (ms) | + face branch (ms) |\n|---|---|---|---|---|---|\n");
+  std::vector<NetConfig> configs = {NetConfig::Cpu()};
+  if (sweep) {
+    auto make = [](int n, std::array<int, 5> e, std::array<int, 3> h) {
+      NetConfig c = NetConfig::Cpu();
+      c.preset = "candidate";
+      c.num_points = n;
+      c.encoder = e;
+      c.head = h;
+      return c;
+    };
+    configs.push_back(make(512, {32, 32, 64, 64, 128}, {128, 64, 64}));
+    configs.push_back(make(256, {64, 64, 128, 128, 256}, {256, 128, 128}));
+    configs.push_back(make(256, {64, 64, 128, 128, 256}, {128, 64, 64}));
+    configs.push_back(make(384, {32, 32, 64, 64, 128}, {128, 64, 64}));
+  }
+  for (const auto& c : configs) {
+    const double s1 = TrainStep(c, 32, false, 2);
+    const double s2 = TrainStep(c, 32, true, 2);
+    std::printf("| %s | %d | %d/%d/%d/%d/%d | %d/%d/%d | %.0f | %.0f |\n", c.preset.c_str(), c.num_points,
+                c.encoder[0], c.encoder[1], c.encoder[2], c.encoder[3], c.encoder[4], c.head[0], c.head[1],
+                c.head[2], s1, s2);
+  }
+  return 0;
+}
