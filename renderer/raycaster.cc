@@ -565,69 +565,70 @@ void Raycaster::Impl::RenderN(const RenderScene& scene, const Camera& camera,
                                                                         const int* in_tile,
                                                                         const int*,
                                                                         const RayHit& rh) {
-        alignas(64) float nx[N], ny[N], nz[N], hitf[N];
-        // Scalar part: what was hit, NOCS by barycentric interpolation (exact
-        // on the triangle, in mesh units), the face normal to the camera frame.
+        // Two stages so that no output store can alias an input the compiler
+        // would then have to reload: gather into packet-local arrays, then
+        // scatter the packet's rows into the images.
+        alignas(64) float z[N], nx[N], ny[N], nz[N], hitf[N], nocs_v[3][N];
+        alignas(64) uint16_t inst[N], cat[N], part[N];
         for (int i = 0; i < N; ++i) {
-          nx[i] = ny[i] = nz[i] = hitf[i] = 0.0f;
-          if (!in_tile[i]) continue;
-          const int u = px + i % kW, v = py + i / kW;
-          const size_t p = static_cast<size_t>(v) * w + u;
-          uint16_t inst = 0, cat = 0, part = 0;
-          float nocs_value[3] = {0.0f, 0.0f, 0.0f};
-          if (rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID) {
-            depth[p] = rh.ray.tfar[i];
-            const InstanceInfo& info = info_table[rh.hit.instID[0][i]];
-            const MeshRecord& mesh = *info.mesh;
-            const unsigned prim = rh.hit.primID[i];
-            if (info.object_index >= 0) {
-              inst = info.instance_id;
-              cat = info.category_id;
-              if (mesh.num_parts) part = static_cast<uint16_t>(mesh.parts[prim] + 1);
-              if (stats) {
-                local.Add(info.object_index, u, v);
-                if (part) ++local.parts[part_offset[info.object_index] + part - 1];
-              }
-              if (nocs) {
-                const float bu = rh.hit.u[i], bv = rh.hit.v[i];
-                const float* a = mesh.vertices + 3 * mesh.indices[3 * prim];
-                const float* b = mesh.vertices + 3 * mesh.indices[3 * prim + 1];
-                const float* c = mesh.vertices + 3 * mesh.indices[3 * prim + 2];
-                for (int k = 0; k < 3; ++k) {
-                  nocs_value[k] = a[k] + bu * (b[k] - a[k]) + bv * (c[k] - a[k]) + 0.5f;
-                }
+          z[i] = nx[i] = ny[i] = nz[i] = hitf[i] = 0.0f;
+          nocs_v[0][i] = nocs_v[1][i] = nocs_v[2][i] = 0.0f;
+          inst[i] = cat[i] = part[i] = 0;
+          if (!in_tile[i] || rh.hit.geomID[i] == RTC_INVALID_GEOMETRY_ID) continue;
+          z[i] = rh.ray.tfar[i];
+          const InstanceInfo& info = info_table[rh.hit.instID[0][i]];
+          const MeshRecord& mesh = *info.mesh;
+          const unsigned prim = rh.hit.primID[i];
+          if (info.object_index >= 0) {
+            inst[i] = info.instance_id;
+            cat[i] = info.category_id;
+            if (mesh.num_parts) part[i] = static_cast<uint16_t>(mesh.parts[prim] + 1);
+            if (stats) {
+              local.Add(info.object_index, px + i % kW, py + i / kW);
+              if (part[i]) ++local.parts[part_offset[info.object_index] + part[i] - 1];
+            }
+            if (nocs) {
+              // Barycentric interpolation in mesh units: exact on the triangle.
+              const float bu = rh.hit.u[i], bv = rh.hit.v[i];
+              const float* a = mesh.vertices + 3 * mesh.indices[3 * prim];
+              const float* b = mesh.vertices + 3 * mesh.indices[3 * prim + 1];
+              const float* c = mesh.vertices + 3 * mesh.indices[3 * prim + 2];
+              for (int k = 0; k < 3; ++k) {
+                nocs_v[k][i] = a[k] + bu * (b[k] - a[k]) + bv * (c[k] - a[k]) + 0.5f;
               }
             }
-            if (normals) {
-              const float* f = &mesh.face_normals[3 * prim];
-              const Mat3f& m = info.normal_from_mesh;
-              nx[i] = m(0, 0) * f[0] + m(0, 1) * f[1] + m(0, 2) * f[2];
-              ny[i] = m(1, 0) * f[0] + m(1, 1) * f[1] + m(1, 2) * f[2];
-              nz[i] = m(2, 0) * f[0] + m(2, 1) * f[1] + m(2, 2) * f[2];
-              hitf[i] = 1.0f;
-            }
-          } else {
-            depth[p] = 0.0f;
           }
-          if (inst_map) {
-            inst_map[p] = inst;
-            cat_map[p] = cat;
-            if (part_map) part_map[p] = part;
-          }
-          if (nocs) {
-            for (int k = 0; k < 3; ++k) nocs[3 * p + k] = nocs_value[k];
+          if (normals) {
+            const float* f = &mesh.face_normals[3 * prim];
+            const Mat3f& m = info.normal_from_mesh;
+            nx[i] = m(0, 0) * f[0] + m(0, 1) * f[1] + m(0, 2) * f[2];
+            ny[i] = m(1, 0) * f[0] + m(1, 1) * f[1] + m(1, 2) * f[2];
+            nz[i] = m(2, 0) * f[0] + m(2, 1) * f[1] + m(2, 2) * f[2];
+            hitf[i] = 1.0f;
           }
         }
-        if (!normals) return;
         alignas(64) float inc[N];
-        NormalizeAndIncidence<N>(rh.ray.dir_x, rh.ray.dir_y, hitf, nx, ny, nz, inc);
+        if (normals) NormalizeAndIncidence<N>(rh.ray.dir_x, rh.ray.dir_y, hitf, nx, ny, nz, inc);
         for (int i = 0; i < N; ++i) {
           if (!in_tile[i]) continue;
           const size_t p = static_cast<size_t>(py + i / kW) * w + px + i % kW;
-          normals[3 * p] = nx[i];
-          normals[3 * p + 1] = ny[i];
-          normals[3 * p + 2] = nz[i];
-          incidence[p] = inc[i];
+          depth[p] = z[i];
+          if (inst_map) {
+            inst_map[p] = inst[i];
+            cat_map[p] = cat[i];
+            if (part_map) part_map[p] = part[i];
+          }
+          if (nocs) {
+            nocs[3 * p] = nocs_v[0][i];
+            nocs[3 * p + 1] = nocs_v[1][i];
+            nocs[3 * p + 2] = nocs_v[2][i];
+          }
+          if (normals) {
+            normals[3 * p] = nx[i];
+            normals[3 * p + 1] = ny[i];
+            normals[3 * p + 2] = nz[i];
+            incidence[p] = inc[i];
+          }
         }
       });
     }
