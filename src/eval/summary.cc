@@ -408,9 +408,10 @@ std::map<std::string, Summary> SummarizeByFactor(const std::vector<Record>& reco
   return out;
 }
 
-std::string CellKey(const Record& record) {
+std::string CellKey(const Record& record, const std::set<std::string>& ignore) {
   std::string key;
   for (const auto& [name, value] : record.factors) {
+    if (ignore.count(name)) continue;
     if (!key.empty()) key += ',';
     key += name + "=" + value;
   }
@@ -418,9 +419,10 @@ std::string CellKey(const Record& record) {
 }
 
 std::map<std::string, Summary> SummarizeByCell(const std::vector<Record>& records,
-                                               const SummaryOptions& options) {
+                                               const SummaryOptions& options,
+                                               const std::set<std::string>& ignore) {
   std::map<std::string, std::vector<Record>> groups;
-  for (const Record& r : records) groups[CellKey(r)].push_back(r);
+  for (const Record& r : records) groups[CellKey(r, ignore)].push_back(r);
   std::map<std::string, Summary> out;
   for (const auto& [key, group] : groups) out[key] = Summarize(group, options);
   return out;

@@ -17,6 +17,7 @@
 // ground truth of lowest deg + cm with deg <= d and cm <= c.
 
 #include <map>
+#include <set>
 #include <string>
 #include <utility>
 #include <vector>
@@ -89,10 +90,13 @@ std::map<std::string, Summary> SummarizeByFactor(const std::vector<Record>& reco
                                                  const std::string& name,
                                                  const SummaryOptions& options = {});
 
-/// Sweep-cell key of a record: its factors as "k1=v1,k2=v2" (sorted by key).
-std::string CellKey(const Record& record);
+/// Sweep-cell key of a record: its factors as "k1=v1,k2=v2" (sorted by key),
+/// leaving out the factors named in `ignore` (per-object values such as
+/// "visib_fract" would make every object its own cell).
+std::string CellKey(const Record& record, const std::set<std::string>& ignore = {});
 /// One summary per sweep cell (CellKey).
 std::map<std::string, Summary> SummarizeByCell(const std::vector<Record>& records,
-                                               const SummaryOptions& options = {});
+                                               const SummaryOptions& options = {},
+                                               const std::set<std::string>& ignore = {});
 
 }  // namespace rbpsim::eval

@@ -57,7 +57,7 @@ json SummaryToJson(const eval::Summary& summary, bool with_curves) {
 }
 
 json BuildMetricsJson(const std::vector<eval::Record>& records, const RunInfo& run,
-                      const eval::SummaryOptions& options) {
+                      const eval::SummaryOptions& options, const std::set<std::string>& ignore) {
   const eval::Summary summary = eval::Summarize(records, options);
   std::vector<double> degrees = options.degree_thresholds, shifts = options.shift_thresholds_cm;
   degrees.push_back(360.0);
@@ -76,11 +76,17 @@ json BuildMetricsJson(const std::vector<eval::Record>& records, const RunInfo& r
               {"per_class", PerClass(summary, true)},
               {"per_cell", json::object()}};
   bool any_factors = false;
-  for (const eval::Record& r : records) any_factors = any_factors || !r.factors.empty();
+  for (const eval::Record& r : records)
+    for (const auto& [name, value] : r.factors) any_factors = any_factors || !ignore.count(name);
   if (any_factors) {
     std::map<std::string, std::map<std::string, std::string>> cell_factors;
-    for (const eval::Record& r : records) cell_factors.emplace(eval::CellKey(r), r.factors);
-    for (const auto& [key, cell] : eval::SummarizeByCell(records, options)) {
+    for (const eval::Record& r : records) {
+      std::map<std::string, std::string> factors;
+      for (const auto& [name, value] : r.factors)
+        if (!ignore.count(name)) factors[name] = value;
+      cell_factors.emplace(eval::CellKey(r, ignore), factors);
+    }
+    for (const auto& [key, cell] : eval::SummarizeByCell(records, options, ignore)) {
       json entry = SummaryToJson(cell, false);
       entry["factors"] = cell_factors.at(key);
       doc["per_cell"][key] = std::move(entry);
@@ -90,8 +96,9 @@ json BuildMetricsJson(const std::vector<eval::Record>& records, const RunInfo& r
 }
 
 void WriteMetricsJson(const fs::path& path, const std::vector<eval::Record>& records,
-                      const RunInfo& run, const eval::SummaryOptions& options) {
-  WriteFileAtomic(path, BuildMetricsJson(records, run, options).dump(2) + "\n");
+                      const RunInfo& run, const eval::SummaryOptions& options,
+                      const std::set<std::string>& ignore) {
+  WriteFileAtomic(path, BuildMetricsJson(records, run, options, ignore).dump(2) + "\n");
 }
 
 json ReadMetricsJson(const fs::path& path) {

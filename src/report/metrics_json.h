@@ -16,6 +16,7 @@
 // IoU, IoU*_true the exact oriented-box IoU.
 
 #include <map>
+#include <set>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -39,14 +40,20 @@ struct RunInfo {
 nlohmann::json MetricsToJson(const eval::Metrics& metrics, bool with_curves = true);
 nlohmann::json SummaryToJson(const eval::Summary& summary, bool with_curves = true);
 
+/// Per-object factors left out of the sweep-cell key by default: they are
+/// continuous per object (accuracy against them is a curve, not a cell).
+inline const std::set<std::string> kPerObjectFactors = {"visib_fract"};
+
 /// The whole metrics.json document: overall and per-class from `records`, and one
-/// entry per sweep cell (eval::CellKey) when any record has factors.
+/// entry per sweep cell (eval::CellKey without `ignore`) when any record has factors.
 nlohmann::json BuildMetricsJson(const std::vector<eval::Record>& records, const RunInfo& run,
-                                const eval::SummaryOptions& options = {});
+                                const eval::SummaryOptions& options = {},
+                                const std::set<std::string>& ignore = kPerObjectFactors);
 
 /// Writes BuildMetricsJson(...) atomically, pretty-printed.
 void WriteMetricsJson(const fs::path& path, const std::vector<eval::Record>& records,
-                      const RunInfo& run, const eval::SummaryOptions& options = {});
+                      const RunInfo& run, const eval::SummaryOptions& options = {},
+                      const std::set<std::string>& ignore = kPerObjectFactors);
 
 /// Reads a metrics.json; throws InputError naming the file when it is not valid
 /// JSON or not schema "rbpsim.metrics" of a version this build reads.

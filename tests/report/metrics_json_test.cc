@@ -21,6 +21,7 @@ std::vector<eval::Record> Records() {
     r.gt.camera_from_object.t = Vec3d(0, 0, 1);
     r.gt.size = Vec3d(0.1, 0.2, 0.1);
     r.factors["noise"] = f < 2 ? "0" : "1";
+    r.factors["visib_fract"] = std::to_string(0.5 + 0.1 * f);  // per object: not a cell
     if (f != 3) {
       r.has_prediction = true;
       r.score = 0.5;
@@ -53,6 +54,7 @@ TEST(MetricsJson, SchemaOverallPerClassAndCells) {
   EXPECT_EQ(doc["per_class"]["can"]["curves"]["ap_iou_true"].size(), 101u);
   ASSERT_EQ(doc["per_cell"].size(), 2u);
   EXPECT_EQ(doc["per_cell"]["noise=1"]["factors"]["noise"], "1");
+  EXPECT_FALSE(doc["per_cell"]["noise=1"]["factors"].contains("visib_fract"));
   EXPECT_FALSE(doc["per_cell"]["noise=1"]["overall"].contains("curves"));
   EXPECT_EQ(doc["per_cell"]["noise=0"]["overall"]["counts"]["objects"], 2);
 }
