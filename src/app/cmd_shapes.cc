@@ -20,10 +20,10 @@ namespace rbpsim::app {
 namespace {
 
 struct ShapesOptions {
-  std::string category = "all";  ///< a category name or id, or "all"
-  std::string family = "train";  ///< train | heldout
-  int count = 4;                 ///< instances per category
-  std::string deform = "none";   ///< none | linear | nonlinear (A1; A2 for laptops)
+  std::string category = "all";     ///< a category name or id, or "all"
+  std::string family = "train";     ///< train | heldout
+  int count = 4;                    ///< instances per category
+  std::string deform = "none";      ///< none | linear | nonlinear (A1; A2 for laptops)
   std::string a1_ranges = "paper";  ///< paper | code
   uint64_t seed = 0;
   int triangles = 10000;  ///< target triangle count per instance
@@ -81,7 +81,8 @@ void RunShapes(const ShapesOptions& o) {
         inst = Deform(inst, SampleDeformation(c, mode, deform_options, drng), deform_options);
       }
       const auto t1 = std::chrono::steady_clock::now();
-      const std::string file = fmt::format("{}_{}_{:04d}.glb", CategoryName(c), FamilyName(family), i);
+      const std::string file =
+          fmt::format("{}_{}_{:04d}.glb", CategoryName(c), FamilyName(family), i);
       WriteGlb(staging.staging() / file, inst);
       const auto t2 = std::chrono::steady_clock::now();
       generate_s += std::chrono::duration<double>(t1 - t0).count();
@@ -93,10 +94,11 @@ void RunShapes(const ShapesOptions& o) {
       instances.push_back(entry);
     }
     if (o.count > 0) {
-      fmt::print("{:7s} {:3d} instances, {:6.0f} triangles each, {:6.2f} ms generate+deform, "
-                 "{:5.2f} ms export per instance\n",
-                 CategoryName(c), o.count, static_cast<double>(triangles) / o.count,
-                 1e3 * generate_s / o.count, 1e3 * export_s / o.count);
+      fmt::print(
+          "{:7s} {:3d} instances, {:6.0f} triangles each, {:6.2f} ms generate+deform, "
+          "{:5.2f} ms export per instance\n",
+          CategoryName(c), o.count, static_cast<double>(triangles) / o.count,
+          1e3 * generate_s / o.count, 1e3 * export_s / o.count);
     }
   }
   nlohmann::json manifest = {{"format", "rbpsim-shapes-manifest"},
@@ -116,18 +118,21 @@ void RunShapes(const ShapesOptions& o) {
 
 void AddShapesCommand(CLI::App& app) {
   auto options = std::make_shared<ShapesOptions>();
-  CLI::App* cmd = app.add_subcommand(
-      "shapes", "Generate category instances as .glb files plus manifest.json");
-  cmd->add_option("--category", options->category, "bottle, bowl, camera, can, laptop, mug, 0-5 or all")
+  CLI::App* cmd =
+      app.add_subcommand("shapes", "Generate category instances as .glb files plus manifest.json");
+  cmd->add_option("--category", options->category,
+                  "bottle, bowl, camera, can, laptop, mug, 0-5 or all")
       ->capture_default_str();
   cmd->add_option("--family", options->family, "train or heldout")->capture_default_str();
   cmd->add_option("--count", options->count, "Instances per category")->capture_default_str();
-  cmd->add_option("--deform", options->deform,
-                  "none, linear (FS-Net box scaling) or nonlinear (A1; A2 lid rotation for laptops)")
+  cmd->add_option(
+         "--deform", options->deform,
+         "none, linear (FS-Net box scaling) or nonlinear (A1; A2 lid rotation for laptops)")
       ->capture_default_str();
   cmd->add_option("--a1-ranges", options->a1_ranges, "A1 ranges: paper or code (released code)")
       ->capture_default_str();
-  cmd->add_option("--seed", options->seed, "Seed; instance i of category c uses Rng::Derive(seed, {c, family, i})")
+  cmd->add_option("--seed", options->seed,
+                  "Seed; instance i of category c uses Rng::Derive(seed, {c, family, i})")
       ->capture_default_str();
   cmd->add_option("--triangles", options->triangles, "Target triangles per instance")
       ->capture_default_str();

@@ -83,7 +83,8 @@ DeformationRecord SampleDeformation(Category c, DeformMode mode, const Deformati
   DeformationRecord d;
   d.axis = A1Axis(c);
   switch (mode) {
-    case DeformMode::kNone: break;
+    case DeformMode::kNone:
+      break;
     case DeformMode::kLinear: {
       d.kind = DeformKind::kLinear;
       Vec3d e;
@@ -138,7 +139,8 @@ void CheckDeformation(const DeformationRecord& d) {
 Vec3d DeformPoint(const DeformationRecord& d, const Vec3d& extents, const Articulation& art,
                   const Vec3d& p, bool is_lid) {
   switch (d.kind) {
-    case DeformKind::kNone: return p;
+    case DeformKind::kNone:
+      return p;
     case DeformKind::kLinear:
     case DeformKind::kNonLinear: {
       Vec3d q = d.gamma.cwiseProduct(p);
@@ -146,7 +148,8 @@ Vec3d DeformPoint(const DeformationRecord& d, const Vec3d& extents, const Articu
       q[d.axis] = A1Scale(d.gamma_min, d.gamma_max, p_star) * p[d.axis];
       return q;
     }
-    case DeformKind::kLidRotation: return is_lid ? RotateAboutHinge(p, art.hinge, d.lid_angle) : p;
+    case DeformKind::kLidRotation:
+      return is_lid ? RotateAboutHinge(p, art.hinge, d.lid_angle) : p;
   }
   RBPSIM_CHECK(false);
 }
@@ -157,11 +160,13 @@ ShapeInstance Deform(const ShapeInstance& in, const DeformationRecord& record,
   if (record.kind == DeformKind::kNone) return in;
   RequireArticulation(record, &in.articulation);
   if (in.face_part.size() != in.mesh.NumFaces()) {
-    ThrowInputError("instance has {} faces but {} part labels", in.mesh.NumFaces(), in.face_part.size());
+    ThrowInputError("instance has {} faces but {} part labels", in.mesh.NumFaces(),
+                    in.face_part.size());
   }
   in.mesh.Validate("deformed instance");
   DeformationRecord d = record;
-  if (d.kind == DeformKind::kLidRotation) d.lid_angle = ClampLidAngle(d.lid_angle, in.articulation, options);
+  if (d.kind == DeformKind::kLidRotation)
+    d.lid_angle = ClampLidAngle(d.lid_angle, in.articulation, options);
   Vec3d lo, hi;
   BoundsD(in.mesh.vertices, &lo, &hi);
   const Vec3d extents = hi - lo;
@@ -183,7 +188,8 @@ ShapeInstance Deform(const ShapeInstance& in, const DeformationRecord& record,
   d.center = 0.5 * (qlo + qhi);
   d.diag = (qhi - qlo).norm();
   ShapeInstance out = in;
-  for (size_t i = 0; i < q.size(); ++i) out.mesh.vertices[i] = ((q[i] - d.center) / d.diag).cast<float>();
+  for (size_t i = 0; i < q.size(); ++i)
+    out.mesh.vertices[i] = ((q[i] - d.center) / d.diag).cast<float>();
   Vec3d flo, fhi;
   BoundsD(out.mesh.vertices, &flo, &fhi);
   out.size = (fhi - flo) * d.diag * in.scale;
@@ -205,8 +211,8 @@ ShapeInstance Deform(const ShapeInstance& in, const DeformationRecord& record,
       a.valid = d.kind == DeformKind::kLinear;
       Vec3d g = d.gamma;  // linear: per-axis factors
       g[d.axis] = d.gamma_max;
-      a.opening_angle = std::atan2(g.y() * std::sin(a.opening_angle),
-                                   g.x() * std::cos(a.opening_angle));
+      a.opening_angle =
+          std::atan2(g.y() * std::sin(a.opening_angle), g.x() * std::cos(a.opening_angle));
       for (Vec3d& c : a.lid_corners) c = renorm(DeformPoint(d, extents, in.articulation, c, true));
       a.hinge = renorm(DeformPoint(d, extents, in.articulation, a.hinge, false));
       a.base_lo = renorm(DeformPoint(d, extents, in.articulation, a.base_lo, false));
@@ -264,15 +270,16 @@ DeformationRecord DeformPointCloud(const DeformationRecord& record, Points3f* po
   for (Eigen::Index i = 0; i < points->rows(); ++i) {
     const Vec3d p = points->row(i).cast<double>().transpose() / scale;
     const bool has_nocs = nocs->rows() != 0;
-    const Vec3d n = has_nocs ? Vec3d(nocs->row(i).cast<double>().transpose() - Vec3d::Constant(0.5))
-                             : p;
+    const Vec3d n =
+        has_nocs ? Vec3d(nocs->row(i).cast<double>().transpose() - Vec3d::Constant(0.5)) : p;
     const bool lid = part ? (*part)[i] == kPartLid : IsLidByPosition(has_nocs ? n : p, a);
-    points->row(i) = ((DeformPoint(d, extents, a, p, lid) - d.center) * scale).cast<float>().transpose();
+    points->row(i) =
+        ((DeformPoint(d, extents, a, p, lid) - d.center) * scale).cast<float>().transpose();
     if (has_nocs) {
-      nocs->row(i) = ((DeformPoint(d, extents, a, n, lid) - d.center) / d.diag +
-                      Vec3d::Constant(0.5))
-                         .cast<float>()
-                         .transpose();
+      nocs->row(i) =
+          ((DeformPoint(d, extents, a, n, lid) - d.center) / d.diag + Vec3d::Constant(0.5))
+              .cast<float>()
+              .transpose();
     }
   }
   *size = (hi - lo) * scale;

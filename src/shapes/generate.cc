@@ -13,12 +13,18 @@ namespace {
 internal::BuiltMesh Build(Category c, const std::vector<double>& p, double res,
                           internal::BuildArticulation* art) {
   switch (c) {
-    case Category::kBottle: return internal::BuildBottle(p, res);
-    case Category::kBowl: return internal::BuildBowl(p, res);
-    case Category::kCamera: return internal::BuildCamera(p, res);
-    case Category::kCan: return internal::BuildCan(p, res);
-    case Category::kLaptop: return internal::BuildLaptop(p, res, art);
-    case Category::kMug: return internal::BuildMug(p, res);
+    case Category::kBottle:
+      return internal::BuildBottle(p, res);
+    case Category::kBowl:
+      return internal::BuildBowl(p, res);
+    case Category::kCamera:
+      return internal::BuildCamera(p, res);
+    case Category::kCan:
+      return internal::BuildCan(p, res);
+    case Category::kLaptop:
+      return internal::BuildLaptop(p, res, art);
+    case Category::kMug:
+      return internal::BuildMug(p, res);
   }
   RBPSIM_CHECK(false);
 }

@@ -23,10 +23,14 @@ json Vec(const Vec3d& v) { return json::array({v.x(), v.y(), v.z()}); }
 const char* PartName(Category c, int part) {
   if (part == kPartBody) return c == Category::kLaptop ? "base" : "body";
   switch (c) {
-    case Category::kMug: return "handle";
-    case Category::kLaptop: return "lid";
-    case Category::kCamera: return part == kPartLens ? "lens" : part == kPartGrip ? "grip" : "viewfinder";
-    default: return "part";
+    case Category::kMug:
+      return "handle";
+    case Category::kLaptop:
+      return "lid";
+    case Category::kCamera:
+      return part == kPartLens ? "lens" : part == kPartGrip ? "grip" : "viewfinder";
+    default:
+      return "part";
   }
 }
 
@@ -42,12 +46,17 @@ tinygltf::Value ToValue(const json& j) {
       for (const json& x : j) a.push_back(ToValue(x));
       return tinygltf::Value(std::move(a));
     }
-    case json::value_t::string: return tinygltf::Value(j.get<std::string>());
-    case json::value_t::boolean: return tinygltf::Value(j.get<bool>());
+    case json::value_t::string:
+      return tinygltf::Value(j.get<std::string>());
+    case json::value_t::boolean:
+      return tinygltf::Value(j.get<bool>());
     case json::value_t::number_integer:
-    case json::value_t::number_unsigned: return tinygltf::Value(j.get<int>());
-    case json::value_t::number_float: return tinygltf::Value(j.get<double>());
-    default: return tinygltf::Value();
+    case json::value_t::number_unsigned:
+      return tinygltf::Value(j.get<int>());
+    case json::value_t::number_float:
+      return tinygltf::Value(j.get<double>());
+    default:
+      return tinygltf::Value();
   }
 }
 
@@ -106,7 +115,8 @@ json InstanceMetadata(const ShapeInstance& inst) {
   meta["param_names"] = names;
   meta["params"] = inst.params;
   json named = json::object();  // readable copy; "params" is authoritative
-  for (size_t i = 0; i < inst.params.size() && i < names.size(); ++i) named[names[i].get<std::string>()] = inst.params[i];
+  for (size_t i = 0; i < inst.params.size() && i < names.size(); ++i)
+    named[names[i].get<std::string>()] = inst.params[i];
   meta["parameters"] = named;
   meta["scale_m"] = inst.scale;
   meta["size_m"] = Vec(inst.size);
@@ -207,9 +217,8 @@ std::string EncodeGlb(const ShapeInstance& inst) {
 
   // One index accessor (and primitive) per part, in increasing part order.
   tinygltf::Mesh mesh;
-  const int max_part = inst.face_part.empty()
-                           ? 0
-                           : *std::max_element(inst.face_part.begin(), inst.face_part.end());
+  const int max_part =
+      inst.face_part.empty() ? 0 : *std::max_element(inst.face_part.begin(), inst.face_part.end());
   for (int part = 0; part <= max_part; ++part) {
     std::vector<uint32_t> indices;
     for (size_t i = 0; i < inst.mesh.NumFaces(); ++i) {
@@ -304,7 +313,8 @@ ShapeInstance DecodeGlb(const std::string& bytes, const std::string& what) {
     const size_t stride = view.byteStride ? view.byteStride : static_cast<size_t>(comp * width);
     const auto& data = model.buffers[view.buffer].data;
     const size_t begin = view.byteOffset + acc.byteOffset;
-    if (comp <= 0 || (acc.count > 0 && begin + stride * (acc.count - 1) + comp * width > data.size())) {
+    if (comp <= 0 ||
+        (acc.count > 0 && begin + stride * (acc.count - 1) + comp * width > data.size())) {
       ThrowInputError("{}: accessor {} overruns its buffer", what, index);
     }
     std::vector<T> out;
@@ -313,11 +323,29 @@ ShapeInstance DecodeGlb(const std::string& bytes, const std::string& what) {
       for (int k = 0; k < width; ++k) {
         const unsigned char* p = data.data() + begin + i * stride + k * comp;
         switch (acc.componentType) {
-          case TINYGLTF_COMPONENT_TYPE_FLOAT: { float f; std::memcpy(&f, p, 4); out.push_back(static_cast<T>(f)); break; }
-          case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: { uint32_t u; std::memcpy(&u, p, 4); out.push_back(static_cast<T>(u)); break; }
-          case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: { uint16_t u; std::memcpy(&u, p, 2); out.push_back(static_cast<T>(u)); break; }
-          case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: out.push_back(static_cast<T>(*p)); break;
-          default: ThrowInputError("{}: accessor {} has an unsupported component type", what, index);
+          case TINYGLTF_COMPONENT_TYPE_FLOAT: {
+            float f;
+            std::memcpy(&f, p, 4);
+            out.push_back(static_cast<T>(f));
+            break;
+          }
+          case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: {
+            uint32_t u;
+            std::memcpy(&u, p, 4);
+            out.push_back(static_cast<T>(u));
+            break;
+          }
+          case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
+            uint16_t u;
+            std::memcpy(&u, p, 2);
+            out.push_back(static_cast<T>(u));
+            break;
+          }
+          case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
+            out.push_back(static_cast<T>(*p));
+            break;
+          default:
+            ThrowInputError("{}: accessor {} has an unsupported component type", what, index);
         }
       }
     }
@@ -328,17 +356,22 @@ ShapeInstance DecodeGlb(const std::string& bytes, const std::string& what) {
   const tinygltf::Mesh& mesh = model.meshes[node.mesh];
   for (size_t pi = 0; pi < mesh.primitives.size(); ++pi) {
     const tinygltf::Primitive& prim = mesh.primitives[pi];
-    if (prim.mode != TINYGLTF_MODE_TRIANGLES) ThrowInputError("{}: primitive {} is not triangles", what, pi);
+    if (prim.mode != TINYGLTF_MODE_TRIANGLES)
+      ThrowInputError("{}: primitive {} is not triangles", what, pi);
     const auto pos_it = prim.attributes.find("POSITION");
-    if (pos_it == prim.attributes.end()) ThrowInputError("{}: primitive {} has no POSITION", what, pi);
-    auto [it, fresh] = position_offset.emplace(pos_it->second, static_cast<int>(inst.mesh.NumVertices()));
+    if (pos_it == prim.attributes.end())
+      ThrowInputError("{}: primitive {} has no POSITION", what, pi);
+    auto [it, fresh] =
+        position_offset.emplace(pos_it->second, static_cast<int>(inst.mesh.NumVertices()));
     if (fresh) {
       const std::vector<float> p = read(pos_it->second, TINYGLTF_TYPE_VEC3, float{});
-      for (size_t i = 0; i + 2 < p.size(); i += 3) inst.mesh.vertices.emplace_back(p[i], p[i + 1], p[i + 2]);
+      for (size_t i = 0; i + 2 < p.size(); i += 3)
+        inst.mesh.vertices.emplace_back(p[i], p[i + 1], p[i + 2]);
     }
     const int count = model.accessors[pos_it->second].count;
     const std::vector<int64_t> idx = read(prim.indices, TINYGLTF_TYPE_SCALAR, int64_t{});
-    if (idx.size() % 3 != 0) ThrowInputError("{}: primitive {} index count not a multiple of 3", what, pi);
+    if (idx.size() % 3 != 0)
+      ThrowInputError("{}: primitive {} index count not a multiple of 3", what, pi);
     int part = static_cast<int>(pi);
     if (prim.extras.IsObject() && prim.extras.Has("part") && prim.extras.Get("part").IsInt()) {
       part = prim.extras.Get("part").Get<int>();

@@ -8,9 +8,8 @@
 // Faces are stored grouped by part; generated instances already are, so a
 // round trip returns the same vertices, faces and parts.
 
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "core/fs.h"
 #include "shapes/shape_instance.h"

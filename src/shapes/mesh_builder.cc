@@ -58,7 +58,8 @@ void AddRevolution(const Profile& profile, int segments, uint8_t part, BuiltMesh
       f.emplace_back(ring(i, j), ring(i + 1, j + 1), ring(i, j + 1));
     }
   }
-  for (int j = 0; j < segments; ++j) f.emplace_back(last_pole, ring(rings - 1, j + 1), ring(rings - 1, j));
+  for (int j = 0; j < segments; ++j)
+    f.emplace_back(last_pole, ring(rings - 1, j + 1), ring(rings - 1, j));
   if (place) {
     for (Vec3d& x : v) x = place(x);
   }
@@ -118,8 +119,7 @@ void AddPlanarTube(const std::vector<Vec3d>& path, double r_plane, double r_z, i
   std::vector<Vec3d> v;
   std::vector<Vec3i> f;
   for (int i = 0; i < m; ++i) {
-    const Vec3d tangent =
-        (path[std::min(i + 1, m - 1)] - path[std::max(i - 1, 0)]).normalized();
+    const Vec3d tangent = (path[std::min(i + 1, m - 1)] - path[std::max(i - 1, 0)]).normalized();
     const Vec3d normal = binormal.cross(tangent).normalized();
     for (int j = 0; j < segments; ++j) {
       const double psi = 2.0 * M_PI * j / segments;

@@ -24,10 +24,11 @@ ImportedMesh ImportMesh(const fs::path& path, const ImportOptions& options) {
   if (!fs::is_regular_file(path, ec)) ThrowInputError("{}: no such file", what);
   Assimp::Importer importer;
   // Drop point and line primitives; keep degenerate triangles out.
-  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
-  const aiScene* scene = importer.ReadFile(
-      path.string(), aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
-                         aiProcess_PreTransformVertices | aiProcess_SortByPType);
+  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE,
+                              aiPrimitiveType_POINT | aiPrimitiveType_LINE);
+  const aiScene* scene =
+      importer.ReadFile(path.string(), aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
+                                           aiProcess_PreTransformVertices | aiProcess_SortByPType);
   if (scene == nullptr) {
     ThrowInputError("{}: cannot import: {}", what, importer.GetErrorString());
   }

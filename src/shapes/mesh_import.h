@@ -23,10 +23,10 @@ struct ImportOptions {
 };
 
 struct ImportedMesh {
-  TriangleMesh mesh;               ///< NOCS frame: bbox centred at the origin, diagonal 1
+  TriangleMesh mesh;                    ///< NOCS frame: bbox centred at the origin, diagonal 1
   Vec3d source_centre = Vec3d::Zero();  ///< bbox centre in file units
-  double source_diag = 0.0;        ///< bbox diagonal in file units
-  Vec3d size = Vec3d::Zero();      ///< metric bbox extents, metres
+  double source_diag = 0.0;             ///< bbox diagonal in file units
+  Vec3d size = Vec3d::Zero();           ///< metric bbox extents, metres
 };
 
 /// Throws InputError for a missing or unreadable file, a file without

@@ -70,12 +70,18 @@ const std::vector<ParamSpec> kMug = {
 
 const std::vector<ParamSpec>& ParamSpecs(Category c) {
   switch (c) {
-    case Category::kBottle: return kBottle;
-    case Category::kBowl: return kBowl;
-    case Category::kCamera: return kCamera;
-    case Category::kCan: return kCan;
-    case Category::kLaptop: return kLaptop;
-    case Category::kMug: return kMug;
+    case Category::kBottle:
+      return kBottle;
+    case Category::kBowl:
+      return kBowl;
+    case Category::kCamera:
+      return kCamera;
+    case Category::kCan:
+      return kCan;
+    case Category::kLaptop:
+      return kLaptop;
+    case Category::kMug:
+      return kMug;
   }
   RBPSIM_CHECK(false);
 }

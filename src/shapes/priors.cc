@@ -2,7 +2,6 @@
 
 #include <cmath>
 #include <cstring>
-
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
@@ -48,8 +47,9 @@ Points3f SampleSurface(const TriangleMesh& mesh, int m, Rng& rng) {
   std::vector<Vec3d> cand(k);
   for (Vec3d& p : cand) {
     const double r = rng.Uniform() * total;
-    const size_t fi = std::min(cdf.size() - 1,
-                               static_cast<size_t>(std::lower_bound(cdf.begin(), cdf.end(), r) - cdf.begin()));
+    const size_t fi =
+        std::min(cdf.size() - 1,
+                 static_cast<size_t>(std::lower_bound(cdf.begin(), cdf.end(), r) - cdf.begin()));
     double u = rng.Uniform(), v = rng.Uniform();
     if (u + v > 1) {
       u = 1 - u;
@@ -82,8 +82,8 @@ Points3f SampleSurface(const TriangleMesh& mesh, int m, Rng& rng) {
 }
 
 std::string NpyHeader(int m) {
-  std::string dict = "{'descr': '<f4', 'fortran_order': False, 'shape': (6, " +
-                     std::to_string(m) + ", 3), }";
+  std::string dict =
+      "{'descr': '<f4', 'fortran_order': False, 'shape': (6, " + std::to_string(m) + ", 3), }";
   const size_t unpadded = 10 + dict.size() + 1;
   dict.append((64 - unpadded % 64) % 64, ' ');
   dict += '\n';
@@ -232,14 +232,16 @@ ShapePriors LoadPriors(const fs::path& dir) {
   }
   const size_t bytes = sizeof(float) * 3 * m * kNumCategories;
   if (npy.size() != expected.size() + bytes) {
-    ThrowInputError("{}: {} data bytes, expected {}", npy_path.string(), npy.size() - expected.size(),
-                    bytes);
+    ThrowInputError("{}: {} data bytes, expected {}", npy_path.string(),
+                    npy.size() - expected.size(), bytes);
   }
   for (int c = 0; c < kNumCategories; ++c) {
     Points3f& p = priors.categories[c].points;
     p.resize(m, 3);
-    std::memcpy(p.data(), npy.data() + expected.size() + sizeof(float) * 3 * m * c, sizeof(float) * 3 * m);
-    if (!p.allFinite()) ThrowInputError("{}: category {} has non-finite points", npy_path.string(), c);
+    std::memcpy(p.data(), npy.data() + expected.size() + sizeof(float) * 3 * m * c,
+                sizeof(float) * 3 * m);
+    if (!p.allFinite())
+      ThrowInputError("{}: category {} has non-finite points", npy_path.string(), c);
   }
   return priors;
 }

@@ -37,7 +37,7 @@ struct PriorBuildOptions {
 };
 
 struct CategoryPrior {
-  Points3f points;                 ///< {M,3} centred NOCS coordinates
+  Points3f points;                  ///< {M,3} centred NOCS coordinates
   Vec3d mean_size = Vec3d::Zero();  ///< metres
   int num_instances = 0;
 };

@@ -28,18 +28,22 @@ Family ParseFamily(std::string_view text) {
 
 std::string_view DeformKindName(DeformKind k) {
   switch (k) {
-    case DeformKind::kNone: return "none";
-    case DeformKind::kLinear: return "linear";
-    case DeformKind::kNonLinear: return "nonlinear";
-    case DeformKind::kLidRotation: return "lid_rotation";
+    case DeformKind::kNone:
+      return "none";
+    case DeformKind::kLinear:
+      return "linear";
+    case DeformKind::kNonLinear:
+      return "nonlinear";
+    case DeformKind::kLidRotation:
+      return "lid_rotation";
   }
   RBPSIM_CHECK(false);
 }
 
 DeformKind ParseDeformKind(std::string_view text) {
   const std::string s = Lower(text);
-  for (DeformKind k : {DeformKind::kNone, DeformKind::kLinear, DeformKind::kNonLinear,
-                       DeformKind::kLidRotation}) {
+  for (DeformKind k :
+       {DeformKind::kNone, DeformKind::kLinear, DeformKind::kNonLinear, DeformKind::kLidRotation}) {
     if (s == DeformKindName(k)) return k;
   }
   ThrowInputError("unknown deformation \"{}\" (expected none, linear, nonlinear or lid_rotation)",

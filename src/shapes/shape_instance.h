@@ -23,18 +23,18 @@ namespace rbpsim::shapes {
 /// Parameter-space family: disjoint regions so generalization to unseen
 /// shapes can be measured (see param_space.h and src/shapes/README.md).
 enum class Family : int { kTrain = 0, kHeldOut = 1 };
-std::string_view FamilyName(Family f);  ///< "train" or "heldout"
+std::string_view FamilyName(Family f);      ///< "train" or "heldout"
 Family ParseFamily(std::string_view text);  ///< throws InputError otherwise
 
 /// Per-face part ids (ShapeInstance::face_part). Every part is its own closed
 /// shell, so a part id is also constant over each vertex.
 enum Part : uint8_t {
-  kPartBody = 0,    ///< bottle, bowl, can, mug cup, camera body, laptop base
-  kPartHandle = 1,  ///< mug handle
-  kPartLens = 1,    ///< camera lens barrel (along +x)
-  kPartGrip = 2,    ///< camera grip
+  kPartBody = 0,        ///< bottle, bowl, can, mug cup, camera body, laptop base
+  kPartHandle = 1,      ///< mug handle
+  kPartLens = 1,        ///< camera lens barrel (along +x)
+  kPartGrip = 2,        ///< camera grip
   kPartViewfinder = 3,  ///< camera viewfinder hump / flash
-  kPartLid = 1,     ///< laptop lid (screen)
+  kPartLid = 1,         ///< laptop lid (screen)
 };
 
 /// Which deformation was applied (deform.h). kLinear and kNonLinear share one
@@ -69,8 +69,8 @@ struct DeformationRecord {
 struct Articulation {
   bool valid = false;
   Vec3d hinge = Vec3d::Zero();
-  double opening_angle = 0.0;      ///< rad, 0 = closed, pi/2 = lid vertical
-  Vec3d base_lo = Vec3d::Zero();   ///< base bounding box
+  double opening_angle = 0.0;     ///< rad, 0 = closed, pi/2 = lid vertical
+  Vec3d base_lo = Vec3d::Zero();  ///< base bounding box
   Vec3d base_hi = Vec3d::Zero();
   std::array<Vec3d, 8> lid_corners{};  ///< the lid is a box: its 8 corners bound it exactly
 };
@@ -78,13 +78,13 @@ struct Articulation {
 struct ShapeInstance {
   Category category = Category::kBottle;
   Family family = Family::kTrain;
-  std::vector<double> params;    ///< category parameter vector (ParamSpecs(category))
-  TriangleMesh mesh;             ///< NOCS frame, bbox centred, diagonal 1
+  std::vector<double> params;      ///< category parameter vector (ParamSpecs(category))
+  TriangleMesh mesh;               ///< NOCS frame, bbox centred, diagonal 1
   std::vector<uint8_t> face_part;  ///< one Part per face of `mesh`
-  Vec3d size = Vec3d::Zero();    ///< metric bbox extents (x, y, z), metres
-  double scale = 0.0;            ///< metric bbox diagonal, metres (= size.norm())
+  Vec3d size = Vec3d::Zero();      ///< metric bbox extents (x, y, z), metres
+  double scale = 0.0;              ///< metric bbox diagonal, metres (= size.norm())
   DeformationRecord deformation;
-  Articulation articulation;     ///< laptops only
+  Articulation articulation;  ///< laptops only
 };
 
 }  // namespace rbpsim::shapes

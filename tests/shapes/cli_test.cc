@@ -17,7 +17,8 @@ namespace {
 const fs::path kTmp = fs::temp_directory_path() / ("rbpsim_cli_" + std::to_string(::getpid()));
 
 int RunRbpsim(const std::string& args) {
-  const std::string cmd = std::string(RBPSIM_BIN) + " " + args + " > " + (kTmp / "log.txt").string() + " 2>&1";
+  const std::string cmd =
+      std::string(RBPSIM_BIN) + " " + args + " > " + (kTmp / "log.txt").string() + " 2>&1";
   const int status = std::system(cmd.c_str());
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
@@ -33,14 +34,16 @@ TEST_F(Cli, BadInputExitsTwoAndWritesNothing) {
   for (const std::string args :
        {"shapes --category toaster", "shapes --count -3", "shapes --family validation",
         "shapes --deform twist", "shapes --triangles 10", "shapes --a1-ranges nope"}) {
-    EXPECT_EQ(RunRbpsim(args + " --out " + out.string()), 2) << args << ": " << ReadFile(kTmp / "log.txt");
+    EXPECT_EQ(RunRbpsim(args + " --out " + out.string()), 2)
+        << args << ": " << ReadFile(kTmp / "log.txt");
     EXPECT_FALSE(fs::exists(out)) << args;
   }
   EXPECT_EQ(RunRbpsim("shapes --count 1"), 2);  // --out is required
   EXPECT_EQ(RunRbpsim("priors --instances 0 --out " + out.string()), 2);
   EXPECT_FALSE(fs::exists(out));
   WriteFileAtomic(kTmp / "file", "x");  // parent is a file
-  EXPECT_EQ(RunRbpsim("shapes --count 1 --category can --out " + (kTmp / "file" / "sub").string()), 2);
+  EXPECT_EQ(RunRbpsim("shapes --count 1 --category can --out " + (kTmp / "file" / "sub").string()),
+            2);
   // An unrelated folder is never replaced.
   fs::create_directories(kTmp / "mine");
   WriteFileAtomic(kTmp / "mine" / "notes.txt", "keep");
@@ -56,7 +59,10 @@ TEST_F(Cli, BadInputExitsTwoAndWritesNothing) {
 TEST_F(Cli, ShapesWritesEveryCategoryAndIsDeterministic) {
   for (const char* family : {"train", "heldout"}) {
     const fs::path a = kTmp / "a", b = kTmp / "b";
-    const std::string args = std::string("shapes --category all --count 2 --deform nonlinear --triangles 2000 --seed 5 --family ") + family;
+    const std::string args = std::string(
+                                 "shapes --category all --count 2 --deform nonlinear --triangles "
+                                 "2000 --seed 5 --family ") +
+                             family;
     ASSERT_EQ(RunRbpsim(args + " --out " + a.string()), 0) << ReadFile(kTmp / "log.txt");
     ASSERT_EQ(RunRbpsim(args + " --out " + b.string()), 0);
     // Rerunning into an earlier output folder replaces it.

@@ -77,7 +77,8 @@ TEST(Linear, IsA1WithEqualGammasAndAPureAxisScaling) {
   const Vec3d c0 = 0.5 * (lo + hi);
   for (size_t i = 0; i < mug.mesh.NumVertices(); ++i) {
     const Vec3d v = mug.mesh.vertices[i].cast<double>();
-    const Vec3d expected = (e.cwiseProduct(v) - e.cwiseProduct(c0)) / (diag_scale.norm() / mug.scale);
+    const Vec3d expected =
+        (e.cwiseProduct(v) - e.cwiseProduct(c0)) / (diag_scale.norm() / mug.scale);
     ASSERT_LT((x.mesh.vertices[i].cast<double>() - expected).norm(), 2e-6) << i;
     ASSERT_EQ(x.mesh.vertices[i], y.mesh.vertices[i]) << i;
   }
@@ -108,7 +109,8 @@ TEST(A1, SampledRangesFollowTheOptions) {
     EXPECT_GE(p.gamma.x(), 0.8);
     EXPECT_LE(p.gamma.x(), 1.2);
     EXPECT_EQ(p.gamma.x(), p.gamma.z());
-    const DeformationRecord c = SampleDeformation(Category::kCamera, DeformMode::kNonLinear, code, rng);
+    const DeformationRecord c =
+        SampleDeformation(Category::kCamera, DeformMode::kNonLinear, code, rng);
     EXPECT_EQ(c.axis, 0);
     EXPECT_GE(c.gamma_max, 1.1);
     EXPECT_LE(c.gamma_min, 0.9);
@@ -134,7 +136,8 @@ TEST(A2, BaseStaysFixedAndLidRotatesExactly) {
   int lid = 0, base = 0;
   for (size_t i = 0; i < laptop.mesh.NumVertices(); ++i) {
     // Undo the renormalization, then compare with the closed form.
-    const Vec3d v = out.mesh.vertices[i].cast<double>() * out.deformation.diag + out.deformation.center;
+    const Vec3d v =
+        out.mesh.vertices[i].cast<double>() * out.deformation.diag + out.deformation.center;
     const Vec3d p = laptop.mesh.vertices[i].cast<double>();
     Vec3d expected = p;
     if (part[i] == kPartLid) {
@@ -200,9 +203,10 @@ TEST(PointCloud, MatchesMeshPathForEveryKind) {
       float worst_nocs = 0, worst_points = 0;
       for (Eigen::Index i = 0; i < n; ++i) {
         const Eigen::RowVector3f m = mesh_out.mesh.vertices[i].transpose();
-        worst_nocs = std::max(worst_nocs, (nocs.row(i) - Eigen::RowVector3f::Constant(0.5f) - m).norm());
-        worst_points = std::max(
-            worst_points, (points.row(i) - m * static_cast<float>(mesh_out.scale)).norm());
+        worst_nocs =
+            std::max(worst_nocs, (nocs.row(i) - Eigen::RowVector3f::Constant(0.5f) - m).norm());
+        worst_points =
+            std::max(worst_points, (points.row(i) - m * static_cast<float>(mesh_out.scale)).norm());
       }
       EXPECT_LT(worst_nocs, 1e-5);
       EXPECT_LT(worst_points, 1e-5 * inst.scale);

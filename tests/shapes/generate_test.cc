@@ -16,8 +16,8 @@ TEST_P(GenerateAll, ClosedOutwardNormalizedAndInFamily) {
   for (uint64_t seed = 0; seed < 4; ++seed) {
     Rng rng = Rng::Derive(seed, {static_cast<uint64_t>(category)});
     const ShapeInstance inst = Generate(category, family, rng);
-    SCOPED_TRACE(::testing::Message() << CategoryName(category) << " " << FamilyName(family)
-                                      << " seed " << seed);
+    SCOPED_TRACE(::testing::Message()
+                 << CategoryName(category) << " " << FamilyName(family) << " seed " << seed);
     const TopologyReport topo = AnalyzeTopology(inst.mesh);
     EXPECT_EQ(topo.open_or_nonmanifold_edges, 0);
     EXPECT_EQ(topo.inconsistent_edges, 0);
@@ -43,10 +43,10 @@ TEST_P(GenerateAll, ClosedOutwardNormalizedAndInFamily) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Shapes, GenerateAll,
-    ::testing::Combine(::testing::ValuesIn(kAllCategories.begin(), kAllCategories.end()),
-                       ::testing::Values(Family::kTrain, Family::kHeldOut)));
+INSTANTIATE_TEST_SUITE_P(Shapes, GenerateAll,
+                         ::testing::Combine(::testing::ValuesIn(kAllCategories.begin(),
+                                                                kAllCategories.end()),
+                                            ::testing::Values(Family::kTrain, Family::kHeldOut)));
 
 TEST(ParamSpace, FamiliesAreDisjointInEveryCategory) {
   for (Category c : kAllCategories) {

@@ -14,7 +14,8 @@ namespace rbpsim::shapes {
 namespace {
 
 fs::path TempDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("rbpsim_" + name + "_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("rbpsim_" + name + "_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   return dir;
 }
@@ -91,13 +92,15 @@ TEST(Glb, PassesTheKhronosValidator) {
   std::string files;
   for (Category c : kAllCategories) {
     for (DeformMode mode : {DeformMode::kNone, DeformMode::kNonLinear}) {
-      const fs::path p = dir / (std::string(CategoryName(c)) + std::to_string(static_cast<int>(mode)) + ".glb");
+      const fs::path p =
+          dir / (std::string(CategoryName(c)) + std::to_string(static_cast<int>(mode)) + ".glb");
       WriteGlb(p, Sample(c, 8, mode));
       files += " " + p.string();
     }
   }
   const fs::path log = dir / "report.txt";
-  const int status = std::system(("node " + script.string() + files + " > " + log.string() + " 2>&1").c_str());
+  const int status =
+      std::system(("node " + script.string() + files + " > " + log.string() + " 2>&1").c_str());
   const int code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   const std::string report = ReadFile(log);
   fs::remove_all(dir);

@@ -1,8 +1,7 @@
-#include "shapes/mesh_import.h"
-
 #include <gtest/gtest.h>
 
 #include "core/error.h"
+#include "shapes/mesh_import.h"
 #include "shapes/mesh_topology.h"
 
 namespace rbpsim::shapes {

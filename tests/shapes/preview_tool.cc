@@ -2,11 +2,10 @@
 // test): rows = categories, columns = instances (train then held-out), flat
 // shaded, orthographic, painter's algorithm. Usage:
 //   shapes_preview_tool out.png [deform: none|linear|nonlinear] [seed]
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
-
 #include <algorithm>
 #include <cstdio>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <string>
 
 #include "shapes/deform.h"
@@ -19,9 +18,9 @@ namespace {
 
 void Draw(const ShapeInstance& inst, cv::Mat& canvas, int x0, int y0, int cell) {
   const double az = 35 * M_PI / 180, el = 20 * M_PI / 180;
-  const Eigen::Matrix3d view = (Eigen::AngleAxisd(el, Vec3d::UnitX()) *
-                                Eigen::AngleAxisd(-az, Vec3d::UnitY()))
-                                   .toRotationMatrix();
+  const Eigen::Matrix3d view =
+      (Eigen::AngleAxisd(el, Vec3d::UnitX()) * Eigen::AngleAxisd(-az, Vec3d::UnitY()))
+          .toRotationMatrix();
   std::vector<Vec3d> p;
   for (const Vec3f& v : inst.mesh.vertices) p.push_back(view * v.cast<double>());
   std::vector<int> order(inst.mesh.NumFaces());
@@ -43,9 +42,9 @@ void Draw(const ShapeInstance& inst, cv::Mat& canvas, int x0, int y0, int cell) 
                          static_cast<int>(y0 + cell * (0.5 - 0.9 * p[f[k]].y())));
     }
     const int part = inst.face_part[i];
-    const cv::Scalar base = part == 0 ? cv::Scalar(200, 200, 200)
-                                      : (part == 1 ? cv::Scalar(80, 160, 255)
-                                                   : cv::Scalar(120, 220, 120));
+    const cv::Scalar base =
+        part == 0 ? cv::Scalar(200, 200, 200)
+                  : (part == 1 ? cv::Scalar(80, 160, 255) : cv::Scalar(120, 220, 120));
     cv::fillConvexPoly(canvas, pts, 3, base * shade, cv::LINE_AA);
   }
 }

@@ -8,7 +8,8 @@ namespace rbpsim::shapes {
 namespace {
 
 fs::path TempDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("rbpsim_" + name + "_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("rbpsim_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
@@ -57,7 +58,8 @@ TEST(Priors, BuildSaveLoadRoundTrip) {
 }
 
 TEST(Priors, Deterministic) {
-  EXPECT_EQ(BuildPriors(Small())[Category::kMug].points, BuildPriors(Small())[Category::kMug].points);
+  EXPECT_EQ(BuildPriors(Small())[Category::kMug].points,
+            BuildPriors(Small())[Category::kMug].points);
 }
 
 // The mug prior keeps its handle toward +x: the +x end of the bbox is the

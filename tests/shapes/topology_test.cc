@@ -1,9 +1,8 @@
-#include "shapes/mesh_topology.h"
-
 #include <gtest/gtest.h>
 
 #include "core/error.h"
 #include "shapes/generate.h"
+#include "shapes/mesh_topology.h"
 
 namespace rbpsim::shapes {
 namespace {
