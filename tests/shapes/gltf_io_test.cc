@@ -78,6 +78,14 @@ TEST(Glb, BadFilesAreInputErrors) {
   EXPECT_THROW(ReadGlb(dir / "garbage.glb"), InputError);
   std::string bytes = EncodeGlb(Sample(Category::kCan, 1));
   EXPECT_THROW(DecodeGlb(bytes.substr(0, bytes.size() / 2), "truncated"), InputError);
+  // NaN vertices and empty meshes are rejected on reading.
+  ShapeInstance nan = Sample(Category::kBowl, 2);
+  nan.mesh.vertices[3].x() = std::nanf("");
+  EXPECT_THROW(DecodeGlb(EncodeGlb(nan), "nan"), InputError);
+  ShapeInstance empty = Sample(Category::kBowl, 2);
+  empty.mesh.faces.clear();
+  empty.face_part.clear();
+  EXPECT_THROW(DecodeGlb(EncodeGlb(empty), "empty"), InputError);
   // A valid glTF without rbpsim metadata.
   EXPECT_THROW(ReadGlb(fs::path(RBPSIM_SOURCE_DIR) / "tests/shapes/data/two_tetra_nodes.gltf"),
                InputError);
