@@ -17,6 +17,11 @@ endmacro()
 # One line per module, e.g.:
 # rbpsim_app_module(rbpsim_shapes RBPSIM_HAVE_SHAPES cmd_shapes.cc cmd_priors.cc)
 rbpsim_app_module(rbpsim_shapes RBPSIM_HAVE_SHAPES cmd_shapes.cc cmd_priors.cc)
+# `rbpsim render` needs frame synthesis (scene with shapes + renderer) and the dataset writers.
+if(TARGET rbpsim_dataset AND TARGET rbpsim_renderer AND TARGET rbpsim_shapes)
+  rbpsim_app_module(rbpsim_scene RBPSIM_HAVE_SCENE cmd_render.cc)
+  list(APPEND APP_LIBS rbpsim_dataset)
+endif()
 # `rbpsim bench` is always built; each module adds its section under its RBPSIM_HAVE_ definition.
 list(APPEND APP_SRCS cmd_bench.cc)
 rbpsim_app_module(rbpsim_renderer RBPSIM_HAVE_RENDERER)

@@ -17,6 +17,7 @@ GlobalOptions& Globals();
 void AddInfoCommand(CLI::App& app);
 void AddShapesCommand(CLI::App& app);  // cmd_shapes.cc (RBPSIM_HAVE_SHAPES)
 void AddPriorsCommand(CLI::App& app);  // cmd_priors.cc (RBPSIM_HAVE_SHAPES)
+void AddRenderCommand(CLI::App& app);  // cmd_render.cc (RBPSIM_HAVE_SCENE)
 void AddBenchCommand(CLI::App& app);  // cmd_bench.cc: one section per module
 
 }  // namespace rbpsim::app

@@ -35,6 +35,9 @@ int main(int argc, char** argv) {
   app::AddShapesCommand(app);
   app::AddPriorsCommand(app);
 #endif
+#ifdef RBPSIM_HAVE_SCENE
+  app::AddRenderCommand(app);
+#endif
   app::AddBenchCommand(app);  // last in the CLI table; always built (sections per module)
 
   try {

@@ -8,13 +8,14 @@ find_package(OpenEXR REQUIRED)
 set(DATASET_SRCS image_io.cc preview.cc)
 set(DATASET_LIBS rbpsim_core)
 if(TARGET rbpsim_scene AND TARGET rbpsim_renderer AND TARGET rbpsim_shapes)
-  list(APPEND DATASET_SRCS bop_models.cc bop_png.cc bop_reader.cc bop_writer.cc nocs_reader.cc
-       nocs_writer.cc)
+  list(APPEND DATASET_SRCS bop_models.cc bop_png.cc bop_reader.cc bop_render_job.cc bop_writer.cc
+       nocs_reader.cc nocs_writer.cc)
   list(APPEND DATASET_LIBS rbpsim_scene)
+  set(DATASET_PRIVATE_LIBS TBB::tbb)
 endif()
 
 rbpsim_add_library(
   NAME rbpsim_dataset
   SRCS ${DATASET_SRCS}
   PUBLIC_LINK_LIBS ${DATASET_LIBS} nlohmann_json::nlohmann_json
-  PRIVATE_LINK_LIBS opencv_core opencv_imgproc opencv_imgcodecs OpenEXR::OpenEXR)
+  PRIVATE_LINK_LIBS opencv_core opencv_imgproc opencv_imgcodecs OpenEXR::OpenEXR ${DATASET_PRIVATE_LIBS})

@@ -1,0 +1,144 @@
+// `rbpsim render`: render a scene suite into BOP and/or NOCS-layout datasets
+// (+ EXR), sharded, multi-threaded and resumable (dataset/bop_render_job.h).
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <sstream>
+#include <string>
+
+#include "app/commands.h"
+#include "core/error.h"
+#include "core/log.h"
+#include "dataset/bop_render_job.h"
+#include "scene/suite.h"
+
+namespace rbpsim::app {
+namespace {
+
+struct RenderOptions {
+  std::string scene;
+  std::string out;
+  std::string formats = "bop,nocs";
+  int frames = 0;
+  int64_t seed = -1;  ///< -1 = the suite's seed
+  std::string shard = "1/1";
+  int png_level = 1;
+  bool no_models = false;
+};
+
+void ParseFormats(const std::string& text, dataset::RenderJobOptions* job) {
+  job->bop = job->nocs = job->exr = false;
+  std::stringstream ss(text);
+  for (std::string f; std::getline(ss, f, ',');) {
+    if (f == "bop") {
+      job->bop = true;
+    } else if (f == "nocs") {
+      job->nocs = true;
+    } else if (f == "exr") {
+      job->exr = true;
+    } else {
+      ThrowInputError("--format: unknown format \"{}\" (expected a comma list of bop, nocs, exr)",
+                      f);
+    }
+  }
+  if (job->exr && !job->nocs) job->nocs = true;  // EXR files sit beside the NOCS layout
+}
+
+void ParseShard(const std::string& text, dataset::RenderJobOptions* job) {
+  int i = 0, n = 0;
+  char slash = 0, extra = 0;
+  if (std::sscanf(text.c_str(), "%d%c%d%c", &i, &slash, &n, &extra) != 3 || slash != '/' || n < 1 ||
+      i < 1 || i > n)
+    ThrowInputError("--shard: expected I/N with 1 <= I <= N (got \"{}\")", text);
+  job->shard_index = i - 1;
+  job->shard_count = n;
+}
+
+// A one-line bar on a terminal, plain log lines (every 10 % or 10 s) otherwise.
+class Progress {
+ public:
+  Progress() : tty_(::isatty(::fileno(stderr))), start_(Clock::now()), last_(start_) {}
+  void Update(const dataset::RenderJobProgress& p) {
+    const auto now = Clock::now();
+    const double elapsed = std::chrono::duration<double>(now - start_).count();
+    const int rendered = p.done - p.skipped;
+    const double fps = elapsed > 0 ? rendered / elapsed : 0.0;
+    const double eta = fps > 0 ? (p.total - p.done) / fps : 0.0;
+    if (tty_) {
+      if (std::chrono::duration<double>(now - last_).count() < 0.1 && p.done != p.total) return;
+      const int width = 30, fill = p.total ? width * p.done / p.total : width;
+      std::fprintf(stderr, "\r[%s%s] %d/%d frames  %.1f frames/s  ETA %.0fs ",
+                   std::string(fill, '=').c_str(), std::string(width - fill, ' ').c_str(), p.done,
+                   p.total, fps, eta);
+      if (p.done == p.total) std::fprintf(stderr, "\n");
+    } else {
+      const bool step = p.total >= 10 && p.done % (p.total / 10) == 0;
+      if (!step && p.done != p.total && std::chrono::duration<double>(now - last_).count() < 10)
+        return;
+      spdlog::info("render: {}/{} frames ({} skipped), {:.1f} frames/s, ETA {:.0f} s", p.done,
+                   p.total, p.skipped, fps, eta);
+    }
+    last_ = now;
+  }
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  bool tty_;
+  Clock::time_point start_, last_;
+};
+
+void RunRender(const RenderOptions& o) {
+  ThreadLimit limit(Globals().threads);
+  scene::Suite suite = scene::LoadSuite(o.scene);
+  if (o.seed >= 0) suite.seed = static_cast<uint64_t>(o.seed);
+  dataset::RenderJobOptions job;
+  job.out = o.out;
+  ParseFormats(o.formats, &job);
+  ParseShard(o.shard, &job);
+  job.max_frames = o.frames;
+  job.png_level = o.png_level;
+  job.bop_models = !o.no_models;
+  spdlog::info("render: suite {} ({} cells x {} frames, seed {}), shard {}, {} threads -> {}",
+               suite.name, suite.NumCells(), suite.frames, suite.seed, o.shard, limit.threads(),
+               o.out);
+  Progress progress;
+  const dataset::RenderJobResult r = dataset::RunRenderJob(
+      suite, job, [&](const dataset::RenderJobProgress& p) { progress.Update(p); });
+  const double fps = r.seconds > 0 ? r.rendered / r.seconds : 0.0;
+  fmt::print("rendered {} frames ({} already done) of {} in {:.2f} s: {:.1f} frames/s", r.rendered,
+             r.skipped, r.shard_frames, r.seconds, fps);
+  if (r.occluders_targeted > 0)
+    fmt::print("; occluded targets in range {}/{}", r.occluders_in_range, r.occluders_targeted);
+  fmt::print("\n");
+}
+
+}  // namespace
+
+void AddRenderCommand(CLI::App& app) {
+  auto options = std::make_shared<RenderOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "render", "Render a scene suite to a dataset (BOP, NOCS layout, EXR), sharded, resumable");
+  cmd->add_option("--scene", options->scene, "Scene suite YAML (scenes/*.yaml)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--out", options->out, "Output folder (bop/, nocs/ inside); rerun to resume")
+      ->required();
+  cmd->add_option("--format", options->formats, "Comma list of bop, nocs, exr")
+      ->capture_default_str();
+  cmd->add_option("--frames", options->frames, "Render only frames [0, N) of the suite (0 = all)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--seed", options->seed, "Override the suite's seed")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--shard", options->shard, "Render shard I of N (frames k with k mod N = I-1)")
+      ->capture_default_str();
+  cmd->add_option("--png-level", options->png_level, "zlib level of the PNGs (0-9)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 9));
+  cmd->add_flag("--no-models", options->no_models, "Skip the BOP models/obj_*.ply files");
+  cmd->callback([options] { RunRender(*options); });
+}
+
+}  // namespace rbpsim::app
