@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <vector>
 
 #include "core/error.h"
@@ -24,20 +25,41 @@ Pose LookAt(const Vec3d& eye, const Vec3d& target) {
   return camera_from_world;
 }
 
-template <typename Fn>
-double MedianMs(int warmup, int repeats, Fn&& fn) {
-  for (int i = 0; i < warmup; ++i) fn();
-  std::vector<double> ms;
-  for (int i = 0; i < repeats; ++i) {
-    const auto start = std::chrono::steady_clock::now();
-    fn();
-    ms.push_back(
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
-            .count());
-  }
-  std::nth_element(ms.begin(), ms.begin() + ms.size() / 2, ms.end());
-  return ms[ms.size() / 2];
+double ProcessCpuMs() {
+  timespec ts;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
 }
+
+// Samples of one figure: wall ms per call, and CPU ms summed over all threads
+// (what the work costs in core-ms even when other processes load the machine
+// and stretch the wall time).
+struct Samples {
+  std::vector<double> wall_ms;
+  double cpu_ms = 0.0;
+  int calls = 0;
+
+  template <typename Fn>
+  void Run(int n, Fn&& fn) {
+    const double cpu_start = ProcessCpuMs();
+    for (int i = 0; i < n; ++i) {
+      const auto start = std::chrono::steady_clock::now();
+      fn();
+      wall_ms.push_back(
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+              .count());
+    }
+    cpu_ms += ProcessCpuMs() - cpu_start;
+    calls += n;
+  }
+  Timing Result() {
+    Timing t;
+    t.cpu_ms = cpu_ms / calls;
+    std::nth_element(wall_ms.begin(), wall_ms.begin() + wall_ms.size() / 2, wall_ms.end());
+    t.wall_ms = wall_ms[wall_ms.size() / 2];
+    return t;
+  }
+};
 
 }  // namespace
 
@@ -100,14 +122,27 @@ RaycasterBenchmarkResult RunRaycasterBenchmark(const RaycasterBenchmarkOptions& 
   // Each figure is its own loop; frames reuse their buffers as a renderer
   // loop over a dataset would (RenderInto).
   Frame depth_frame, all_frame;
-  r.bare_ms = MedianMs(options.warmup, options.repeats,
-                       [&] { raycaster.TraceBare(bench.scene, bench.camera); });
-  r.depth_ms = MedianMs(options.warmup, options.repeats, [&] {
-    raycaster.RenderInto(bench.scene, bench.camera, depth_only, &depth_frame);
-  });
-  r.all_ms = MedianMs(options.warmup, options.repeats, [&] {
-    raycaster.RenderInto(bench.scene, bench.camera, all, &all_frame);
-  });
+  // The three figures are measured in interleaved rounds so that a change of
+  // machine load or clock hits all of them alike.
+  auto bare = [&] { raycaster.TraceBare(bench.scene, bench.camera); };
+  auto depth = [&] { raycaster.RenderInto(bench.scene, bench.camera, depth_only, &depth_frame); };
+  auto full = [&] { raycaster.RenderInto(bench.scene, bench.camera, all, &all_frame); };
+  for (int i = 0; i < options.warmup; ++i) {
+    bare();
+    depth();
+    full();
+  }
+  Samples s_bare, s_depth, s_all;
+  constexpr int kRounds = 5;
+  for (int round = 0; round < kRounds; ++round) {
+    const int n = std::max(1, options.repeats / kRounds);
+    s_bare.Run(n, bare);
+    s_depth.Run(n, depth);
+    s_all.Run(n, full);
+  }
+  r.bare = s_bare.Result();
+  r.depth = s_depth.Result();
+  r.all = s_all.Result();
   for (const ObjectStats& s : all_frame.objects) {
     r.amodal_box_pixels += static_cast<int64_t>(s.amodal_box.w) * s.amodal_box.h;
   }
@@ -120,9 +155,10 @@ RaycasterBenchmarkResult RunRaycasterBenchmark(const RaycasterBenchmarkOptions& 
   for (Vec3f& v : b) v = v.cwiseProduct(Vec3f(1.05f, 0.95f, 1.0f));
   int flip = 0;
   r.rebuild_triangles = raycaster.NumTriangles(bench.deform_mesh);
-  r.rebuild_ms = MedianMs(options.warmup, options.repeats, [&] {
-    raycaster.UpdateMeshVertices(bench.deform_mesh, (flip++ % 2) ? a : b);
-  });
+  Samples s_rebuild;
+  s_rebuild.Run(options.repeats,
+                [&] { raycaster.UpdateMeshVertices(bench.deform_mesh, (flip++ % 2) ? a : b); });
+  r.rebuild = s_rebuild.Result();
   return r;
 }
 

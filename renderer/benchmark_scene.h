@@ -29,16 +29,23 @@ struct RaycasterBenchmarkOptions {
   void Check() const;
 };
 
+/// One figure: median wall-clock ms per call, and mean CPU ms per call summed
+/// over all threads (core-ms; robust to other processes loading the machine).
+struct Timing {
+  double wall_ms = 0.0;
+  double cpu_ms = 0.0;
+};
+
 struct RaycasterBenchmarkResult {
   int packet_width = 0;
   int64_t rays = 0;         ///< primary rays per frame (W * H)
   double hit_rate = 0.0;    ///< fraction of primary rays that hit
   size_t triangles = 0;     ///< object triangles in the frame
-  double bare_ms = 0.0;     ///< bare rtcIntersect16/8 loop, nothing written
-  double depth_ms = 0.0;    ///< Render(DepthOnly)
-  double all_ms = 0.0;      ///< Render(all outputs, incl. amodal masks of 6 objects)
+  Timing bare;   ///< bare rtcIntersect16/8 loop over the same tiles, nothing written
+  Timing depth;  ///< RenderInto(DepthOnly)
+  Timing all;    ///< RenderInto(all outputs, incl. amodal masks and stats of 6 objects)
   int64_t amodal_box_pixels = 0;  ///< pixels of the 6 amodal boxes (upper bound of extra rays)
-  double rebuild_ms = 0.0;  ///< UpdateMeshVertices of one ~10k-triangle mesh
+  Timing rebuild;           ///< UpdateMeshVertices of one ~10k-triangle mesh
   size_t rebuild_triangles = 0;
 
   double Mrays(double ms) const { return ms > 0 ? rays / (ms * 1e3) : 0.0; }

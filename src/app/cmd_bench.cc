@@ -79,20 +79,23 @@ void RendererSection(const BenchContext& context, BenchTable* table) {
     const std::string scene =
         fmt::format("{}x{} rays, {} tris, hit {:.1f}%, packets {}", 640, 480, r.triangles,
                     100.0 * r.hit_rate, r.packet_width);
-    table->Add("renderer", "bare rtcIntersect loop", n, r.bare_ms, "ms/frame", scene);
-    table->Add("renderer", "bare rtcIntersect loop", n, r.Mrays(r.bare_ms), "Mrays/s",
-               fmt::format("{:.1f} Mrays/s per thread", r.Mrays(r.bare_ms) / n));
-    table->Add("renderer", "depth only", n, r.depth_ms, "ms/frame",
-               fmt::format("{:.2f} x bare throughput", r.bare_ms / r.depth_ms));
-    table->Add("renderer", "depth only", n, r.Mrays(r.depth_ms), "Mrays/s",
-               fmt::format("{:.1f} Mrays/s per thread", r.Mrays(r.depth_ms) / n));
-    table->Add("renderer", "all outputs", n, r.all_ms, "ms/frame",
-               fmt::format("{:.2f} x bare throughput; amodal boxes {} px", r.bare_ms / r.all_ms,
-                           r.amodal_box_pixels));
-    table->Add("renderer", "all outputs", n, r.Mrays(r.all_ms), "Mrays/s",
-               fmt::format("{:.1f} Mrays/s per thread (primary rays)", r.Mrays(r.all_ms) / n));
-    table->Add("renderer", "mesh vertex update", n, r.rebuild_ms, "ms",
-               fmt::format("rebuild BVH of {} tris", r.rebuild_triangles));
+    auto rows = [&](const std::string& figure, const renderer::Timing& t, const std::string& note) {
+      table->Add("renderer", figure, n, t.wall_ms, "ms/frame", note);
+      table->Add("renderer", figure, n, r.Mrays(t.wall_ms), "Mrays/s",
+                 fmt::format("{:.1f} Mrays/s per thread; {:.1f} per core-s of CPU ({:.2f} cpu-ms)",
+                             r.Mrays(t.wall_ms) / n, r.Mrays(t.cpu_ms), t.cpu_ms));
+    };
+    rows("bare rtcIntersect loop", r.bare, scene);
+    rows("depth only", r.depth,
+         fmt::format("{:.2f} x bare throughput (cpu {:.2f} x)", r.bare.wall_ms / r.depth.wall_ms,
+                     r.bare.cpu_ms / r.depth.cpu_ms));
+    rows("all outputs", r.all,
+         fmt::format("{:.2f} x bare throughput (cpu {:.2f} x); amodal boxes {} px",
+                     r.bare.wall_ms / r.all.wall_ms, r.bare.cpu_ms / r.all.cpu_ms,
+                     r.amodal_box_pixels));
+    table->Add("renderer", "mesh vertex update", n, r.rebuild.wall_ms, "ms",
+               fmt::format("rebuild BVH of {} tris ({:.2f} cpu-ms)", r.rebuild_triangles,
+                           r.rebuild.cpu_ms));
   }
 }
 #endif
