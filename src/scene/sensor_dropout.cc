@@ -14,23 +14,36 @@ namespace {
 
 class IncidenceDropout : public DepthStage {
  public:
-  explicit IncidenceDropout(const IncidenceDropoutOptions& options) : options_(options) {}
+  // p(theta) at level 1 tabulated over [0, pi/2] and interpolated linearly:
+  // a cos and a pow per pixel cost more than the rest of the stage.
+  static constexpr int kBins = 4096;
+  explicit IncidenceDropout(const IncidenceDropoutOptions& options) : options_(options) {
+    table_.resize(kBins + 2);
+    for (int i = 0; i <= kBins + 1; ++i) {
+      const double theta = std::min(i, kBins) * (0.5 * M_PI / kBins);
+      table_[i] = options_.scale * std::pow(std::max(0.0, 1.0 - std::cos(theta)), options_.power);
+    }
+  }
   std::string Name() const override { return "incidence_dropout"; }
   void Apply(const SensorContext& context, Rng& rng, DepthImage* depth) const override {
     if (context.level <= 0 || !context.incidence) return;
+    const double to_bin = kBins / (0.5 * M_PI);
     for (int v = 0; v < depth->height; ++v) {
       for (int u = 0; u < depth->width; ++u) {
         float& z = depth->at(u, v);
         if (z <= 0) continue;
-        const double p =
-            IncidenceDropoutProbability(options_, context.level, context.Incidence(u, v));
-        if (p > 0 && rng.Bernoulli(p)) z = 0.0f;
+        const double x =
+            std::clamp(static_cast<double>(context.Incidence(u, v)), 0.0, 0.5 * M_PI) * to_bin;
+        const int i = static_cast<int>(x);
+        const double p = context.level * (table_[i] + (x - i) * (table_[i + 1] - table_[i]));
+        if (p > 0 && rng.Uniform() < p) z = 0.0f;
       }
     }
   }
 
  private:
   IncidenceDropoutOptions options_;
+  std::vector<double> table_;
 };
 
 class EdgeDropout : public DepthStage {

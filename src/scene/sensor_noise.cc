@@ -12,6 +12,46 @@ namespace {
 
 constexpr double kHalfPi = 1.5707963267948966;
 
+// Exact sampler of round(N(0, sigma^2)) for sigma on a 0.01 px grid up to
+// kMaxTableSigma: per sigma, the cumulative probabilities of |k| = 0, 1, ...
+// (P(|round X| <= j) = 2 Phi((j + 1/2) / sigma) - 1), scanned from 0 (about
+// two comparisons on average), plus a sign bit. Two 32-bit halves of one
+// NextU64 give the two offsets, ~10x cheaper than two Box-Muller normals.
+constexpr double kMaxTableSigma = 3.0;
+constexpr int kSigmaBins = 300;
+constexpr int kMaxOffset = 16;
+
+class RoundedNormalTable {
+ public:
+  RoundedNormalTable() {
+    for (int b = 0; b <= kSigmaBins; ++b) {
+      const double sigma = std::max(1e-3, kMaxTableSigma * b / kSigmaBins);
+      for (int j = 0; j <= kMaxOffset; ++j) {
+        const double cdf = std::erf((j + 0.5) / (sigma * std::sqrt(2.0)));  // 2 Phi - 1
+        cumulative_[b][j] = static_cast<uint32_t>(std::min(4294967295.0, cdf * 4294967296.0));
+      }
+      cumulative_[b][kMaxOffset] = 0xffffffffu;
+    }
+  }
+  static bool Covers(double sigma) { return sigma <= kMaxTableSigma; }
+  /// round(N(0, sigma^2)) from 32 random bits (sigma within Covers).
+  int Sample(double sigma, uint32_t bits) const {
+    const int b = static_cast<int>(std::lround(sigma * (kSigmaBins / kMaxTableSigma)));
+    const uint32_t u = bits << 1;  // 31 bits of magnitude, the lowest bit is the sign
+    int j = 0;
+    while (j < kMaxOffset && (u | 1u) > cumulative_[b][j]) ++j;
+    return (bits >> 31) ? -j : j;
+  }
+
+ private:
+  uint32_t cumulative_[kSigmaBins + 1][kMaxOffset + 1];
+};
+
+const RoundedNormalTable& RoundedNormals() {
+  static const RoundedNormalTable table;
+  return table;
+}
+
 class GaussianNoise : public DepthStage {
  public:
   explicit GaussianNoise(const GaussianNoiseOptions& options) : options_(options) {}
@@ -40,12 +80,20 @@ class KinectNoise : public DepthStage {
     if (options_.lateral) {
       // Resample from the clean input so shifts do not compound.
       const DepthImage source = *depth;
+      const RoundedNormalTable& table = RoundedNormals();
       for (int v = 0; v < h; ++v) {
         for (int u = 0; u < w; ++u) {
           const double theta = Angle(context, u, v);
           const double sigma_px = level * NguyenLateralSigmaPx(theta);
-          const int su = u + static_cast<int>(std::lround(rng.Normal(0.0, sigma_px)));
-          const int sv = v + static_cast<int>(std::lround(rng.Normal(0.0, sigma_px)));
+          int su, sv;
+          if (RoundedNormalTable::Covers(sigma_px)) {
+            const uint64_t bits = rng.NextU64();
+            su = u + table.Sample(sigma_px, static_cast<uint32_t>(bits));
+            sv = v + table.Sample(sigma_px, static_cast<uint32_t>(bits >> 32));
+          } else {
+            su = u + static_cast<int>(std::lround(rng.Normal(0.0, sigma_px)));
+            sv = v + static_cast<int>(std::lround(rng.Normal(0.0, sigma_px)));
+          }
           if (source.Contains(su, sv)) depth->at(u, v) = source.at(su, sv);
         }
       }

@@ -187,3 +187,44 @@ TEST(SensorOptions, BadValuesAreInputErrors) {
 
 }  // namespace
 }  // namespace rbpsim::scene
+
+namespace rbpsim::scene {
+namespace {
+
+// Every pixel holds its own index as depth, so the output tells which source
+// pixel each one copied: the offsets must be round(N(0, sigma_L^2)), whose
+// variance is sigma^2 + 1/12 (Sheppard's correction) for sigma >= ~0.5.
+TEST(KinectNoise, LateralOffsetsFollowTheRoundedNormal) {
+  Camera camera;
+  KinectNoiseOptions options;
+  options.axial = false;
+  SensorModel model;
+  model.Add(MakeKinectNoise(options));
+  for (double theta_deg : {0.0, 75.0}) {
+    for (double level : {1.0, 3.0}) {
+      Image<float> incidence(camera.width, camera.height, 1,
+                             static_cast<float>(theta_deg * M_PI / 180));
+      DepthImage depth(camera.width, camera.height);
+      for (size_t i = 0; i < depth.data.size(); ++i) depth.data[i] = 1.0f + static_cast<float>(i);
+      model.Apply({camera, &incidence, level}, 2, 0, &depth);
+      double sum2 = 0, sum = 0;
+      int n = 0;
+      for (int v = 20; v < camera.height - 20; ++v) {
+        for (int u = 20; u < camera.width - 20; ++u) {
+          const int source = static_cast<int>(depth.at(u, v)) - 1;
+          const int du = source % camera.width - u;
+          sum += du;
+          sum2 += du * du;
+          ++n;
+        }
+      }
+      const double sigma = level * NguyenLateralSigmaPx(theta_deg * M_PI / 180);
+      EXPECT_NEAR(sum2 / n, sigma * sigma + 1.0 / 12, 0.03 * (sigma * sigma + 1.0 / 12))
+          << theta_deg << " " << level;
+      EXPECT_NEAR(sum / n, 0.0, 0.02);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace rbpsim::scene
