@@ -63,40 +63,44 @@ struct Samples {
 
 }  // namespace
 
-BenchmarkScene MakeBenchmarkScene(Raycaster* raycaster) {
+BenchmarkScene MakeTableScene(Raycaster* raycaster, const std::vector<MeshId>& meshes,
+                              const std::vector<double>& scales) {
+  RBPSIM_CHECK_EQ(meshes.size(), scales.size());
   BenchmarkScene bench;
   bench.camera = Camera::Camera25();
-  const Pose camera_from_world = LookAt(Vec3d(0.0, 0.55, -0.55), Vec3d(0.0, 0.0, 0.0));
+  const Pose camera_from_world = LookAt(Vec3d(0.0, 0.6, -0.62), Vec3d(0.0, 0.0, 0.05));
+  Vec3f lo, hi;
+  for (size_t k = 0; k < meshes.size(); ++k) {
+    raycaster->MeshBounds(meshes[k], &lo, &hi);
+    // Two rows of three on the table, each turned about the world up axis,
+    // resting on its lowest point.
+    const int col = static_cast<int>(k % 3), row = static_cast<int>(k / 3) % 2;
+    const Vec3d on_table(-0.28 + 0.28 * col, -scales[k] * lo.y(), -0.12 + 0.34 * row);
+    Pose world_from_object;
+    world_from_object.R = AxisAngle(Vec3d::UnitY(), 0.7 * static_cast<double>(k));
+    world_from_object.t = on_table;
+    ObjectInstance object;
+    object.mesh = meshes[k];
+    object.camera_from_object = camera_from_world * world_from_object;
+    object.scale = scales[k];
+    object.instance_id = static_cast<uint16_t>(k + 1);
+    object.category_id = static_cast<uint16_t>(k + 1);
+    bench.scene.objects.push_back(object);
+    bench.object_triangles += raycaster->NumTriangles(meshes[k]);
+  }
+  bench.deform_mesh = meshes.empty() ? -1 : meshes.front();
+  bench.scene.supports.push_back(SupportPrimitive::Plane(camera_from_world, 3.0, 3.0));
+  return bench;
+}
 
+BenchmarkScene MakeBenchmarkScene(Raycaster* raycaster) {
   TriangleMesh bumpy = MakeBumpySphere(1.0, 0.06, 7, 100, 50);
   TriangleMesh tall = MakeUnitCylinder(100, 49);
   for (Vec3f& v : tall.vertices) v.y() *= 2.0f;  // a can/bottle-like aspect
   NormalizeToNocsFrame(&bumpy);
   NormalizeToNocsFrame(&tall);
-  const MeshId meshes[2] = {raycaster->AddMesh(bumpy), raycaster->AddMesh(tall)};
-  bench.deform_mesh = meshes[0];
-  Vec3f lo, hi;
-  for (int k = 0; k < 6; ++k) {
-    const MeshId mesh = meshes[k % 2];
-    const TriangleMesh& m = k % 2 ? tall : bumpy;
-    m.Bounds(&lo, &hi);
-    const double scale = 0.16 + 0.02 * (k % 3);
-    // Two rows of three on the table, each turned about the world up axis.
-    const Vec3d on_table(-0.2 + 0.2 * (k % 3), -scale * lo.y(), -0.08 + 0.18 * (k / 3));
-    Pose world_from_object;
-    world_from_object.R = AxisAngle(Vec3d::UnitY(), 0.7 * k);
-    world_from_object.t = on_table;
-    ObjectInstance object;
-    object.mesh = mesh;
-    object.camera_from_object = camera_from_world * world_from_object;
-    object.scale = scale;
-    object.instance_id = static_cast<uint16_t>(k + 1);
-    object.category_id = static_cast<uint16_t>(k % 2 + 1);
-    bench.scene.objects.push_back(object);
-    bench.object_triangles += raycaster->NumTriangles(mesh);
-  }
-  bench.scene.supports.push_back(SupportPrimitive::Plane(camera_from_world, 3.0, 3.0));
-  return bench;
+  const MeshId a = raycaster->AddMesh(bumpy), b = raycaster->AddMesh(tall);
+  return MakeTableScene(raycaster, {a, b, a, b, a, b}, {0.16, 0.18, 0.20, 0.16, 0.18, 0.20});
 }
 
 void RaycasterBenchmarkOptions::Check() const {
@@ -106,10 +110,12 @@ void RaycasterBenchmarkOptions::Check() const {
   }
 }
 
-RaycasterBenchmarkResult RunRaycasterBenchmark(const RaycasterBenchmarkOptions& options) {
+RaycasterBenchmarkResult RunRaycasterBenchmark(
+    const RaycasterBenchmarkOptions& options,
+    const std::function<BenchmarkScene(Raycaster*)>& make_scene) {
   options.Check();
   Raycaster raycaster;
-  const BenchmarkScene bench = MakeBenchmarkScene(&raycaster);
+  const BenchmarkScene bench = make_scene(&raycaster);
   RaycasterBenchmarkResult r;
   r.packet_width = raycaster.PacketWidth();
   r.rays = static_cast<int64_t>(bench.camera.width) * bench.camera.height;
@@ -149,9 +155,7 @@ RaycasterBenchmarkResult RunRaycasterBenchmark(const RaycasterBenchmarkOptions& 
 
   // Rebuild cost of a deformed mesh: alternate two vertex sets so every
   // update really changes the geometry.
-  TriangleMesh base = MakeBumpySphere(1.0, 0.06, 7, 100, 50);
-  NormalizeToNocsFrame(&base);
-  std::vector<Vec3f> a = base.vertices, b = base.vertices;
+  std::vector<Vec3f> a = raycaster.MeshVertices(bench.deform_mesh), b = a;
   for (Vec3f& v : b) v = v.cwiseProduct(Vec3f(1.05f, 0.95f, 1.0f));
   int flip = 0;
   r.rebuild_triangles = raycaster.NumTriangles(bench.deform_mesh);

@@ -5,7 +5,9 @@
 // two report the same figures.
 
 #include <cstdint>
+#include <functional>
 #include <string>
+#include <vector>
 
 #include "renderer/raycaster.h"
 
@@ -18,9 +20,15 @@ struct BenchmarkScene {
   MeshId deform_mesh = -1;      ///< a ~10k-triangle mesh for the rebuild timing
 };
 
-/// Adds 6 procedural NOCS-frame meshes (bumpy spheres and tessellated
-/// cylinders; 3 of each so instancing is exercised) to `raycaster` and places
-/// them on a table seen from 0.78 m at 45 degrees.
+/// Places 6 stored NOCS-frame meshes (ids may repeat: instancing) with the
+/// given metric scales upright on a table (plane y = 0 of the world, 3 x 3 m)
+/// in two rows of three (0.28 m apart, rows 0.34 m apart), seen from ~0.85 m
+/// at ~45 degrees (CAMERA25).
+BenchmarkScene MakeTableScene(Raycaster* raycaster, const std::vector<MeshId>& meshes,
+                              const std::vector<double>& scales);
+
+/// MakeTableScene of 2 procedural NOCS-frame meshes of ~10k triangles
+/// (a bumpy sphere and a tessellated cylinder), 3 instances of each.
 BenchmarkScene MakeBenchmarkScene(Raycaster* raycaster);
 
 struct RaycasterBenchmarkOptions {
@@ -51,8 +59,10 @@ struct RaycasterBenchmarkResult {
   double Mrays(double ms) const { return ms > 0 ? rays / (ms * 1e3) : 0.0; }
 };
 
-/// Times the frame in the calling thread's TBB arena (set the thread count
-/// with core ThreadLimit around the call).
-RaycasterBenchmarkResult RunRaycasterBenchmark(const RaycasterBenchmarkOptions& options = {});
+/// Times the frame built by `make_scene` (default MakeBenchmarkScene) in the
+/// calling thread's TBB arena (set the thread count with core ThreadLimit).
+RaycasterBenchmarkResult RunRaycasterBenchmark(
+    const RaycasterBenchmarkOptions& options = {},
+    const std::function<BenchmarkScene(Raycaster*)>& make_scene = MakeBenchmarkScene);
 
 }  // namespace rbpsim::renderer

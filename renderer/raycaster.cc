@@ -888,6 +888,22 @@ size_t Raycaster::NumTriangles(MeshId mesh) const {
   RBPSIM_CHECK(mesh >= 0 && mesh < static_cast<int>(impl_->meshes.size()));
   return impl_->meshes[mesh]->num_faces;
 }
+void Raycaster::MeshBounds(MeshId mesh, Vec3f* lo, Vec3f* hi) const {
+  RBPSIM_CHECK(mesh >= 0 && mesh < static_cast<int>(impl_->meshes.size()));
+  *lo = impl_->meshes[mesh]->lo;
+  *hi = impl_->meshes[mesh]->hi;
+}
+
+std::vector<Vec3f> Raycaster::MeshVertices(MeshId mesh) const {
+  RBPSIM_CHECK(mesh >= 0 && mesh < static_cast<int>(impl_->meshes.size()));
+  const MeshRecord& rec = *impl_->meshes[mesh];
+  std::vector<Vec3f> out(rec.num_vertices);
+  for (size_t i = 0; i < rec.num_vertices; ++i) {
+    out[i] = Vec3f(rec.vertices[3 * i], rec.vertices[3 * i + 1], rec.vertices[3 * i + 2]);
+  }
+  return out;
+}
+
 int Raycaster::PacketWidth() const { return impl_->packet_width; }
 
 std::string Raycaster::Description() const {

@@ -87,6 +87,10 @@ class Raycaster {
   size_t NumStoredTriangles() const;
   /// Triangles of one mesh.
   size_t NumTriangles(MeshId mesh) const;
+  /// Axis-aligned bounds of a stored mesh (mesh units, current vertices).
+  void MeshBounds(MeshId mesh, Vec3f* lo, Vec3f* hi) const;
+  /// A copy of the current vertices of a stored mesh.
+  std::vector<Vec3f> MeshVertices(MeshId mesh) const;
   /// 16 or 8: the packet width in use.
   int PacketWidth() const;
   /// E.g. "embree 3.13.5, packets 16 (avx512), build medium".

@@ -20,6 +20,11 @@
 #ifdef RBPSIM_HAVE_RENDERER
 #include "renderer/benchmark_scene.h"
 #endif
+#if defined(RBPSIM_HAVE_RENDERER) && defined(RBPSIM_HAVE_SHAPES)
+#include "core/category.h"
+#include "core/rng.h"
+#include "shapes/generate.h"
+#endif
 
 namespace rbpsim::app {
 namespace {
@@ -65,8 +70,27 @@ struct BenchSection {
 };
 
 #ifdef RBPSIM_HAVE_RENDERER
-// Issue 3: 640x480 frame of 6 objects (~60k triangles) on a table, bare
-// Embree packet loop vs depth-only vs all outputs, on the same scene.
+// The issue-3 frame: 6 objects on a table at 640x480. With the shapes module
+// they are the 6 category generators' instances (~10k triangles each, part
+// labels on); without it, procedural bumpy spheres and cylinders.
+renderer::BenchmarkScene MakeRendererBenchScene(renderer::Raycaster* raycaster) {
+#ifdef RBPSIM_HAVE_SHAPES
+  std::vector<renderer::MeshId> meshes;
+  std::vector<double> scales;
+  for (Category c : kAllCategories) {
+    Rng rng = Rng::Derive(2022, {static_cast<uint64_t>(CategoryId(c))});
+    const shapes::ShapeInstance shape = shapes::Generate(c, shapes::Family::kTrain, rng);
+    const std::vector<uint16_t> parts(shape.face_part.begin(), shape.face_part.end());
+    meshes.push_back(raycaster->AddMesh(shape.mesh, parts));
+    scales.push_back(shape.scale);
+  }
+  return renderer::MakeTableScene(raycaster, meshes, scales);
+#else
+  return renderer::MakeBenchmarkScene(raycaster);
+#endif
+}
+
+// Bare Embree packet loop vs depth only vs all outputs, same scene, same run.
 void RendererSection(const BenchContext& context, BenchTable* table) {
   std::vector<int> thread_counts = {1};
   if (context.threads != 1) thread_counts.push_back(context.threads);
@@ -75,7 +99,8 @@ void RendererSection(const BenchContext& context, BenchTable* table) {
   for (int threads : thread_counts) {
     ThreadLimit limit(threads);
     const int n = limit.threads();
-    const renderer::RaycasterBenchmarkResult r = renderer::RunRaycasterBenchmark(options);
+    const renderer::RaycasterBenchmarkResult r =
+        renderer::RunRaycasterBenchmark(options, MakeRendererBenchScene);
     const std::string scene =
         fmt::format("{}x{} rays, {} tris, hit {:.1f}%, packets {}", 640, 480, r.triangles,
                     100.0 * r.hit_rate, r.packet_width);
