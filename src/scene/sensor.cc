@@ -22,6 +22,10 @@ void SensorModel::Apply(const SensorContext& context, uint64_t seed, uint64_t fr
   RBPSIM_CHECK_EQ(depth->width, context.camera.width);
   RBPSIM_CHECK_EQ(depth->height, context.camera.height);
   RBPSIM_CHECK_EQ(depth->channels, 1);
+  if (context.clean_depth) {
+    RBPSIM_CHECK_EQ(context.clean_depth->width, depth->width);
+    RBPSIM_CHECK_EQ(context.clean_depth->height, depth->height);
+  }
   if (context.incidence) {
     RBPSIM_CHECK_EQ(context.incidence->width, depth->width);
     RBPSIM_CHECK_EQ(context.incidence->height, depth->height);
@@ -53,6 +57,7 @@ int SamplePoisson(Rng& rng, double mean) {
 SensorModel MakeKinectV1Model(double range_min_m) {
   SensorModel model;
   model.Add(MakeShadow({}));
+  model.Add(MakeEdgeDropout({}));
   model.Add(MakeKinectNoise({}));
   model.Add(MakeDisparityQuantization({}));
   IncidenceDropoutOptions incidence;
@@ -61,7 +66,6 @@ SensorModel MakeKinectV1Model(double range_min_m) {
   incidence.scale = 1.0;
   incidence.power = 3.0;
   model.Add(MakeIncidenceDropout(incidence));
-  model.Add(MakeEdgeDropout({}));
   model.Add(MakeRandomHoles({}));
   RangeClipOptions clip;
   clip.min_m = range_min_m;

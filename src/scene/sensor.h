@@ -33,6 +33,9 @@ struct SensorContext {
   /// the ray back to the camera. Null means 0 (fronto-parallel) everywhere.
   const Image<float>* incidence = nullptr;
   double level = 1.0;  ///< noise level multiplier, >= 0
+  /// {H,W} the rendered depth before any stage, or null. Edge dropout finds
+  /// discontinuities here, so noise and earlier dropouts cannot fake edges.
+  const DepthImage* clean_depth = nullptr;
 
   /// Incidence angle at (u, v), 0 when unknown.
   float Incidence(int u, int v) const { return incidence ? incidence->at(u, v) : 0.0f; }
@@ -123,7 +126,8 @@ double IncidenceDropoutProbability(const IncidenceDropoutOptions& options, doubl
                                    double theta);
 
 /// Drops pixels within width_px of a depth discontinuity (a 4-neighbour that
-/// differs by more than jump_m, or is missing) with probability level·prob.
+/// differs by more than jump_m, or has no surface) with probability level·prob.
+/// Discontinuities come from SensorContext::clean_depth when given.
 struct EdgeDropoutOptions {
   double jump_m = 0.02;
   double prob = 0.5;
@@ -172,8 +176,8 @@ struct QuantizeOptions {
 };
 std::unique_ptr<DepthStage> MakeQuantize(const QuantizeOptions& options);
 
-/// The Kinect-v1-like default chain: shadow, kinect noise, disparity
-/// quantization, incidence dropout (scale 1, power 3), edge dropout, holes, range clip
+/// The Kinect-v1-like default chain: shadow, edge dropout, kinect noise,
+/// disparity quantization, incidence dropout (scale 1, power 3), holes, range clip
 /// [range_min_m, 4 m], mm quantization.
 SensorModel MakeKinectV1Model(double range_min_m = 0.25);
 

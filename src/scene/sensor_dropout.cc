@@ -56,15 +56,16 @@ class EdgeDropout : public DepthStage {
     const int w = depth->width, h = depth->height;
     Image<uint8_t> edge(w, h, 1, 0);
     const float jump = static_cast<float>(options_.jump_m);
+    const DepthImage& surface = context.clean_depth ? *context.clean_depth : *depth;
     for (int v = 0; v < h; ++v) {
       for (int u = 0; u < w; ++u) {
-        const float z = depth->at(u, v);
+        const float z = surface.at(u, v);
         if (z <= 0) continue;
         const int du[4] = {1, -1, 0, 0}, dv[4] = {0, 0, 1, -1};
         for (int k = 0; k < 4; ++k) {
           const int nu = u + du[k], nv = v + dv[k];
-          if (!depth->Contains(nu, nv)) continue;
-          const float zn = depth->at(nu, nv);
+          if (!surface.Contains(nu, nv)) continue;
+          const float zn = surface.at(nu, nv);
           if (zn <= 0 || std::fabs(zn - z) > jump) {
             edge.at(u, v) = 1;
             break;

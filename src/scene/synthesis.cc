@@ -192,7 +192,8 @@ Observation FrameSynthesizer::Synthesize(int frame) const {
 
   obs.render = raycaster.Render(render_scene, camera);
   obs.depth = obs.render.depth;
-  const SensorContext context{camera, &obs.render.incidence, obs.cell.noise_level};
+  const SensorContext context{camera, &obs.render.incidence, obs.cell.noise_level,
+                              &obs.render.depth};
   suite_.sensor.model.Apply(context, suite_.seed, static_cast<uint64_t>(frame), &obs.depth);
 
   std::vector<int> ids;

@@ -100,6 +100,26 @@ TEST(EdgeDropout, ProbabilityOneRemovesExactlyTheBoundary) {
   EXPECT_EQ(CountZero(out) - CountZero(depth), 80 * 50 - 76 * 46);
 }
 
+// Noise far above the jump threshold must not fake edges: discontinuities
+// come from the clean render.
+TEST(EdgeDropout, UsesTheCleanDepthForDiscontinuities) {
+  Camera camera;
+  DepthImage clean(camera.width, camera.height, 1, 0.0f);
+  for (int v = 100; v < 150; ++v)
+    for (int u = 100; u < 180; ++u) clean.at(u, v) = 1.0f;
+  GaussianNoiseOptions noise;
+  noise.sigma_m = 0.05;
+  EdgeDropoutOptions options;
+  options.prob = 1.0;
+  SensorModel model;
+  model.Add(MakeGaussianNoise(noise));
+  model.Add(MakeEdgeDropout(options));
+  DepthImage out = clean;
+  SensorContext context{camera, nullptr, 1.0, &clean};
+  model.Apply(context, 1, 0, &out);
+  EXPECT_EQ(CountZero(out) - CountZero(clean), 80 * 50 - 78 * 48);
+}
+
 TEST(RandomHoles, DroppedAreaMatchesPoissonDiscs) {
   Camera camera;
   RandomHolesOptions options;

@@ -152,7 +152,7 @@ TEST(SensorModel, SameSeedAndFrameGiveIdenticalDepth) {
   Camera camera;
   SensorModel model = MakeKinectV1Model();
   EXPECT_EQ(model.Describe(),
-            "shadow+kinect+disparity+incidence_dropout+edge_dropout+holes+range_clip+quantize");
+            "shadow+edge_dropout+kinect+disparity+incidence_dropout+holes+range_clip+quantize");
   DepthImage base(camera.width, camera.height, 1, 1.0f);
   for (int v = 100; v < 200; ++v)
     for (int u = 200; u < 300; ++u) base.at(u, v) = 0.7f;
