@@ -3,6 +3,8 @@
 // param_space.cc.
 
 #include <cmath>
+#include <utility>
+#include <vector>
 
 #include "shapes/generators_internal.h"
 
@@ -58,13 +60,43 @@ BuiltMesh BuildCamera(const std::vector<double>& p, double res) {
   return m;
 }
 
+// Hinge filler: a prism along z (|z| <= 1/2) around the hinge axis whose
+// section is the arc of radius `radius` from polar angle `beta` to
+// 270 deg - `beta`, closed by the chord across the quadrant {x > 0, y < 0}.
+// No vertex lies in that open quadrant, so the part-free rule of deform.cc
+// (base iff x > hinge.x and y < hinge.y) still labels every vertex right,
+// while the chord passes the hinge at radius * cos(45 deg + beta) and so
+// covers the base's and the lid's hinge corners (at gap * sqrt(2)).
+void AddHingeFiller(double radius, double beta, int arc_segments, uint8_t part, BuiltMesh* out) {
+  const double t0 = beta, t1 = 1.5 * M_PI - beta;
+  const int m = arc_segments + 1;  // section vertices, convex, counter-clockwise
+  std::vector<Vec3d> v;
+  for (double z : {-0.5, 0.5}) {
+    for (int i = 0; i < m; ++i) {
+      const double t = t0 + (t1 - t0) * i / arc_segments;
+      v.emplace_back(radius * std::cos(t), radius * std::sin(t), z);
+    }
+  }
+  std::vector<Vec3i> f;
+  for (int i = 0; i < m; ++i) {
+    const int j = (i + 1) % m;
+    f.emplace_back(i, j, m + j);
+    f.emplace_back(i, m + j, m + i);
+  }
+  for (int k = 1; k + 1 < m; ++k) {
+    f.emplace_back(m, m + k, m + k + 1);  // z = +1/2, normal +z
+    f.emplace_back(0, k + 1, k);          // z = -1/2, normal -z
+  }
+  out->AppendShell(std::move(v), std::move(f), part);
+}
+
 BuiltMesh BuildLaptop(const std::vector<double>& p, double res, BuildArticulation* art) {
   const double depth = p[0], base_t = p[1], lid_len = p[2] * depth, lid_t = p[3];
   const double angle = p[4] * M_PI / 180.0;
   // The hinge is the z axis. A small gap keeps the base strictly in
   // {x > 0, y < 0} and the lid strictly outside it for angles in [0, pi]
   // (shape_instance.h, Articulation).
-  const double gap = 0.003;
+  const double gap = 0.0005;
   BuiltMesh m;
   const Vec3d base_lo(gap, -gap - base_t, -0.5), base_hi(gap + depth, -gap, 0.5);
   const Vec3i n(Scaled(12, res, 2), Scaled(1, res, 1), Scaled(16, res, 2));
@@ -73,6 +105,16 @@ BuiltMesh BuildLaptop(const std::vector<double>& p, double res, BuildArticulatio
   auto rotate = [c, s](const Vec3d& v) {
     return Vec3d(v.x() * c - v.y() * s, v.x() * s + v.y() * c, v.z());
   };
+  // Without a filler the gap is a slit along the hinge that rays at grazing
+  // views pass through (a background line between base and lid). The filler
+  // is part of the lid, so A2 turns it rigidly about its own axis and it
+  // keeps plugging the slit at every opening. Radius 0.0025 puts the chord at
+  // 0.0015 > gap * sqrt(2) from the hinge and keeps the filler inside the
+  // bounds of base and lid boxes for openings of 17 to 177 degrees (the lid
+  // is at least 0.010 thick), so those boxes still bound the whole mesh.
+  // It is built in the base's frame (the chord faces the base whatever the
+  // opening), so its vertices avoid the base quadrant as generated.
+  AddHingeFiller(0.0025, 8.0 * M_PI / 180.0, Scaled(8, res, 6), kPartLid, &m);
   const Vec3d lid_lo(gap, gap, -0.5), lid_hi(gap + lid_len, gap + lid_t, 0.5);
   AddBox(lid_lo, lid_hi, n, kPartLid, &m, rotate);
   art->hinge = Vec3d::Zero();

@@ -2,6 +2,11 @@ foreach(name generate_test deform_test gltf_io_test import_test priors_test topo
   rbpsim_add_test(NAME shapes/${name} SRCS ${name}.cc LINK_LIBS rbpsim_shapes)
 endforeach()
 
+# Renders laptops edge-on at the hinge (no see-through slit between base and lid).
+if(TARGET rbpsim_renderer)
+  rbpsim_add_test(NAME shapes/laptop_hinge_test SRCS laptop_hinge_test.cc LINK_LIBS rbpsim_shapes rbpsim_renderer)
+endif()
+
 # Eyeballing aid, not a test: shapes_preview_tool out.png [none|linear|nonlinear] [seed]
 find_package(OpenCV QUIET COMPONENTS core imgproc imgcodecs)
 if(OpenCV_FOUND)
