@@ -749,21 +749,45 @@ void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const C
                       }
                     });
     });
-    int x0 = bx1, y0 = by1, x1 = bx0 - 1, y1 = by0 - 1;
+    // Counts over the box: local accumulators, one row at a time.
+    int x0 = bw, y0 = bh, x1 = -1, y1 = -1;
+    int64_t count = 0;
+    std::vector<int64_t> part_count(mesh.num_parts, 0);
     if (options.amodal_masks) stats.amodal_mask = MaskImage(bw, bh, 1, 0);
+    uint8_t* mask = options.amodal_masks ? stats.amodal_mask.data.data() : nullptr;
     for (int j = 0; j < bh; ++j) {
+      const uint16_t* row = hits.data() + static_cast<size_t>(j) * bw;
+      int row_count = 0, first = bw, last = -1;
       for (int i = 0; i < bw; ++i) {
-        const uint16_t label = hits[static_cast<size_t>(j) * bw + i];
-        if (!label) continue;
-        ++stats.px_count_all;
-        if (mesh.num_parts) ++stats.part_px_all[label - 1];
-        if (options.amodal_masks) stats.amodal_mask.at(i, j) = 1;
-        x0 = std::min(x0, bx0 + i);
-        x1 = std::max(x1, bx0 + i);
-        y0 = std::min(y0, by0 + j);
-        y1 = std::max(y1, by0 + j);
+        const bool hit = row[i] != 0;
+        row_count += hit;
+        if (hit) {
+          first = std::min(first, i);
+          last = i;
+        }
+      }
+      if (row_count == 0) continue;
+      count += row_count;
+      x0 = std::min(x0, first);
+      x1 = std::max(x1, last);
+      y0 = std::min(y0, j);
+      y1 = j;
+      if (mask) {
+        uint8_t* mask_row = mask + static_cast<size_t>(j) * bw;
+        for (int i = first; i <= last; ++i) mask_row[i] = row[i] != 0;
+      }
+      if (mesh.num_parts) {
+        for (int i = first; i <= last; ++i) {
+          if (row[i]) ++part_count[row[i] - 1];
+        }
       }
     }
+    stats.px_count_all = count;
+    stats.part_px_all = part_count;
+    x0 += bx0;
+    x1 += bx0;
+    y0 += by0;
+    y1 += by0;
     if (stats.px_count_all > 0) {
       stats.bbox_obj = {x0, y0, x1 - x0 + 1, y1 - y0 + 1};
       stats.visib_fract =
