@@ -194,6 +194,38 @@ TEST(RaycasterApi, UpdatedVerticesAreRendered) {
   EXPECT_THROW(raycaster.UpdateMeshVertices(id + 5, sphere.vertices), InputError);
 }
 
+TEST(RaycasterApi, RenderIntoReusedFrameEqualsFreshRender) {
+  Raycaster raycaster;
+  BenchmarkScene bench = MakeBenchmarkScene(&raycaster);
+  Frame reused;
+  raycaster.RenderInto(bench.scene, bench.camera, {}, &reused);
+  // Move everything and drop an object: every stale pixel must be overwritten.
+  for (ObjectInstance& o : bench.scene.objects) o.camera_from_object.t.x() += 0.05;
+  bench.scene.objects.pop_back();
+  raycaster.RenderInto(bench.scene, bench.camera, {}, &reused);
+  ExpectIdentical(reused, raycaster.Render(bench.scene, bench.camera));
+  EXPECT_EQ(reused.objects.size(), 5u);
+  // Switching options drops the outputs not asked for.
+  raycaster.RenderInto(bench.scene, bench.camera, RenderOptions::DepthOnly(), &reused);
+  EXPECT_TRUE(reused.nocs.empty());
+  EXPECT_TRUE(reused.objects.empty());
+}
+
+TEST(RaycasterApi, OddImageSizesCoverEveryPixel) {
+  // 37 x 23 is not a multiple of the 4x4 packet or the 16x16 tile.
+  Raycaster raycaster;
+  Camera camera{40.0, 41.0, 18.3, 11.7, 37, 23};
+  RenderScene scene;
+  scene.supports.push_back(SupportPrimitive::Background(2.0, 1.0, 1.0));
+  for (int tile : {4, 16, 32}) {
+    RenderOptions options;
+    options.tile_size = tile;
+    const Frame frame = raycaster.Render(scene, camera, options);
+    ASSERT_EQ(frame.depth.width, 37);
+    for (float z : frame.depth.data) ASSERT_NEAR(z, 2.0f, 1e-5f);
+  }
+}
+
 TEST(RaycasterApi, DepthOnlyMatchesFullRenderDepth) {
   Raycaster raycaster;
   const BenchmarkScene bench = MakeBenchmarkScene(&raycaster);
