@@ -37,30 +37,63 @@ Eigen::Matrix3Xd Subsample(const Points3f& points, int count) {
 Fit Refine(const Eigen::Matrix3Xd& observed, const Points3f& model, const KdTree& tree, Fit fit,
            int iterations, const IcpOptions& options) {
   const int n = static_cast<int>(observed.cols());
-  Eigen::Matrix3Xd matched(3, n);
+  const int kept = std::max(3, static_cast<int>(std::lround(options.inlier_fraction * n)));
+  Eigen::Matrix3Xd matched(3, n), src(3, kept), dst(3, kept);
+  std::vector<std::pair<float, int>> distances(n);
   double previous = std::numeric_limits<double>::infinity();
   for (int iter = 0; iter < iterations; ++iter) {
-    // Correspondences: each observed point to its nearest model point.
+    // Correspondences: each observed point to its nearest model point; the
+    // farthest (1 - inlier_fraction) are dropped (mask bleed, sensor outliers).
     const Mat3d to_model = fit.R.transpose() / fit.scale;
     for (int i = 0; i < n; ++i) {
       const Vec3f q = (to_model * (observed.col(i) - fit.t)).cast<float>();
-      matched.col(i) = model.row(tree.Nearest(q)).transpose().cast<double>();
+      float d2;
+      matched.col(i) = model.row(tree.Nearest(q, &d2)).transpose().cast<double>();
+      distances[i] = {d2, i};
+    }
+    std::nth_element(distances.begin(), distances.begin() + (kept - 1), distances.end());
+    for (int k = 0; k < kept; ++k) {
+      src.col(k) = matched.col(distances[k].second);
+      dst.col(k) = observed.col(distances[k].second);
     }
     // Similarity that maps model points onto the observed ones.
-    const Mat4d T = Eigen::umeyama(matched, observed, true);
+    const Mat4d T = Eigen::umeyama(src, dst, true);
     Mat3d sR = T.topLeftCorner<3, 3>();
     double scale = std::cbrt(sR.determinant());
     fit.R = sR / scale;
     scale = std::clamp(scale, options.min_scale, options.max_scale);
     fit.scale = scale;
-    fit.t = observed.rowwise().mean() - scale * fit.R * matched.rowwise().mean();
+    fit.t = dst.rowwise().mean() - scale * fit.R * src.rowwise().mean();
     const double mse =
-        ((scale * fit.R * matched).colwise() + fit.t - observed).colwise().squaredNorm().mean();
+        ((scale * fit.R * src).colwise() + fit.t - dst).colwise().squaredNorm().mean();
     fit.mse = mse;
     if (std::isfinite(previous) && previous - mse <= options.tolerance * previous) break;
     previous = mse;
   }
   return fit;
+}
+
+// How well a fit explains what is seen, both ways: the trimmed observed -> model
+// residual of the fit, plus, for the model points on the camera-facing half
+// (a visibility proxy), the squared distance to the nearest observed point,
+// truncated at `truncation_m` so parts hidden by occluders cost a bounded amount.
+// A fit that covers the observation but puts model surface where nothing was
+// seen (a can on its side, a flipped laptop) pays for it.
+double SelectionCost(const Fit& fit, const Points3f& model, const KdTree& observed_tree,
+                     double truncation_m, double weight) {
+  if (weight == 0.0) return fit.mse;
+  const Vec3d view = fit.t.normalized();
+  double sum = 0.0;
+  int count = 0;
+  for (Eigen::Index i = 0; i < model.rows(); i += 4) {
+    const Vec3d p = fit.scale * (fit.R * model.row(i).transpose().cast<double>()) + fit.t;
+    if ((p - fit.t).dot(view) > 0) continue;  // back half
+    float d2;
+    observed_tree.Nearest(p.cast<float>(), &d2);
+    sum += std::min<double>(d2, truncation_m * truncation_m);
+    ++count;
+  }
+  return fit.mse + weight * (count ? sum / count : 0.0);
 }
 
 }  // namespace
@@ -73,6 +106,9 @@ void IcpOptions::Check() const {
     ThrowInputError("icp: iteration counts and refine_top must be >= 1");
   if (!(tolerance >= 0) || !(min_scale > 0) || !(max_scale >= min_scale))
     ThrowInputError("icp: need tolerance >= 0 and 0 < min_scale <= max_scale");
+  if (!(inlier_fraction > 0 && inlier_fraction <= 1) || !(truncation_m > 0) ||
+      !(visibility_weight >= 0))
+    ThrowInputError("icp: need 0 < inlier_fraction <= 1, truncation_m > 0, visibility_weight >= 0");
 }
 
 std::vector<Mat3d> CubeRotations() {
@@ -145,11 +181,23 @@ PoseEstimate IcpEstimator::EstimateOne(const ObjectSample& sample) const {
     init.t = start;
     fits.push_back(Refine(coarse, model.points, *model.tree, init, options_.coarse_iterations, options_));
   }
-  std::stable_sort(fits.begin(), fits.end(), [](const Fit& a, const Fit& b) { return a.mse < b.mse; });
+  Points3f observed_points = fine.transpose().cast<float>();
+  const KdTree observed_tree(observed_points);
+  std::vector<double> cost(fits.size());
+  for (size_t k = 0; k < fits.size(); ++k)
+    cost[k] = SelectionCost(fits[k], model.points, observed_tree, options_.truncation_m,
+                              options_.visibility_weight);
+  std::vector<int> order(fits.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return cost[a] < cost[b]; });
   Fit best;
+  double best_cost = std::numeric_limits<double>::infinity();
   for (int k = 0; k < std::min<int>(options_.refine_top, fits.size()); ++k) {
-    const Fit refined = Refine(fine, model.points, *model.tree, fits[k], options_.max_iterations, options_);
-    if (refined.mse < best.mse) best = refined;
+    const Fit refined =
+        Refine(fine, model.points, *model.tree, fits[order[k]], options_.max_iterations, options_);
+    const double c = SelectionCost(refined, model.points, observed_tree, options_.truncation_m,
+                              options_.visibility_weight);
+    if (c < best_cost) best = refined, best_cost = c;
   }
   if (!std::isfinite(best.mse)) {
     e.failure = "icp did not converge";

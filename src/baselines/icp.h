@@ -5,7 +5,9 @@
 // alignment step is Umeyama's similarity transform (Umeyama, PAMI 1991), so it
 // estimates one isotropic scale as well. Several initial rotations (the 24
 // rotations of the cube) are each refined briefly on a subsample; the best few
-// are refined fully, and the lowest-residual fit wins.
+// are refined fully. Candidates are ranked by a two-way cost (icp.cc
+// SelectionCost): the trimmed residual plus how far the camera-facing half of
+// the fitted model lies from the observed points.
 //
 // Correspondences go observed -> model (each observed point to its nearest model
 // point, k-d tree), which suits a partial view of a complete model.
@@ -34,6 +36,9 @@ struct IcpOptions {
   double tolerance = 1e-6;      ///< stop when the mean squared residual improves less (relative)
   double min_scale = 0.5;       ///< scale relative to the mean size is clamped to
   double max_scale = 2.0;       ///< [min_scale, max_scale]
+  double inlier_fraction = 0.9; ///< closest correspondences kept in each alignment
+  double truncation_m = 0.02;   ///< cap of the model -> observed term of the selection cost
+  double visibility_weight = 1.0;  ///< weight of that term (0: rank by residual alone)
   void Check() const;           ///< throws InputError on inconsistent values
 };
 
