@@ -22,6 +22,7 @@ if(TARGET rbpsim_dataset AND TARGET rbpsim_renderer AND TARGET rbpsim_shapes)
   rbpsim_app_module(rbpsim_scene RBPSIM_HAVE_SCENE cmd_render.cc)
   list(APPEND APP_LIBS rbpsim_dataset)
 endif()
+rbpsim_app_module(rbpsim_pose RBPSIM_HAVE_POSE cmd_pose_net.cc)
 # `rbpsim bench` is always built; each module adds its section under its RBPSIM_HAVE_ definition.
 list(APPEND APP_SRCS cmd_bench.cc)
 rbpsim_app_module(rbpsim_renderer RBPSIM_HAVE_RENDERER)
