@@ -11,3 +11,13 @@ rbpsim_add_library(
        gcn3d.cc posenet.cc fast_inference.cc checkpoint.cc rbp_pose.cc
   PUBLIC_LINK_LIBS rbpsim_core ${TORCH_LIBRARIES}
   PRIVATE_LINK_LIBS nlohmann_json::nlohmann_json TBB::tbb)
+
+# Training (losses, Ranger, augmentation, trainer). Needs the shapes module's
+# deformations for the shape augmentation.
+if(TARGET rbpsim_shapes)
+  rbpsim_add_library(
+    NAME rbpsim_pose_train
+    SRCS sample_source.cc augment.cc losses.cc ranger.cc trainer.cc
+    PUBLIC_LINK_LIBS rbpsim_pose rbpsim_shapes
+    PRIVATE_LINK_LIBS nlohmann_json::nlohmann_json)
+endif()

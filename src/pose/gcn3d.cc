@@ -152,8 +152,10 @@ torch::Tensor ConvLayerImpl::ForwardFused(const torch::Tensor& neighbors,
 }
 
 Pooled PoolLayer(const torch::Tensor& vertices, const torch::Tensor& features,
-                 const torch::Tensor& subset, int neighbor_num) {
-  const auto nbr = NeighborIndex(vertices, neighbor_num);
+                 const torch::Tensor& subset, int neighbor_num, const torch::Tensor& sorted_knn) {
+  const auto nbr = sorted_knn.defined() && sorted_knn.size(2) >= neighbor_num
+                       ? sorted_knn.slice(2, 0, neighbor_num)
+                       : NeighborIndex(vertices, neighbor_num);
   const auto pooled = std::get<0>(torch::max(IndexPoints(features, nbr), 2));  // [B, V, C]
   return {GatherRows(vertices, subset), GatherRows(pooled, subset)};
 }
@@ -195,11 +197,11 @@ EncoderLevels PclEncoderImpl::Encode(const torch::Tensor& vertices, const torch:
   const auto nbr0 = NeighborIndex(vertices, config.neighbor_num);
   out.fm0 = torch::relu(surface(nbr0, vertices));
   out.fm1 = bn_relu(bn1, layer(conv_1, nbr0, vertices, out.fm0));
-  const Pooled p1 = PoolLayer(vertices, out.fm1, subsets.level1, config.pool_neighbors);
+  const Pooled p1 = PoolLayer(vertices, out.fm1, subsets.level1, config.pool_neighbors, nbr0);
   const auto nbr1 = NeighborIndex(p1.vertices, pooled_k(p1.vertices));
   out.fm2 = bn_relu(bn2, layer(conv_2, nbr1, p1.vertices, p1.features));
   out.fm3 = bn_relu(bn3, layer(conv_3, nbr1, p1.vertices, out.fm2));
-  const Pooled p2 = PoolLayer(p1.vertices, out.fm3, subsets.level2, config.pool_neighbors);
+  const Pooled p2 = PoolLayer(p1.vertices, out.fm3, subsets.level2, config.pool_neighbors, nbr1);
   const auto nbr2 = NeighborIndex(p2.vertices, pooled_k(p2.vertices));
   out.fm4 = layer(conv_4, nbr2, p2.vertices, p2.features);
   out.global = std::get<0>(out.fm4.max(1));

@@ -63,8 +63,11 @@ struct Pooled {
   torch::Tensor vertices;  ///< [B, V/rate, 3]
   torch::Tensor features;  ///< [B, V/rate, C]
 };
+/// `sorted_knn` (optional): the same points' NeighborIndex with at least
+/// `neighbor_num` columns, whose first columns are then reused (topk is sorted).
 Pooled PoolLayer(const torch::Tensor& vertices, const torch::Tensor& features,
-                 const torch::Tensor& subset, int neighbor_num);
+                 const torch::Tensor& subset, int neighbor_num,
+                 const torch::Tensor& sorted_knn = torch::Tensor());
 
 /// Everything the encoder computes, before and after the official fusion.
 struct EncoderLevels {

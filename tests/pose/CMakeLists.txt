@@ -10,3 +10,8 @@ endforeach()
 # Latency benchmark (not a test): build with `--target pose_bench`.
 add_executable(pose_bench pose_bench.cc)
 target_link_libraries(pose_bench PRIVATE rbpsim_pose rbpsim_warnings)
+
+# Training (losses, Ranger, augmentation, overfit, resume); built with the trainer.
+if(TARGET rbpsim_pose_train)
+  rbpsim_add_test(NAME pose/train_test SRCS train_test.cc LINK_LIBS rbpsim_pose_train)
+endif()

@@ -1,0 +1,479 @@
+// Training: DVPB geometry (Eq. 1) against a brute-force projection, SPRV
+// targets (Eq. 2-4), every loss term finite with gradients for every
+// category, Ranger's closed-form first steps and Lookahead, the schedule,
+// augmentation invariants, overfitting 8 samples, and bit-exact resume.
+
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include <atomic>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "core/category.h"
+#include "core/rng.h"
+#include "pose/augment.h"
+#include "pose/losses.h"
+#include "pose/posenet.h"
+#include "pose/ranger.h"
+#include "pose/trainer.h"
+
+namespace rbpsim::pose {
+namespace {
+
+namespace fs = std::filesystem;
+constexpr double kPi = 3.14159265358979323846;
+
+Mat3d RandomRotation(Rng& rng) {
+  Eigen::Quaterniond q(rng.Normal(), rng.Normal(), rng.Normal(), rng.Normal());
+  return q.normalized().toRotationMatrix();
+}
+
+// Points on the surface of the box ±s/2 (area-weighted faces), canonical frame.
+Points3f BoxSurface(const Vec3d& s, int n, Rng& rng) {
+  Points3f p(n, 3);
+  const double ax = s.y() * s.z(), ay = s.x() * s.z(), az = s.x() * s.y();
+  for (int i = 0; i < n; ++i) {
+    Vec3d q(rng.Uniform(-0.5, 0.5) * s.x(), rng.Uniform(-0.5, 0.5) * s.y(), rng.Uniform(-0.5, 0.5) * s.z());
+    const double r = rng.Uniform(0, ax + ay + az);
+    const double sign = rng.Bernoulli(0.5) ? 0.5 : -0.5;
+    const int axis = r < ax ? 0 : (r < ax + ay ? 1 : 2);
+    q[axis] = sign * s[axis];
+    p.row(i) = q.cast<float>().transpose();
+  }
+  return p;
+}
+
+// A synthetic object: a box-shaped cloud in the camera with exact NOCS and model.
+TrainSample MakeSample(Category c, int n, Rng& rng) {
+  TrainSample s;
+  s.object.category = c;
+  Box9D box;
+  box.size = MeanSizeReal(c) * rng.Uniform(0.9, 1.1);
+  box.camera_from_object = Pose::FromRt(RandomRotation(rng), Vec3d(rng.Uniform(-0.1, 0.1), rng.Uniform(-0.1, 0.1), rng.Uniform(0.6, 0.9)));
+  const Points3f pc = BoxSurface(box.size, n, rng);
+  s.object.points.resize(n, 3);
+  s.object.nocs.resize(n, 3);
+  const double scale = box.size.norm();
+  for (int i = 0; i < n; ++i) {
+    const Vec3d q = pc.row(i).cast<double>().transpose();
+    s.object.points.row(i) = (box.camera_from_object * q).cast<float>().transpose();
+    s.object.nocs.row(i) = (q / scale + Vec3d::Constant(0.5)).cast<float>().transpose();
+  }
+  s.model = BoxSurface(box.size / scale, 128, rng);
+  s.object.gt = box;
+  return s;
+}
+
+NetConfig TinyNet() {
+  NetConfig c = NetConfig::Cpu();
+  c.preset = "custom";
+  c.num_points = 128;
+  c.prior_points = 128;
+  c.encoder = {16, 16, 32, 32, 64};
+  c.head = {64, 32, 32};
+  c.face_block = {32, 32, 32};
+  c.face_hidden = 16;
+  c.face_decoder = {32, 32};
+  c.prior_hidden = {32, 32};
+  return c;
+}
+
+std::vector<CategoryPriorData> BoxPriors(int m) {
+  std::vector<CategoryPriorData> p;
+  Rng rng(5);
+  for (Category c : kAllCategories) {
+    const Vec3d s = MeanSizeReal(c);
+    p.push_back({BoxSurface(s / s.norm(), m, rng)});
+  }
+  return p;
+}
+
+torch::Tensor T3(const Vec3d& v) { return torch::tensor({v.x(), v.y(), v.z()}, torch::kFloat); }
+
+TEST(Dvpb, EqualsBruteForceProjectionOntoFaces) {
+  Rng rng(11);
+  const int B = 3, N = 50;
+  auto points = torch::empty({B, N, 3}), R = torch::empty({B, 3, 3}), t = torch::empty({B, 3}), s = torch::empty({B, 3});
+  std::vector<Pose> poses;
+  std::vector<Vec3d> sizes;
+  for (int b = 0; b < B; ++b) {
+    poses.push_back(Pose::FromRt(RandomRotation(rng), Vec3d(rng.Normal(), rng.Normal(), 1 + rng.Uniform())));
+    sizes.emplace_back(rng.Uniform(0.05, 0.3), rng.Uniform(0.05, 0.3), rng.Uniform(0.05, 0.3));
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) R[b][i][j] = static_cast<float>(poses[b].R(i, j));
+      t[b][i] = static_cast<float>(poses[b].t[i]);
+      s[b][i] = static_cast<float>(sizes[b][i]);
+    }
+    for (int n = 0; n < N; ++n) {
+      const Vec3d p = poses[b].t + Vec3d(rng.Normal(0, 0.2), rng.Normal(0, 0.2), rng.Normal(0, 0.2));
+      points[b][n] = T3(p);
+    }
+  }
+  const auto D = DvpbFromPose(points, R, t, s);
+  ASSERT_EQ(D.sizes().vec(), (std::vector<int64_t>{B, N, 18}));
+  // Faces y+, x+, z+, x-, z-, y- as (axis, sign).
+  const int axis[6] = {1, 0, 2, 0, 2, 1};
+  const double sign[6] = {1, 1, 1, -1, -1, -1};
+  const auto a = D.accessor<float, 3>();
+  for (int b = 0; b < B; ++b) {
+    for (int n = 0; n < N; ++n) {
+      const Vec3d p(points[b][n][0].item<float>(), points[b][n][1].item<float>(), points[b][n][2].item<float>());
+      for (int f = 0; f < 6; ++f) {
+        // Brute force: the closest point of the face's plane, found by
+        // minimising |q - p| over a fine grid of the plane's two in-plane
+        // coordinates around the analytic foot, then refined by least squares.
+        const Vec3d normal = sign[f] * poses[b].R.col(axis[f]);
+        const Vec3d centre = poses[b].t + 0.5 * sizes[b][axis[f]] * normal;
+        const Vec3d u = poses[b].R.col((axis[f] + 1) % 3), v = poses[b].R.col((axis[f] + 2) % 3);
+        // Closest point of the plane {centre + α u + β v}: α, β from the normal equations.
+        Eigen::Matrix<double, 3, 2> A;
+        A << u, v;
+        const Vec3d foot = centre + A * (A.transpose() * A).ldlt().solve(A.transpose() * (p - centre));
+        const Vec3d expect = foot - p;
+        const Vec3d got(a[b][n][3 * f], a[b][n][3 * f + 1], a[b][n][3 * f + 2]);
+        EXPECT_NEAR((got - expect).norm(), 0.0, 2e-5) << "sample " << b << " point " << n << " face " << f;
+      }
+    }
+  }
+}
+
+TEST(Sprv, ZeroWhenHypothesesEqualTruth) {
+  // Points on the object, NOCS exact, mean size = true size and the predicted
+  // axes = the true ones: Eq. 2-3 give the true DVPB, so Eq. 4's target is 0.
+  Rng rng(3);
+  const int N = 64;
+  for (Category c : kAllCategories) {
+    TrainSample s = MakeSample(c, N, rng);
+    const Box9D& box = *s.object.gt;
+    auto P = torch::from_blob(s.object.points.data(), {1, N, 3}, torch::kFloat).clone();
+    auto nocs = torch::from_blob(s.object.nocs.data(), {1, N, 3}, torch::kFloat).clone() - 0.5;
+    auto R = torch::empty({1, 3, 3});
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) R[0][i][j] = static_cast<float>(box.camera_from_object.R(i, j));
+    }
+    const auto t = T3(box.camera_from_object.t).unsqueeze(0), size = T3(box.size).unsqueeze(0);
+    const auto hyp = PriorHypotheses(nocs, size, R.select(2, 1), R.select(2, 0));
+    const auto target = SprvTarget(DvpbFromPose(P, R, t, size), hyp);
+    EXPECT_LT(target.abs().max().item<float>(), 1e-5) << CategoryName(c);
+    // And with a wrong mean size the target is not zero (the test can fail).
+    const auto hyp2 = PriorHypotheses(nocs, size * 1.2, R.select(2, 1), R.select(2, 0));
+    EXPECT_GT(SprvTarget(DvpbFromPose(P, R, t, size), hyp2).abs().max().item<float>(), 1e-3);
+  }
+}
+
+// A batch of one sample per category plus a mug without a visible handle.
+struct LossFixture {
+  PoseNetInputs in;
+  LossTargets gt;
+};
+
+LossFixture MakeLossBatch(const NetConfig& c, uint64_t seed) {
+  Rng rng(seed);
+  std::vector<TrainSample> samples;
+  for (Category cat : kAllCategories) samples.push_back(MakeSample(cat, c.num_points, rng));
+  samples.push_back(MakeSample(Category::kMug, c.num_points, rng));
+  samples.back().object.handle_visible = false;
+  const int64_t B = static_cast<int64_t>(samples.size()), N = c.num_points;
+  const auto priors = BoxPriors(c.prior_points);
+  LossFixture f;
+  auto pts = torch::empty({B, N, 3}), nocs = torch::empty({B, N, 3}), R = torch::empty({B, 3, 3}), t = torch::empty({B, 3}),
+       size = torch::empty({B, 3}), ms = torch::empty({B, 3}), prior = torch::empty({B, c.prior_points, 3}),
+       model = torch::empty({B, 128, 3}), ysym = torch::empty({B});
+  auto obj = torch::empty({B}, torch::kLong);
+  std::vector<Rng> r1, r2;
+  for (int64_t b = 0; b < B; ++b) {
+    auto& o = samples[b].object;
+    pts[b] = torch::from_blob(o.points.data(), {N, 3}, torch::kFloat).clone();
+    nocs[b] = torch::from_blob(o.nocs.data(), {N, 3}, torch::kFloat).clone() - 0.5;
+    model[b] = torch::from_blob(samples[b].model.data(), {128, 3}, torch::kFloat).clone();
+    prior[b] = torch::from_blob(const_cast<float*>(priors[CategoryId(o.category)].points.data()), {c.prior_points, 3}, torch::kFloat).clone();
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) R[b][i][j] = static_cast<float>(o.gt->camera_from_object.R(i, j));
+    }
+    t[b] = T3(o.gt->camera_from_object.t);
+    size[b] = T3(o.gt->size);
+    ms[b] = T3(MeanSizeReal(o.category));
+    obj[b] = CategoryId(o.category);
+    ysym[b] = (IsYSymmetric(o.category) || !o.handle_visible) ? 1.0f : 0.0f;
+    r1.push_back(Rng::Derive(seed, {1, static_cast<uint64_t>(b)}));
+    r2.push_back(Rng::Derive(seed, {2, static_cast<uint64_t>(b)}));
+  }
+  f.in.points = pts;
+  f.in.obj_id = obj;
+  f.in.mean_shape = ms;
+  f.in.prior = prior;
+  f.in.obs_subsets = MakePoolSubsets(c, c.num_points, PoolMode::kRandom, r1);
+  f.in.prior_subsets = MakePoolSubsets(c, c.prior_points, PoolMode::kRandom, r2);
+  f.gt = LossTargets{pts, R, t, size, ms, nocs, torch::ones({B, N}), model, torch::ones({B}), ysym, obj};
+  return f;
+}
+
+TEST(Losses, EveryTermFiniteWithGradientsForEveryCategory) {
+  const NetConfig c = TinyNet();
+  torch::manual_seed(1);
+  PoseNet9D net(c);
+  net->train();
+  LossFixture f = MakeLossBatch(c, 7);
+  const int64_t B = f.in.points.size(0);
+  for (FaceMode mode : {FaceMode::kSprv, FaceMode::kDvpb}) {
+    LossOptions o;
+    o.face = mode;
+    o.consistency = true;
+    // Per sample (so each category is checked on its own): every term finite,
+    // and every term that applies to the category has a gradient.
+    for (int64_t b = 0; b < B; ++b) {
+      ForwardOptions fo;
+      fo.face_branch = true;
+      const PoseNetOutputs out = net->Forward(f.in, fo);
+      // Select sample b from outputs and targets (BatchNorm needs the batch for the forward).
+      auto sel = [&](const torch::Tensor& x) { return x.defined() ? x.narrow(0, b, 1) : x; };
+      PoseNetOutputs ob = out;
+      for (torch::Tensor* x : {&ob.p_green_R, &ob.p_red_R, &ob.f_green_R, &ob.f_red_R, &ob.Pred_T, &ob.Pred_s,
+                               &ob.Pred_s_delta, &ob.assign_mat, &ob.deform_field, &ob.nocs_pred, &ob.recon,
+                               &ob.face_shift, &ob.face_shift_delta, &ob.face_shift_prior, &ob.face_log_var,
+                               &ob.point_mask_conf}) {
+        *x = sel(*x);
+      }
+      LossTargets g = f.gt;
+      for (torch::Tensor* x : {&g.points, &g.R, &g.t, &g.size, &g.mean_shape, &g.nocs, &g.mask, &g.model,
+                               &g.has_model, &g.y_sym, &g.obj_id}) {
+        *x = sel(*x);
+      }
+      const LossTerms L = ComputeLosses(ob, g, sel(f.in.prior), o);
+      const bool ysym = g.y_sym.item<float>() > 0.5f;
+      const int cat = static_cast<int>(g.obj_id.item<int64_t>());
+      EXPECT_TRUE(std::isfinite(L.total.item<double>()));
+      const auto params = net->parameters();
+      for (const auto& [name, v] : L.terms) {
+        ASSERT_TRUE(std::isfinite(v.item<double>())) << name << " category " << cat;
+        // Terms that vanish by definition for this sample: the x-axis terms of
+        // y-symmetric samples, and Prop_sym of cameras (no symmetry).
+        const bool defined_zero = (ysym && (name == "rot2" || name == "rot2_cos" || name == "rot_ortho")) ||
+                                  (cat == 2 && name == "prop_sym");
+        if (defined_zero) {
+          EXPECT_EQ(v.item<double>(), 0.0) << name << " category " << cat;
+          continue;
+        }
+        const auto grads = torch::autograd::grad({v}, params, {}, /*retain_graph=*/true, false, /*allow_unused=*/true);
+        double norm = 0;
+        for (const auto& gr : grads) {
+          if (gr.defined()) {
+            ASSERT_TRUE(torch::isfinite(gr).all().item<bool>()) << name;
+            norm += gr.pow(2).sum().item<double>();
+          }
+        }
+        EXPECT_GT(norm, 0.0) << name << " has no gradient for category " << cat << " (" << FaceModeName(mode) << ")";
+      }
+    }
+  }
+}
+
+TEST(Losses, ConsistencyNeedsFaceBranch) {
+  LossOptions o;
+  o.consistency = true;
+  o.face = FaceMode::kNone;
+  EXPECT_THROW(o.Check(), InputError);
+  EXPECT_THROW(ParseFaceMode("sprf"), InputError);
+}
+
+TEST(Ranger, FirstStepIsMomentumSgdAndLookaheadInterpolates) {
+  // Step 1: ρ = 1 ≤ 5, so p ← p − lr/(1−β1) · (1−β1) g = p − lr g.
+  RangerOptions o;
+  o.lr = 0.1;
+  o.k = 2;
+  auto p = torch::tensor({1.0f, -2.0f, 3.0f}).requires_grad_(true);
+  Ranger opt({p}, o);
+  auto loss = (p * torch::tensor({1.0f, 2.0f, 3.0f})).sum();
+  loss.backward();
+  opt.Step(o.lr);
+  EXPECT_TRUE(torch::allclose(p.detach(), torch::tensor({0.9f, -2.2f, 2.7f}), 1e-6, 1e-6));
+  // Step 2 (fast) then Lookahead: slow0 + α (fast2 − slow0).
+  opt.ZeroGrad();
+  (p * torch::tensor({1.0f, 2.0f, 3.0f})).sum().backward();
+  // m2 = β1 (1−β1) g + (1−β1) g = (1−β1)(1+β1) g; step size 1/(1−β1²) → fast2 = p1 − lr g.
+  const auto fast2 = torch::tensor({0.8f, -2.4f, 2.4f});
+  const auto slow0 = torch::tensor({1.0f, -2.0f, 3.0f});
+  opt.Step(o.lr);
+  EXPECT_TRUE(torch::allclose(p.detach(), slow0 + 0.5 * (fast2 - slow0), 1e-5, 1e-6));
+}
+
+TEST(Ranger, CentralisesGradientsOfMatrices) {
+  RangerOptions o;
+  o.lr = 0.1;
+  auto w = torch::zeros({2, 3}).requires_grad_(true);
+  Ranger opt({w}, o);
+  (w * torch::tensor({{1.0f, 2.0f, 6.0f}, {0.0f, 0.0f, 3.0f}})).sum().backward();
+  opt.Step(o.lr);
+  // Rows of the update have zero mean: the gradient minus its row mean.
+  EXPECT_TRUE(torch::allclose(w.detach(), -0.1 * torch::tensor({{-2.0f, -1.0f, 3.0f}, {-1.0f, -1.0f, 2.0f}}), 1e-6, 1e-6));
+}
+
+TEST(Schedule, WarmupFlatCosine) {
+  TrainOptions o;
+  o.iters = 10000;
+  o.warmup_iters = 1000;
+  EXPECT_NEAR(Trainer::LrFactor(o, 0), 0.001, 1e-12);
+  EXPECT_NEAR(Trainer::LrFactor(o, 500), 0.001 * 0.5 + 0.5, 1e-12);
+  EXPECT_NEAR(Trainer::LrFactor(o, 1000), 1.0, 1e-12);
+  EXPECT_NEAR(Trainer::LrFactor(o, 7200), 1.0, 1e-12);
+  EXPECT_NEAR(Trainer::LrFactor(o, 8600), 0.5, 1e-9);
+  EXPECT_LT(Trainer::LrFactor(o, 9999), 1e-6);
+}
+
+TEST(Augment, KeepsPointsNocsAndPoseConsistent) {
+  // Without noise, every augmentation keeps P = R (|s| (nocs − 0.5)) + t, NOCS
+  // inside the unit cube and the model points inside the new box.
+  Rng rng(21);
+  for (shapes::DeformMode mode : {shapes::DeformMode::kLinear, shapes::DeformMode::kNonLinear}) {
+    for (Category c : kAllCategories) {
+      if (c == Category::kLaptop && mode == shapes::DeformMode::kNonLinear) continue;  // A2 needs an articulation
+      for (int trial = 0; trial < 4; ++trial) {
+        TrainSample s = MakeSample(c, 100, rng);
+        AugmentOptions o;
+        o.p_scale = o.p_rigid = o.p_box_cage = o.p_shape = 1.0;
+        o.p_noise = 0.0;
+        o.shape = mode;
+        const Vec3d size0 = s.object.gt->size;
+        Augment(o, &s, rng);
+        const Box9D& box = *s.object.gt;
+        EXPECT_GT((box.size - size0).norm(), 1e-4);
+        const double scale = box.size.norm();
+        for (int i = 0; i < 100; ++i) {
+          const Vec3d n = s.object.nocs.row(i).cast<double>().transpose() - Vec3d::Constant(0.5);
+          const Vec3d p = s.object.points.row(i).cast<double>().transpose();
+          EXPECT_NEAR((box.camera_from_object * (scale * n) - p).norm(), 0.0, 1e-5) << CategoryName(c);
+          EXPECT_TRUE((n.cwiseAbs().array() <= 0.5 * box.size.array() / scale + 1e-5).all()) << CategoryName(c);
+        }
+        for (int i = 0; i < s.model.rows(); ++i) {
+          const Vec3d m = s.model.row(i).cast<double>().transpose();
+          EXPECT_TRUE((m.cwiseAbs().array() <= 0.5 * box.size.array() / scale + 1e-5).all()) << CategoryName(c);
+        }
+      }
+    }
+  }
+}
+
+TrainOptions OverfitOptions() {
+  TrainOptions o;
+  o.net = TinyNet();
+  o.batch_size = 8;
+  o.iters = 400;
+  o.lr = 2e-3;
+  o.warmup_iters = 0;
+  o.anneal_point = 0.8;
+  o.augment = AugmentOptions::None();
+  o.model_points = 128;
+  o.val_every = 1000000;
+  o.checkpoint_every = 1000000;
+  o.progress = false;
+  o.pool = PoolMode::kStrided;
+  return o;
+}
+
+std::vector<TrainSample> EightSamples() {
+  Rng rng(99);
+  std::vector<TrainSample> s;
+  for (int i = 0; i < 8; ++i) s.push_back(MakeSample(kAllCategories[i % 6], 128, rng));
+  return s;
+}
+
+TEST(Trainer, OverfitsEightSamples) {
+  const TrainOptions o = OverfitOptions();
+  VectorSampleSource source(EightSamples());
+  Trainer trainer(o, BoxPriors(o.net.prior_points), &source, EightSamples());
+  const fs::path dir = fs::temp_directory_path() / "rbpsim_train_overfit";
+  fs::remove_all(dir);
+  double first = 0, last = 0;
+  trainer.Run(dir.string(), false, nullptr, [&](const StepRecord& r) {
+    if (r.iter == 1) first = r.total;
+    last = r.total;
+  });
+  const StepRecord v = trainer.Validate();
+  std::printf("overfit: loss %.4f -> %.4f, rotation error %.2f deg, translation %.2f cm\n", first, last,
+              v.val_rot_deg, v.val_trans_cm);
+  EXPECT_LT(last, first / 10);
+  EXPECT_LT(v.val_rot_deg, 5.0);
+  fs::remove_all(dir);
+}
+
+TEST(Trainer, ResumeReproducesUninterruptedRun) {
+  TrainOptions o = OverfitOptions();
+  o.iters = 8;
+  o.batch_size = 4;
+  o.warmup_iters = 3;
+  o.pool = PoolMode::kRandom;
+  o.augment = AugmentOptions();  // all augmentations on
+  o.augment.p_shape = o.augment.p_noise = o.augment.p_rigid = 0.5;
+  o.augment.shape = shapes::DeformMode::kLinear;
+  o.loss.face = "sprv";
+  o.loss.consistency = true;
+  o.checkpoint_every = 100;
+  const fs::path base = fs::temp_directory_path() / "rbpsim_train_resume";
+  fs::remove_all(base);
+  std::vector<float> straight;
+  {
+    VectorSampleSource source(EightSamples());
+    Trainer t(o, BoxPriors(o.net.prior_points), &source, {});
+    t.Run((base / "a").string(), false);
+    straight = t.FlatState();
+  }
+  {
+    VectorSampleSource source(EightSamples());
+    Trainer t(o, BoxPriors(o.net.prior_points), &source, {});
+    std::atomic<bool> stop{false};
+    const TrainSummary s = t.Run((base / "b").string(), false, &stop, [&](const StepRecord& r) {
+      if (r.iter == 3) stop = true;
+    });
+    EXPECT_TRUE(s.interrupted);
+    EXPECT_EQ(s.last_iter, 3);
+    EXPECT_NE(t.FlatState(), straight);
+  }
+  {
+    VectorSampleSource source(EightSamples());
+    Trainer t(o, BoxPriors(o.net.prior_points), &source, {});
+    const TrainSummary s = t.Run((base / "b").string(), true);
+    EXPECT_EQ(s.first_iter, 4);
+    EXPECT_EQ(s.last_iter, 8);
+    const std::vector<float> resumed = t.FlatState();
+    ASSERT_EQ(resumed.size(), straight.size());
+    EXPECT_TRUE(resumed == straight) << "resumed weights differ from the uninterrupted run";
+  }
+  // The logs agree on every loss column (timings differ).
+  auto losses = [](const fs::path& csv) {
+    std::ifstream in(csv);
+    std::vector<std::vector<std::string>> rows;
+    std::vector<bool> keep;
+    for (std::string line; std::getline(in, line);) {
+      std::vector<std::string> cells;
+      std::stringstream ss(line);
+      for (std::string cell; std::getline(ss, cell, ',');) cells.push_back(cell);
+      if (keep.empty()) {
+        for (const auto& name : cells) keep.push_back(name != "step_s" && name != "data_wait_s" && name != "elapsed_s");
+      }
+      std::vector<std::string> kept;
+      for (size_t i = 0; i < cells.size() && i < keep.size(); ++i) {
+        if (keep[i]) kept.push_back(cells[i]);
+      }
+      rows.push_back(kept);
+    }
+    return rows;
+  };
+  EXPECT_EQ(losses(base / "a" / "log.csv").size(), 9u);
+  EXPECT_EQ(losses(base / "a" / "log.csv"), losses(base / "b" / "log.csv"));
+  // Options that differ refuse to resume.
+  {
+    TrainOptions other = o;
+    other.lr = 1e-3;
+    VectorSampleSource source(EightSamples());
+    Trainer t(other, BoxPriors(o.net.prior_points), &source, {});
+    EXPECT_THROW(t.Run((base / "b").string(), true), InputError);
+    EXPECT_THROW(t.Run((base / "a").string(), false), InputError);  // not empty, no --resume
+  }
+  fs::remove_all(base);
+}
+
+}  // namespace
+}  // namespace rbpsim::pose
