@@ -7,6 +7,8 @@
 #include <cstring>
 #include <limits>
 
+#include <tbb/parallel_for.h>
+
 #include "core/error.h"
 #include "core/log.h"
 #include "renderer/benchmark_scene.h"
@@ -149,6 +151,23 @@ TEST(RaycasterApi, BitIdenticalAcrossRunsAndThreadCounts) {
   for (size_t i = 1; i < frames.size(); ++i) {
     SCOPED_TRACE(i);
     ExpectIdentical(frames[0], frames[i]);
+  }
+}
+
+TEST(RaycasterApi, ConcurrentRendersEqualSerialOnes) {
+  Raycaster raycaster;
+  const BenchmarkScene bench = MakeBenchmarkScene(&raycaster);
+  std::vector<RenderScene> scenes(4, bench.scene);
+  for (size_t k = 0; k < scenes.size(); ++k) {
+    for (ObjectInstance& o : scenes[k].objects) o.camera_from_object.t.y() += 0.01 * k;
+  }
+  std::vector<Frame> serial, parallel(scenes.size());
+  for (const RenderScene& s : scenes) serial.push_back(raycaster.Render(s, bench.camera));
+  tbb::parallel_for(size_t{0}, scenes.size(),
+                    [&](size_t k) { parallel[k] = raycaster.Render(scenes[k], bench.camera); });
+  for (size_t k = 0; k < scenes.size(); ++k) {
+    SCOPED_TRACE(k);
+    ExpectIdentical(serial[k], parallel[k]);
   }
 }
 
