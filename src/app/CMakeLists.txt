@@ -17,6 +17,13 @@ endmacro()
 # One line per module, e.g.:
 # rbpsim_app_module(rbpsim_shapes RBPSIM_HAVE_SHAPES cmd_shapes.cc cmd_priors.cc)
 rbpsim_app_module(rbpsim_shapes RBPSIM_HAVE_SHAPES cmd_shapes.cc cmd_priors.cc)
+# `rbpsim shapes --preview` ray-casts the contact sheet (renderer), writes it
+# with the dataset PNG writer and labels the tiles with OpenCV.
+if(TARGET rbpsim_shapes AND TARGET rbpsim_renderer AND TARGET rbpsim_dataset)
+  find_package(OpenCV REQUIRED COMPONENTS core imgproc)
+  list(APPEND APP_LIBS rbpsim_renderer rbpsim_dataset opencv_core opencv_imgproc)
+  list(APPEND APP_DEFS RBPSIM_HAVE_SHAPES_PREVIEW)
+endif()
 # `rbpsim render` needs frame synthesis (scene with shapes + renderer) and the dataset writers.
 if(TARGET rbpsim_dataset AND TARGET rbpsim_renderer AND TARGET rbpsim_shapes)
   rbpsim_app_module(rbpsim_scene RBPSIM_HAVE_SCENE cmd_render.cc)

@@ -60,6 +60,8 @@ BuiltMesh BuildCamera(const std::vector<double>& p, double res) {
   return m;
 }
 
+namespace {
+
 // Hinge filler: a prism along z (|z| <= 1/2) around the hinge axis whose
 // section is the arc of radius `radius` from polar angle `beta` to
 // 270 deg - `beta`, closed by the chord across the quadrant {x > 0, y < 0}.
@@ -89,6 +91,8 @@ void AddHingeFiller(double radius, double beta, int arc_segments, uint8_t part, 
   }
   out->AppendShell(std::move(v), std::move(f), part);
 }
+
+}  // namespace
 
 BuiltMesh BuildLaptop(const std::vector<double>& p, double res, BuildArticulation* art) {
   const double depth = p[0], base_t = p[1], lid_len = p[2] * depth, lid_t = p[3];

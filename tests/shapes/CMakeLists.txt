@@ -20,6 +20,11 @@ if(TARGET rbpsim)
   rbpsim_add_test(NAME shapes/cli_test SRCS cli_test.cc LINK_LIBS rbpsim_shapes nlohmann_json::nlohmann_json)
   target_compile_definitions(shapes_cli_test PRIVATE RBPSIM_BIN="$<TARGET_FILE:rbpsim>")
   add_dependencies(shapes_cli_test rbpsim)
+  # `shapes --preview` is compiled in with the renderer and dataset modules (src/app).
+  if(TARGET rbpsim_renderer AND TARGET rbpsim_dataset AND OpenCV_FOUND)
+    target_compile_definitions(shapes_cli_test PRIVATE RBPSIM_HAVE_SHAPES_PREVIEW)
+    target_link_libraries(shapes_cli_test PRIVATE opencv_core opencv_imgcodecs)
+  endif()
 endif()
 
 # Generation time per instance (not in ctest): shapes_bench [--benchmark_filter=...]

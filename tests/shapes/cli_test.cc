@@ -7,6 +7,10 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
+#ifdef RBPSIM_HAVE_SHAPES_PREVIEW
+#include <opencv2/imgcodecs.hpp>
+#endif
+
 #include "core/fs.h"
 #include "shapes/gltf_io.h"
 #include "shapes/priors.h"
@@ -86,6 +90,67 @@ TEST_F(Cli, ShapesWritesEveryCategoryAndIsDeterministic) {
     EXPECT_EQ(ReadFile(a / "manifest.json"), ReadFile(b / "manifest.json"));
   }
 }
+
+#ifdef RBPSIM_HAVE_SHAPES_PREVIEW
+// Non-white pixels of a tile below its label strip (the top eighth).
+int InkBelowLabel(const cv::Mat& sheet, int row, int col, int tile) {
+  const cv::Mat roi =
+      sheet(cv::Rect(col * tile + 1, row * tile + tile / 8, tile - 2, tile - tile / 8 - 1));
+  int ink = 0;
+  for (int v = 0; v < roi.rows; ++v) {
+    for (int u = 0; u < roi.cols; ++u) {
+      const cv::Vec3b& p = roi.at<cv::Vec3b>(v, u);
+      ink += p[0] < 250 || p[1] < 250 || p[2] < 250;
+    }
+  }
+  return ink;
+}
+
+TEST_F(Cli, PreviewWritesAContactSheetWithAnObjectPerTile) {
+  // All categories: one row each, one column per instance.
+  const fs::path all = kTmp / "all";
+  ASSERT_EQ(RunRbpsim("shapes --category all --count 3 --triangles 2000 --deform nonlinear "
+                      "--preview --preview-tile 96 --out " +
+                      all.string()),
+            0)
+      << ReadFile(kTmp / "log.txt");
+  cv::Mat sheet = cv::imread((all / "contact_sheet.png").string(), cv::IMREAD_COLOR);
+  ASSERT_FALSE(sheet.empty());
+  EXPECT_EQ(sheet.cols, 3 * 96);
+  EXPECT_EQ(sheet.rows, 6 * 96);
+  for (int row = 0; row < 6; ++row) {
+    for (int col = 0; col < 3; ++col) {
+      // An object covers a good part of its tile, and the white background the rest.
+      const int ink = InkBelowLabel(sheet, row, col, 96);
+      EXPECT_GT(ink, 96 * 96 / 20) << row << "," << col;
+      EXPECT_LT(ink, 96 * 96 / 2) << row << "," << col;
+    }
+  }
+  // Without --preview there is no sheet.
+  ASSERT_EQ(RunRbpsim("shapes --category all --count 1 --triangles 2000 --out " + all.string()), 0);
+  EXPECT_FALSE(fs::exists(all / "contact_sheet.png"));
+
+  // One category: a near-square grid (5 instances -> 3 x 2, the last tile empty).
+  const fs::path mug = kTmp / "mug";
+  ASSERT_EQ(
+      RunRbpsim("shapes --category mug --count 5 --triangles 2000 --preview --preview-tile 64 "
+                "--out " +
+                mug.string()),
+      0)
+      << ReadFile(kTmp / "log.txt");
+  sheet = cv::imread((mug / "contact_sheet.png").string(), cv::IMREAD_COLOR);
+  ASSERT_FALSE(sheet.empty());
+  EXPECT_EQ(sheet.cols, 3 * 64);
+  EXPECT_EQ(sheet.rows, 2 * 64);
+  for (int i = 0; i < 5; ++i) EXPECT_GT(InkBelowLabel(sheet, i / 3, i % 3, 64), 64 * 64 / 20) << i;
+  EXPECT_EQ(InkBelowLabel(sheet, 1, 2, 64), 0);
+  // A bad tile size is bad input: exit code 2 and nothing written.
+  EXPECT_EQ(RunRbpsim("shapes --category mug --count 1 --preview --preview-tile 8 --out " +
+                      (kTmp / "bad").string()),
+            2);
+  EXPECT_FALSE(fs::exists(kTmp / "bad"));
+}
+#endif
 
 TEST_F(Cli, PriorsBuildsALoadableFolder) {
   const fs::path out = kTmp / "priors";
