@@ -1,5 +1,7 @@
 #include "dataset/bop_png.h"
 
+#include <zlib.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -43,9 +45,61 @@ Image<T> Decode(const std::string& bytes, int depth, const std::string& what) {
   return image;
 }
 
+void PutU32(std::string* out, uint32_t x) {
+  for (int shift = 24; shift >= 0; shift -= 8)
+    out->push_back(static_cast<char>((x >> shift) & 0xff));
+}
+
+void PutChunk(std::string* out, const char type[4], const std::string& data) {
+  PutU32(out, static_cast<uint32_t>(data.size()));
+  const size_t start = out->size();
+  out->append(type, 4);
+  out->append(data);
+  const uLong crc =
+      crc32(0, reinterpret_cast<const Bytef*>(out->data() + start), out->size() - start);
+  PutU32(out, static_cast<uint32_t>(crc));
+}
+
+// 8-bit greyscale PNG with filter type 0 on every row and zlib's run-length
+// strategy: masks are long runs of 0 and 255, which RLE deflate captures at a
+// fraction of the cost of libpng's adaptive filter search (the largest cost of
+// BOP writing, measured with perf). Any PNG reader decodes it.
+std::string EncodeGrayPng(const Image<uint8_t>& image, int level) {
+  const int w = image.width, h = image.height;
+  std::string raw(static_cast<size_t>(w + 1) * h, '\0');
+  for (int v = 0; v < h; ++v) {
+    std::memcpy(&raw[static_cast<size_t>(v) * (w + 1) + 1], &image.data[static_cast<size_t>(v) * w],
+                w);
+  }
+  z_stream zs{};
+  RBPSIM_CHECK_EQ(
+      deflateInit2(&zs, level, Z_DEFLATED, 15, 8, level == 0 ? Z_DEFAULT_STRATEGY : Z_RLE), Z_OK);
+  std::string compressed(deflateBound(&zs, raw.size()), '\0');
+  zs.next_in = reinterpret_cast<Bytef*>(raw.data());
+  zs.avail_in = static_cast<uInt>(raw.size());
+  zs.next_out = reinterpret_cast<Bytef*>(compressed.data());
+  zs.avail_out = static_cast<uInt>(compressed.size());
+  RBPSIM_CHECK_EQ(deflate(&zs, Z_FINISH), Z_STREAM_END);
+  compressed.resize(zs.total_out);
+  deflateEnd(&zs);
+  std::string out("\x89PNG\r\n\x1a\n", 8);
+  std::string ihdr;
+  PutU32(&ihdr, w);
+  PutU32(&ihdr, h);
+  ihdr.append("\x08\x00\x00\x00\x00", 5);  // 8-bit greyscale, deflate, no filter, no interlace
+  PutChunk(&out, "IHDR", ihdr);
+  PutChunk(&out, "IDAT", compressed);
+  PutChunk(&out, "IEND", "");
+  return out;
+}
+
 }  // namespace
 
 std::string EncodePng8(const Image<uint8_t>& image, int level) {
+  if (image.channels == 1 && image.width > 0 && image.height > 0) {
+    RBPSIM_CHECK(level >= 0 && level <= 9);
+    return EncodeGrayPng(image, level);
+  }
   return Encode(image, CV_8U, level);
 }
 std::string EncodePng16(const Image<uint16_t>& image, int level) {

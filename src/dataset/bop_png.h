@@ -1,5 +1,5 @@
 #pragma once
-// PNG encoding for the dataset writers (OpenCV's libpng), to memory so that
+// PNG encoding for the dataset writers, to memory so that
 // files go through WriteFileAtomic. The zlib level trades size for speed
 // (rbpsim render --png-level; 1 is ~4x faster than 6 on masks and depth).
 

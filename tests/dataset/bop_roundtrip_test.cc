@@ -162,3 +162,25 @@ TEST_F(BopRoundTrip, MissingOrBrokenFilesAreInputErrors) {
 
 }  // namespace
 }  // namespace rbpsim::dataset
+
+namespace rbpsim::dataset {
+namespace {
+
+// The hand-made greyscale PNG decodes (through libpng) to the same pixels at every level.
+TEST(BopPng, GreyMasksRoundTripAtEveryLevel) {
+  Image<uint8_t> mask(37, 23, 1, 0);
+  for (size_t i = 0; i < mask.data.size(); ++i) mask.data[i] = (i % 7 < 3) ? 255 : (i % 5) * 40;
+  for (int level : {0, 1, 6, 9}) {
+    const Image<uint8_t> back = DecodePng8(EncodePng8(mask, level), "mask.png");
+    EXPECT_EQ(back.width, 37);
+    EXPECT_EQ(back.height, 23);
+    EXPECT_EQ(back.channels, 1);
+    EXPECT_EQ(back.data, mask.data) << level;
+  }
+  Image<uint16_t> depth(5, 4, 1, 0);
+  for (size_t i = 0; i < depth.data.size(); ++i) depth.data[i] = static_cast<uint16_t>(i * 3001);
+  EXPECT_EQ(DecodePng16(EncodePng16(depth, 1), "d.png").data, depth.data);
+}
+
+}  // namespace
+}  // namespace rbpsim::dataset
