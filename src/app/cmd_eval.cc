@@ -34,7 +34,7 @@ struct EvalOptions {
   std::string suite = "scenes/robustness.yaml";
   std::string estimator = "oracle";
   std::string out = "reports/latest";
-  int frames = 0;  ///< 0 = all
+  int frames = 0;     ///< 0 = all
   int64_t seed = -1;  ///< -1 = the suite's
   std::string priors = "assets/priors";
   bool gt_masks = false;
@@ -75,7 +75,8 @@ std::unique_ptr<PoseEstimator> MakeEstimator(const EvalOptions& o) {
   if (o.estimator == "icp") {
     const shapes::ShapePriors priors = shapes::LoadPriors(o.priors);
     std::array<baselines::IcpCategoryModel, kNumCategories> models;
-    for (Category c : kAllCategories) models[CategoryId(c)] = {priors[c].points, priors[c].mean_size};
+    for (Category c : kAllCategories)
+      models[CategoryId(c)] = {priors[c].points, priors[c].mean_size};
     return std::make_unique<baselines::IcpEstimator>(models, o.icp);
   }
   if (o.estimator.rfind("rbp:", 0) == 0)
@@ -103,7 +104,8 @@ std::vector<eval::Record> EvaluateFrame(const scene::Observation& obs,
     missing.gt = t.box;
     missing.handle_visible = t.handle_visible;
     missing.factors = obs.cell.factors;
-    missing.factors["visib_fract"] = fmt::format("{}", std::round(t.stats.visib_fract * 1000) / 1000);
+    missing.factors["visib_fract"] =
+        fmt::format("{}", std::round(t.stats.visib_fract * 1000) / 1000);
     PoseEstimate none;
     none.failure = "not detected (no mask or no valid depth)";
     records.push_back(eval::MakeRecord(suite, missing, none));
@@ -121,8 +123,8 @@ void RunEval(const EvalOptions& o) {
   CheckReplaceable(o.out);
   std::unique_ptr<PoseEstimator> estimator = MakeEstimator(o);
   const scene::FrameSynthesizer synthesizer(suite);
-  const int num_frames = o.frames > 0 ? std::min(o.frames, synthesizer.NumFrames())
-                                      : synthesizer.NumFrames();
+  const int num_frames =
+      o.frames > 0 ? std::min(o.frames, synthesizer.NumFrames()) : synthesizer.NumFrames();
   scene::SampleOptions sample_options;
   sample_options.use_detected_masks = !o.gt_masks;
 
@@ -178,8 +180,9 @@ void RunEval(const EvalOptions& o) {
   fmt::print("{} on {} ({} frames, seed {}): {} objects, {} failures, {:.1f} objects/s\n",
              run.estimator, suite.name, num_frames, suite.seed, m.num_objects, m.num_failures,
              records.size() / std::max(run_s, 1e-9));
-  fmt::print("IoU25 {:.1f}  IoU50 {:.1f}  IoU75 {:.1f}  | true IoU25 {:.1f}  IoU50 {:.1f}  IoU75 {:.1f}\n",
-             m.iou25, m.iou50, m.iou75, m.iou25_true, m.iou50_true, m.iou75_true);
+  fmt::print(
+      "IoU25 {:.1f}  IoU50 {:.1f}  IoU75 {:.1f}  | true IoU25 {:.1f}  IoU50 {:.1f}  IoU75 {:.1f}\n",
+      m.iou25, m.iou50, m.iou75, m.iou25_true, m.iou50_true, m.iou75_true);
   fmt::print("5deg2cm {:.1f}  5deg5cm {:.1f}  10deg2cm {:.1f}  10deg5cm {:.1f}  10deg10cm {:.1f}\n",
              m.deg5_cm2, m.deg5_cm5, m.deg10_cm2, m.deg10_cm5, m.deg10_cm10);
   fmt::print("rotation median {:.2f} deg, translation median {:.2f} cm; wrote {}\n",
@@ -194,13 +197,16 @@ void AddEvalCommand(CLI::App& app) {
   cmd->add_option("--suite", o->suite, "Scene suite YAML")->capture_default_str();
   cmd->add_option("--estimator", o->estimator, "oracle | icp")->capture_default_str();
   cmd->add_option("--out", o->out, "Report folder (replaced atomically)")->capture_default_str();
-  cmd->add_option("--frames", o->frames, "Evaluate the first N frames (0 = all)")->capture_default_str();
+  cmd->add_option("--frames", o->frames, "Evaluate the first N frames (0 = all)")
+      ->capture_default_str();
   cmd->add_option("--seed", o->seed, "Override the suite's seed");
   cmd->add_option("--priors", o->priors, "Shape priors folder (icp)")->capture_default_str();
   cmd->add_flag("--gt-masks", o->gt_masks, "Use exact visible masks instead of detector masks");
-  cmd->add_option("--oracle-rot-deg", o->oracle.rotation_noise_deg, "oracle: rotation noise sigma (deg)")
+  cmd->add_option("--oracle-rot-deg", o->oracle.rotation_noise_deg,
+                  "oracle: rotation noise sigma (deg)")
       ->capture_default_str();
-  cmd->add_option("--oracle-trans-m", o->oracle.translation_noise_m, "oracle: translation noise sigma (m)")
+  cmd->add_option("--oracle-trans-m", o->oracle.translation_noise_m,
+                  "oracle: translation noise sigma (m)")
       ->capture_default_str();
   cmd->add_option("--oracle-size-rel", o->oracle.size_noise_rel, "oracle: log-size noise sigma")
       ->capture_default_str();

@@ -29,7 +29,8 @@ Eigen::Matrix3Xd Subsample(const Points3f& points, int count) {
   const int n = static_cast<int>(points.rows());
   const int stride = std::max(1, (n + count - 1) / count);
   Eigen::Matrix3Xd out(3, (n + stride - 1) / stride);
-  for (int i = 0, k = 0; i < n; i += stride, ++k) out.col(k) = points.row(i).transpose().cast<double>();
+  for (int i = 0, k = 0; i < n; i += stride, ++k)
+    out.col(k) = points.row(i).transpose().cast<double>();
   return out;
 }
 
@@ -133,7 +134,8 @@ IcpEstimator::IcpEstimator(const std::array<IcpCategoryModel, kNumCategories>& m
     const IcpCategoryModel& in = models[c];
     const std::string_view name = CategoryName(CategoryFromId(c));
     if (in.nocs_points.rows() < 3 || !in.nocs_points.allFinite())
-      ThrowInputError("icp: the {} prior needs >= 3 finite points (got {})", name, in.nocs_points.rows());
+      ThrowInputError("icp: the {} prior needs >= 3 finite points (got {})", name,
+                      in.nocs_points.rows());
     if (!(in.mean_size.array() > 0).all())
       ThrowInputError("icp: the {} mean size must be positive", name);
     auto model = std::make_unique<Model>();
@@ -171,22 +173,22 @@ PoseEstimate IcpEstimator::EstimateOne(const ObjectSample& sample) const {
   // The visible surface lies in front of the centre: start a quarter of the
   // object's diagonal behind the centroid, along the viewing ray.
   const Vec3d centroid = fine.rowwise().mean();
-  const Vec3d start =
-      centroid + 0.25 * model.mean_size.norm() * centroid.normalized();
+  const Vec3d start = centroid + 0.25 * model.mean_size.norm() * centroid.normalized();
 
   std::vector<Fit> fits;
   for (const Mat3d& R0 : CubeRotations()) {
     Fit init;
     init.R = R0;
     init.t = start;
-    fits.push_back(Refine(coarse, model.points, *model.tree, init, options_.coarse_iterations, options_));
+    fits.push_back(
+        Refine(coarse, model.points, *model.tree, init, options_.coarse_iterations, options_));
   }
   Points3f observed_points = fine.transpose().cast<float>();
   const KdTree observed_tree(observed_points);
   std::vector<double> cost(fits.size());
   for (size_t k = 0; k < fits.size(); ++k)
     cost[k] = SelectionCost(fits[k], model.points, observed_tree, options_.truncation_m,
-                              options_.visibility_weight);
+                            options_.visibility_weight);
   std::vector<int> order(fits.size());
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return cost[a] < cost[b]; });
@@ -196,7 +198,7 @@ PoseEstimate IcpEstimator::EstimateOne(const ObjectSample& sample) const {
     const Fit refined =
         Refine(fine, model.points, *model.tree, fits[order[k]], options_.max_iterations, options_);
     const double c = SelectionCost(refined, model.points, observed_tree, options_.truncation_m,
-                              options_.visibility_weight);
+                                   options_.visibility_weight);
     if (c < best_cost) best = refined, best_cost = c;
   }
   if (!std::isfinite(best.mse)) {

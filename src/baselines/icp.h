@@ -27,19 +27,19 @@ namespace rbpsim::baselines {
 class KdTree;
 
 struct IcpOptions {
-  int min_points = 32;          ///< fewer observed points: failure "too few points"
-  int max_points = 256;         ///< observed points used in the fine stage (strided subsample)
-  int coarse_points = 64;       ///< points used to rank the initial rotations
+  int min_points = 32;     ///< fewer observed points: failure "too few points"
+  int max_points = 256;    ///< observed points used in the fine stage (strided subsample)
+  int coarse_points = 64;  ///< points used to rank the initial rotations
   int coarse_iterations = 15;
-  int refine_top = 6;           ///< initial rotations refined fully
+  int refine_top = 6;  ///< initial rotations refined fully
   int max_iterations = 30;
-  double tolerance = 1e-6;      ///< stop when the mean squared residual improves less (relative)
-  double min_scale = 0.5;       ///< scale relative to the mean size is clamped to
-  double max_scale = 2.0;       ///< [min_scale, max_scale]
-  double inlier_fraction = 0.9; ///< closest correspondences kept in each alignment
-  double truncation_m = 0.02;   ///< cap of the model -> observed term of the selection cost
+  double tolerance = 1e-6;         ///< stop when the mean squared residual improves less (relative)
+  double min_scale = 0.5;          ///< scale relative to the mean size is clamped to
+  double max_scale = 2.0;          ///< [min_scale, max_scale]
+  double inlier_fraction = 0.9;    ///< closest correspondences kept in each alignment
+  double truncation_m = 0.02;      ///< cap of the model -> observed term of the selection cost
   double visibility_weight = 1.0;  ///< weight of that term (0: rank by residual alone)
-  void Check() const;           ///< throws InputError on inconsistent values
+  void Check() const;              ///< throws InputError on inconsistent values
 };
 
 /// Per-category model: prior points in the centred NOCS frame ({M,3}, diagonal

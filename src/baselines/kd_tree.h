@@ -22,9 +22,9 @@ class KdTree {
 
  private:
   struct Node {
-    int begin, end;     // range in order_ (leaf) or split position
+    int begin, end;  // range in order_ (leaf) or split position
     int left = -1, right = -1;
-    int axis = -1;      // -1: leaf
+    int axis = -1;  // -1: leaf
     float split = 0.f;
   };
   int Build(int begin, int end, int depth);

@@ -8,10 +8,11 @@
 namespace rbpsim::baselines {
 
 void OracleOptions::Check() const {
-  for (const auto& [name, value] : {std::pair<const char*, double>{"rotation_noise_deg", rotation_noise_deg},
-                                    {"translation_noise_m", translation_noise_m},
-                                    {"size_noise_rel", size_noise_rel},
-                                    {"failure_rate", failure_rate}})
+  for (const auto& [name, value] :
+       {std::pair<const char*, double>{"rotation_noise_deg", rotation_noise_deg},
+        {"translation_noise_m", translation_noise_m},
+        {"size_noise_rel", size_noise_rel},
+        {"failure_rate", failure_rate}})
     if (!std::isfinite(value) || value < 0)
       ThrowInputError("oracle: {} must be a finite number >= 0 (got {})", name, value);
   if (failure_rate > 1) ThrowInputError("oracle: failure_rate must be <= 1 (got {})", failure_rate);
@@ -45,7 +46,8 @@ std::vector<PoseEstimate> OracleEstimator::Estimate(const std::vector<ObjectSamp
     const Vec3d dt(rng.Normal(0.0, options_.translation_noise_m),
                    rng.Normal(0.0, options_.translation_noise_m),
                    rng.Normal(0.0, options_.translation_noise_m));
-    const Vec3d log_size(rng.Normal(0.0, options_.size_noise_rel), rng.Normal(0.0, options_.size_noise_rel),
+    const Vec3d log_size(rng.Normal(0.0, options_.size_noise_rel),
+                         rng.Normal(0.0, options_.size_noise_rel),
                          rng.Normal(0.0, options_.size_noise_rel));
     e.ok = true;
     e.score = options_.score;

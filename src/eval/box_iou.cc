@@ -195,9 +195,9 @@ Eigen::Matrix<double, 3, 8> NocsCorners(const Box9D& box) {
   for (double sy : {1.0, -1.0})
     for (double sx : {1.0, -1.0})
       for (double sz : {1.0, -1.0})
-        corners.col(k++) = box.camera_from_object * Vec3d(0.5 * sx * box.size.x(),
-                                                          0.5 * sy * box.size.y(),
-                                                          0.5 * sz * box.size.z());
+        corners.col(k++) =
+            box.camera_from_object *
+            Vec3d(0.5 * sx * box.size.x(), 0.5 * sy * box.size.y(), 0.5 * sz * box.size.z());
   return corners;
 }
 

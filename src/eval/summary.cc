@@ -40,11 +40,11 @@ int IndexOf(const std::vector<double>& grid, double value) {
 // Matches and scores of one class over all images.
 struct ClassAccumulator {
   int64_t num_gt = 0;
-  std::vector<double> scores;                              // every prediction
-  std::vector<std::vector<uint8_t>> legacy, truth;         // [threshold][prediction]
-  int64_t pose_num_gt = 0;                                 // gts matched at IoU 0.1
-  std::vector<double> pose_scores;                         // preds matched at IoU 0.1
-  std::vector<std::vector<uint8_t>> pose;                  // [pose pair][prediction]
+  std::vector<double> scores;                       // every prediction
+  std::vector<std::vector<uint8_t>> legacy, truth;  // [threshold][prediction]
+  int64_t pose_num_gt = 0;                          // gts matched at IoU 0.1
+  std::vector<double> pose_scores;                  // preds matched at IoU 0.1
+  std::vector<std::vector<uint8_t>> pose;           // [pose pair][prediction]
 };
 
 // Official compute_3d_matches for one image and one class. `overlaps` [P][G]
@@ -92,9 +92,8 @@ template <typename Key>
 std::vector<int> StableOrder(int n, Key key, bool descending) {
   std::vector<int> order(n);
   std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
-    return descending ? key(a) > key(b) : key(a) < key(b);
-  });
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int a, int b) { return descending ? key(a) > key(b) : key(a) < key(b); });
   return order;
 }
 
@@ -117,8 +116,8 @@ class Summarizer {
     std::unordered_map<std::string, int> suite_ids;
     std::vector<int> suite_of(records_.size());
     for (size_t k = 0; k < records_.size(); ++k)
-      suite_of[k] = suite_ids.emplace(records_[k].suite, static_cast<int>(suite_ids.size()))
-                        .first->second;
+      suite_of[k] =
+          suite_ids.emplace(records_[k].suite, static_cast<int>(suite_ids.size())).first->second;
     std::vector<int> order(records_.size());
     std::iota(order.begin(), order.end(), 0);
     std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
@@ -225,9 +224,10 @@ class Summarizer {
         if (preds[i] == gts[j]) {
           errors[i][j] = {p.errors.rotation_deg, p.errors.translation_cm};
         } else {
-          errors[i][j] = {RotationErrorDeg(p.pred.camera_from_object.R, g.gt.camera_from_object.R,
-                                           g.y_symmetric()),
-                          TranslationErrorCm(p.pred.camera_from_object.t, g.gt.camera_from_object.t)};
+          errors[i][j] = {
+              RotationErrorDeg(p.pred.camera_from_object.R, g.gt.camera_from_object.R,
+                               g.y_symmetric()),
+              TranslationErrorCm(p.pred.camera_from_object.t, g.gt.camera_from_object.t)};
         }
       }
       order[i] = StableOrder(
@@ -245,7 +245,8 @@ class Summarizer {
                                                int num_gt) {
     std::vector<std::vector<int>> order;
     for (const auto& row : overlaps)
-      order.push_back(StableOrder(num_gt, [&](int j) { return row[j]; }, true));
+      order.push_back(StableOrder(
+          num_gt, [&](int j) { return row[j]; }, true));
     return order;
   }
 
@@ -333,10 +334,10 @@ class Summarizer {
       add(mean.ap_iou_true, m.ap_iou_true);
       add(mean.ap_degree, m.ap_degree);
       add(mean.ap_shift, m.ap_shift);
-      for (auto field : {&Metrics::iou25, &Metrics::iou50, &Metrics::iou75, &Metrics::iou25_true,
-                         &Metrics::iou50_true, &Metrics::iou75_true, &Metrics::deg5_cm2,
-                         &Metrics::deg5_cm5, &Metrics::deg10_cm2, &Metrics::deg10_cm5,
-                         &Metrics::deg10_cm10})
+      for (auto field :
+           {&Metrics::iou25, &Metrics::iou50, &Metrics::iou75, &Metrics::iou25_true,
+            &Metrics::iou50_true, &Metrics::iou75_true, &Metrics::deg5_cm2, &Metrics::deg5_cm5,
+            &Metrics::deg10_cm2, &Metrics::deg10_cm5, &Metrics::deg10_cm10})
         mean.*field += w * m.*field;
     }
     return mean;

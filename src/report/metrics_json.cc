@@ -21,28 +21,27 @@ json PerClass(const eval::Summary& summary, bool with_curves) {
 }  // namespace
 
 json MetricsToJson(const eval::Metrics& m, bool with_curves) {
-  json j = {
-      {"counts",
-       {{"objects", m.num_objects},
-        {"predictions", m.num_predictions},
-        {"failures", m.num_failures},
-        {"failure_rate", m.failure_rate}}},
-      {"percent",
-       {{"IoU25", m.iou25},
-        {"IoU50", m.iou50},
-        {"IoU75", m.iou75},
-        {"IoU25_true", m.iou25_true},
-        {"IoU50_true", m.iou50_true},
-        {"IoU75_true", m.iou75_true},
-        {"5deg2cm", m.deg5_cm2},
-        {"5deg5cm", m.deg5_cm5},
-        {"10deg2cm", m.deg10_cm2},
-        {"10deg5cm", m.deg10_cm5},
-        {"10deg10cm", m.deg10_cm10}}},
-      {"errors",
-       {{"rotation_deg", StatsToJson(m.rotation_deg)},
-        {"translation_cm", StatsToJson(m.translation_cm)},
-        {"size_rel", StatsToJson(m.size_rel)}}}};
+  json j = {{"counts",
+             {{"objects", m.num_objects},
+              {"predictions", m.num_predictions},
+              {"failures", m.num_failures},
+              {"failure_rate", m.failure_rate}}},
+            {"percent",
+             {{"IoU25", m.iou25},
+              {"IoU50", m.iou50},
+              {"IoU75", m.iou75},
+              {"IoU25_true", m.iou25_true},
+              {"IoU50_true", m.iou50_true},
+              {"IoU75_true", m.iou75_true},
+              {"5deg2cm", m.deg5_cm2},
+              {"5deg5cm", m.deg5_cm5},
+              {"10deg2cm", m.deg10_cm2},
+              {"10deg5cm", m.deg10_cm5},
+              {"10deg10cm", m.deg10_cm10}}},
+            {"errors",
+             {{"rotation_deg", StatsToJson(m.rotation_deg)},
+              {"translation_cm", StatsToJson(m.translation_cm)},
+              {"size_rel", StatsToJson(m.size_rel)}}}};
   if (with_curves)
     j["curves"] = {{"ap_iou_legacy", m.ap_iou_legacy},
                    {"ap_iou_true", m.ap_iou_true},
@@ -62,19 +61,20 @@ json BuildMetricsJson(const std::vector<eval::Record>& records, const RunInfo& r
   std::vector<double> degrees = options.degree_thresholds, shifts = options.shift_thresholds_cm;
   degrees.push_back(360.0);
   shifts.push_back(100.0);
-  json doc = {{"schema", "rbpsim.metrics"},
-              {"schema_version", kMetricsSchemaVersion},
-              {"run",
-               {{"suite", run.suite},
-                {"seed", run.seed},
-                {"estimator", run.estimator},
-                {"commit", run.commit.empty() ? "unknown" : run.commit},
-                {"num_frames", run.num_frames},
-                {"timing", run.timing}}},
-              {"grids", {{"iou", options.iou_thresholds}, {"degree", degrees}, {"shift_cm", shifts}}},
-              {"overall", MetricsToJson(summary.mean)},
-              {"per_class", PerClass(summary, true)},
-              {"per_cell", json::object()}};
+  json doc = {
+      {"schema", "rbpsim.metrics"},
+      {"schema_version", kMetricsSchemaVersion},
+      {"run",
+       {{"suite", run.suite},
+        {"seed", run.seed},
+        {"estimator", run.estimator},
+        {"commit", run.commit.empty() ? "unknown" : run.commit},
+        {"num_frames", run.num_frames},
+        {"timing", run.timing}}},
+      {"grids", {{"iou", options.iou_thresholds}, {"degree", degrees}, {"shift_cm", shifts}}},
+      {"overall", MetricsToJson(summary.mean)},
+      {"per_class", PerClass(summary, true)},
+      {"per_cell", json::object()}};
   bool any_factors = false;
   for (const eval::Record& r : records)
     for (const auto& [name, value] : r.factors) any_factors = any_factors || !ignore.count(name);

@@ -16,8 +16,8 @@
 // IoU, IoU*_true the exact oriented-box IoU.
 
 #include <map>
-#include <set>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <string>
 #include <vector>
 

@@ -17,7 +17,8 @@ json BoxToJson(const Box9D& box) {
   for (int i = 0; i < 3; ++i)
     for (int k = 0; k < 3; ++k) r.push_back(box.camera_from_object.R(i, k));
   const Vec3d& t = box.camera_from_object.t;
-  return {{"R", r}, {"t", {t.x(), t.y(), t.z()}}, {"s", {box.size.x(), box.size.y(), box.size.z()}}};
+  return {
+      {"R", r}, {"t", {t.x(), t.y(), t.z()}}, {"s", {box.size.x(), box.size.y(), box.size.z()}}};
 }
 
 const json& Field(const json& j, const char* key, const std::string& where) {
@@ -35,7 +36,8 @@ T Get(const json& j, const char* key, const std::string& where) {
   }
 }
 
-std::vector<double> Numbers(const json& j, const char* key, size_t count, const std::string& where) {
+std::vector<double> Numbers(const json& j, const char* key, size_t count,
+                            const std::string& where) {
   const json& v = Field(j, key, where);
   if (!v.is_array() || v.size() != count)
     ThrowInputError("{}: field \"{}\" must be an array of {} numbers", where, key, count);
@@ -71,14 +73,10 @@ std::string Num(double x) { return fmt::format("{}", x); }
 }  // namespace
 
 json RecordToJson(const eval::Record& r) {
-  json j = {{"suite", r.suite},
-            {"frame", r.frame},
-            {"instance", r.instance},
-            {"category", std::string(CategoryName(r.category))},
-            {"score", r.score},
-            {"handle_visible", r.handle_visible},
-            {"factors", r.factors},
-            {"gt", BoxToJson(r.gt)}};
+  json j = {{"suite", r.suite},       {"frame", r.frame},
+            {"instance", r.instance}, {"category", std::string(CategoryName(r.category))},
+            {"score", r.score},       {"handle_visible", r.handle_visible},
+            {"factors", r.factors},   {"gt", BoxToJson(r.gt)}};
   if (r.has_prediction) {
     const eval::ObjectErrors& e = r.errors;
     j["pred"] = BoxToJson(r.pred);
@@ -109,7 +107,8 @@ eval::Record RecordFromJson(const json& j, const std::string& where) {
   }
   r.score = Get<double>(j, "score", where);
   r.handle_visible = Get<bool>(j, "handle_visible", where);
-  if (j.contains("factors")) r.factors = Get<std::map<std::string, std::string>>(j, "factors", where);
+  if (j.contains("factors"))
+    r.factors = Get<std::map<std::string, std::string>>(j, "factors", where);
   r.gt = BoxFromJson(Field(j, "gt", where), where + ": gt");
   const json& pred = Field(j, "pred", where);
   if (pred.is_null()) {
@@ -151,19 +150,20 @@ std::string RecordsCsv(const std::vector<eval::Record>& records) {
   std::set<std::string> factor_names;
   for (const eval::Record& r : records)
     for (const auto& [name, value] : r.factors) factor_names.insert(name);
-  std::string out =
-      "suite,frame,instance,category,score,handle_visible,has_prediction,failure";
+  std::string out = "suite,frame,instance,category,score,handle_visible,has_prediction,failure";
   for (const char* box : {"gt", "pred"}) {
     for (int i = 0; i < 9; ++i) out += fmt::format(",{}_R{}{}", box, i / 3, i % 3);
     out += fmt::format(",{0}_tx,{0}_ty,{0}_tz,{0}_sx,{0}_sy,{0}_sz", box);
   }
-  out += ",rotation_deg,translation_cm,size_rel_x,size_rel_y,size_rel_z,size_rel_mean,iou_legacy,"
-         "iou_true";
+  out +=
+      ",rotation_deg,translation_cm,size_rel_x,size_rel_y,size_rel_z,size_rel_mean,iou_legacy,"
+      "iou_true";
   for (const std::string& name : factor_names) out += "," + CsvField("factor." + name);
   out += "\n";
   auto box_fields = [](const Box9D& b, bool present) {
     std::string s;
-    for (int i = 0; i < 9; ++i) s += "," + (present ? Num(b.camera_from_object.R(i / 3, i % 3)) : "");
+    for (int i = 0; i < 9; ++i)
+      s += "," + (present ? Num(b.camera_from_object.R(i / 3, i % 3)) : "");
     for (int i = 0; i < 3; ++i) s += "," + (present ? Num(b.camera_from_object.t[i]) : "");
     for (int i = 0; i < 3; ++i) s += "," + (present ? Num(b.size[i]) : "");
     return s;

@@ -13,13 +13,15 @@ TEST(KdTree, NearestMatchesBruteForce) {
     const int n = 1 + 300 * seed;
     Points3f points(n, 3);
     for (int i = 0; i < n; ++i)
-      points.row(i) << rng.Normal(), rng.Normal(), seed == 2 ? 0.f : static_cast<float>(rng.Normal());
+      points.row(i) << rng.Normal(), rng.Normal(),
+          seed == 2 ? 0.f : static_cast<float>(rng.Normal());
     const KdTree tree(points);
     ASSERT_EQ(tree.size(), n);
     for (int k = 0; k < 200; ++k) {
       const Vec3f q(rng.Normal(), rng.Normal(), rng.Normal());
       float best = 1e30f;
-      for (int i = 0; i < n; ++i) best = std::min(best, (points.row(i).transpose() - q).squaredNorm());
+      for (int i = 0; i < n; ++i)
+        best = std::min(best, (points.row(i).transpose() - q).squaredNorm());
       float d2;
       const int found = tree.Nearest(q, &d2);
       EXPECT_FLOAT_EQ(d2, best);

@@ -29,7 +29,8 @@ std::vector<ObjectSample> Samples(int frames, bool all_cameras = false) {
   return samples;
 }
 
-std::vector<eval::Record> Evaluate(OracleEstimator& oracle, const std::vector<ObjectSample>& samples) {
+std::vector<eval::Record> Evaluate(OracleEstimator& oracle,
+                                   const std::vector<ObjectSample>& samples) {
   const auto estimates = oracle.Estimate(samples);
   EXPECT_EQ(estimates.size(), samples.size());
   std::vector<eval::Record> records;

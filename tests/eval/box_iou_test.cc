@@ -105,8 +105,8 @@ TEST(BoxIou, IntersectionVolumeMatchesMonteCarlo) {
     Rng rng(100 + seed);
     const Box9D a = RandomBox(rng);
     Box9D b = RandomBox(rng);
-    b.camera_from_object.t = a.camera_from_object.t +
-                             0.05 * Vec3d(rng.Normal(), rng.Normal(), rng.Normal());
+    b.camera_from_object.t =
+        a.camera_from_object.t + 0.05 * Vec3d(rng.Normal(), rng.Normal(), rng.Normal());
     constexpr int kSamples = 200000;
     int hits = 0;
     for (int k = 0; k < kSamples; ++k) {
@@ -123,8 +123,8 @@ TEST(BoxIou, IntersectionVolumeMatchesMonteCarlo) {
 }
 
 TEST(BoxIou, SymmetrySearchFindsYRotation) {
-  const Box9D gt = MakeBox(AxisAngle(Vec3d(1, 1, 0).normalized(), 0.4), Vec3d(0, 0, 0.8),
-                           Vec3d(0.08, 0.2, 0.1));
+  const Box9D gt =
+      MakeBox(AxisAngle(Vec3d(1, 1, 0).normalized(), 0.4), Vec3d(0, 0, 0.8), Vec3d(0.08, 0.2, 0.1));
   Box9D pred = gt;
   pred.camera_from_object.R = gt.camera_from_object.R * RotationY(2 * M_PI * 3 / 20);
   EXPECT_NEAR(TrueIou(pred, gt, true), 1.0, 1e-9);

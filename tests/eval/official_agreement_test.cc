@@ -34,12 +34,15 @@ Mat3d ToMat(const json& j) {
     for (int c = 0; c < 3; ++c) m(r, c) = j[r][c].get<double>();
   return m;
 }
-Vec3d ToVec(const json& j) { return Vec3d(j[0].get<double>(), j[1].get<double>(), j[2].get<double>()); }
+Vec3d ToVec(const json& j) {
+  return Vec3d(j[0].get<double>(), j[1].get<double>(), j[2].get<double>());
+}
 
 class OfficialAgreement : public ::testing::Test {
  protected:
   void SetUp() override {
-    doc_ = json::parse(ReadFile(fs::path(RBPSIM_SOURCE_DIR) / "tests/eval/data/official_agreement.json"));
+    doc_ = json::parse(
+        ReadFile(fs::path(RBPSIM_SOURCE_DIR) / "tests/eval/data/official_agreement.json"));
     for (const json& o : doc_["objects"]) {
       Record r;
       r.suite = "agreement";
@@ -102,7 +105,8 @@ TEST_F(OfficialAgreement, MeanCurvesOnThePreciseGrids) {
   auto expect_curve = [](const std::vector<double>& ours, const json& theirs, const char* what) {
     ASSERT_EQ(ours.size(), theirs.size()) << what;
     for (size_t i = 0; i < ours.size(); ++i)
-      EXPECT_NEAR(100 * ours[i], 100 * theirs[i].get<double>(), kTolerancePoints) << what << " " << i;
+      EXPECT_NEAR(100 * ours[i], 100 * theirs[i].get<double>(), kTolerancePoints)
+          << what << " " << i;
   };
   const json& legacy = doc_["official_legacy"]["mean"];
   expect_curve(summary_.mean.ap_iou_legacy, legacy["ap_iou"], "IoU legacy");

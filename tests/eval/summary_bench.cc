@@ -29,8 +29,9 @@ std::vector<Record> MakeRecords(int n, bool dense = false) {
       r.has_prediction = true;
       r.score = rng.Uniform();
       r.pred = r.gt;
-      r.pred.camera_from_object.R = AxisAngle(Vec3d(rng.Normal(), rng.Normal(), rng.Normal()).normalized(),
-                                              std::abs(rng.Normal(0, 0.15)));
+      r.pred.camera_from_object.R =
+          AxisAngle(Vec3d(rng.Normal(), rng.Normal(), rng.Normal()).normalized(),
+                    std::abs(rng.Normal(0, 0.15)));
       r.pred.camera_from_object.t += 0.02 * Vec3d(rng.Normal(), rng.Normal(), rng.Normal());
       r.errors = ComputeErrors(r.pred, r.gt, r.category, r.handle_visible);
     }
