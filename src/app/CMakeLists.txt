@@ -30,6 +30,12 @@ if(TARGET rbpsim_dataset AND TARGET rbpsim_renderer AND TARGET rbpsim_shapes)
   list(APPEND APP_LIBS rbpsim_dataset)
 endif()
 rbpsim_app_module(rbpsim_pose RBPSIM_HAVE_POSE cmd_pose_net.cc)
+# `rbpsim eval` needs the scene (frames), shapes (priors), baselines and report modules.
+if(TARGET rbpsim_scene AND TARGET rbpsim_shapes AND TARGET rbpsim_baselines AND TARGET rbpsim_report)
+  list(APPEND APP_SRCS cmd_eval.cc)
+  list(APPEND APP_LIBS rbpsim_scene rbpsim_baselines rbpsim_report)
+  list(APPEND APP_DEFS RBPSIM_HAVE_EVAL)
+endif()
 # `rbpsim bench` is always built; each module adds its section under its RBPSIM_HAVE_ definition.
 list(APPEND APP_SRCS cmd_bench.cc)
 rbpsim_app_module(rbpsim_renderer RBPSIM_HAVE_RENDERER)

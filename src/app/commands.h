@@ -19,6 +19,7 @@ void AddShapesCommand(CLI::App& app);  // cmd_shapes.cc (RBPSIM_HAVE_SHAPES)
 void AddPriorsCommand(CLI::App& app);  // cmd_priors.cc (RBPSIM_HAVE_SHAPES)
 void AddRenderCommand(CLI::App& app);  // cmd_render.cc (RBPSIM_HAVE_SCENE)
 void AddPoseNetCommand(CLI::App& app);  // cmd_pose_net.cc (RBPSIM_HAVE_POSE)
+void AddEvalCommand(CLI::App& app);    // cmd_eval.cc (RBPSIM_HAVE_EVAL)
 void AddBenchCommand(CLI::App& app);  // cmd_bench.cc: one section per module
 
 }  // namespace rbpsim::app

@@ -10,3 +10,11 @@ if(benchmark_FOUND)
   add_executable(eval_summary_bench summary_bench.cc)
   target_link_libraries(eval_summary_bench PRIVATE rbpsim_eval benchmark::benchmark rbpsim_warnings)
 endif()
+
+# `rbpsim eval` end to end, when the binary has the command (see src/app/CMakeLists.txt).
+if(TARGET rbpsim_scene AND TARGET rbpsim_shapes AND TARGET rbpsim_baselines AND TARGET rbpsim_report)
+  rbpsim_add_test(NAME eval/eval_command_test SRCS eval_command_test.cc
+                  LINK_LIBS rbpsim_core nlohmann_json::nlohmann_json)
+  target_compile_definitions(eval_eval_command_test PRIVATE RBPSIM_BINARY="$<TARGET_FILE:rbpsim>")
+  add_dependencies(eval_eval_command_test rbpsim)
+endif()

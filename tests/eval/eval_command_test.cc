@@ -1,0 +1,101 @@
+// End-to-end: `rbpsim eval` over the smoke suite writes the three report files;
+// bad input exits 2 with a message and leaves no output folder.
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "core/fs.h"
+
+namespace rbpsim {
+namespace {
+
+struct RunResult {
+  int exit_code;
+  std::string output;
+};
+
+RunResult RunRbpsim(const std::string& args) {
+  const std::string command = std::string(RBPSIM_BINARY) + " " + args + " 2>&1";
+  FILE* pipe = popen(command.c_str(), "r");
+  EXPECT_NE(pipe, nullptr);
+  std::string output;
+  std::array<char, 4096> buffer;
+  size_t n;
+  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) output.append(buffer.data(), n);
+  const int status = pclose(pipe);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
+}
+
+fs::path TempDir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("rbpsim_eval_command_test_" + name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+TEST(EvalCommand, OracleOnSmokeWritesTheReport) {
+  const fs::path out = TempDir("oracle") / "run";
+  const RunResult r = RunRbpsim(
+      "--threads 2 eval --suite scenes/smoke.yaml --estimator oracle "
+      "--frames 2 --gt-masks --out " +
+      out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* file : {"records.jsonl", "records.csv", "metrics.json"})
+    EXPECT_TRUE(fs::exists(out / file)) << file;
+  const auto doc = nlohmann::json::parse(ReadFile(out / "metrics.json"));
+  EXPECT_EQ(doc["run"]["estimator"], "oracle");
+  EXPECT_EQ(doc["run"]["suite"], "smoke");
+  EXPECT_EQ(doc["run"]["num_frames"], 2);
+  const auto& overall = doc["overall"];
+  EXPECT_GT(overall["counts"]["objects"].get<int>(), 0);
+  // Zero noise: every pose AP is 100; IoU APs lose only the undetected objects
+  // (precision 1 throughout, so AP = recall = 1 - failure rate).
+  for (const char* key : {"5deg2cm", "5deg5cm", "10deg2cm", "10deg5cm", "10deg10cm"})
+    EXPECT_NEAR(overall["percent"][key].get<double>(), 100.0, 1e-6) << key;
+  const double recall = 100.0 * (1.0 - overall["counts"]["failure_rate"].get<double>());
+  for (const char* key : {"IoU25", "IoU50", "IoU75", "IoU25_true", "IoU50_true", "IoU75_true"})
+    EXPECT_NEAR(overall["percent"][key].get<double>(), recall, 1e-4) << key;
+  // Running again replaces the earlier report.
+  EXPECT_EQ(RunRbpsim("eval --suite scenes/smoke.yaml --frames 1 --out " + out.string()).exit_code,
+            0);
+}
+
+TEST(EvalCommand, IcpOnOneSmokeFrame) {
+  const fs::path out = TempDir("icp") / "run";
+  const RunResult r =
+      RunRbpsim("eval --suite scenes/smoke.yaml --estimator icp --frames 1 --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto doc = nlohmann::json::parse(ReadFile(out / "metrics.json"));
+  EXPECT_EQ(doc["run"]["estimator"], "icp");
+  EXPECT_GT(doc["overall"]["counts"]["predictions"].get<int>(), 0);
+}
+
+TEST(EvalCommand, BadInputExitsTwoAndWritesNothing) {
+  const fs::path dir = TempDir("bad");
+  RunResult r = RunRbpsim("eval --suite " + (dir / "missing.yaml").string() + " --out " +
+                          (dir / "run").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("missing.yaml"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "run"));
+  r = RunRbpsim("eval --suite scenes/smoke.yaml --estimator magic --out " + (dir / "run").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("--estimator magic: unknown"), std::string::npos) << r.output;
+  r = RunRbpsim("eval --suite scenes/smoke.yaml --estimator icp --priors " + dir.string() +
+                " --out " + (dir / "run").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "run"));
+  // An unrelated folder is never replaced.
+  fs::create_directories(dir / "keep");
+  WriteFileAtomic(dir / "keep" / "notes.txt", "mine");
+  r = RunRbpsim("eval --suite scenes/smoke.yaml --frames 1 --out " + (dir / "keep").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_TRUE(fs::exists(dir / "keep" / "notes.txt"));
+}
+
+}  // namespace
+}  // namespace rbpsim
