@@ -258,6 +258,45 @@ void NormalizeAndIncidence(const float* dir_x, const float* dir_y, const float* 
   }
 }
 
+// Convex hull (counter-clockwise in image coordinates, Andrew's monotone
+// chain) of a few points; fewer than 3 distinct points give a degenerate hull
+// that InsideHull treats as "inside everywhere near it".
+std::vector<Vec2d> ConvexHull(std::vector<Vec2d> pts) {
+  std::sort(pts.begin(), pts.end(), [](const Vec2d& a, const Vec2d& b) {
+    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
+  });
+  auto cross = [](const Vec2d& o, const Vec2d& a, const Vec2d& b) {
+    return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
+  };
+  std::vector<Vec2d> hull(2 * pts.size());
+  size_t k = 0;
+  for (size_t i = 0; i < pts.size(); ++i) {
+    while (k >= 2 && cross(hull[k - 2], hull[k - 1], pts[i]) <= 0) --k;
+    hull[k++] = pts[i];
+  }
+  for (size_t i = pts.size() - 1, t = k + 1; i-- > 0;) {
+    while (k >= t && cross(hull[k - 2], hull[k - 1], pts[i]) <= 0) --k;
+    hull[k++] = pts[i];
+  }
+  hull.resize(k > 1 ? k - 1 : k);
+  return hull;
+}
+
+// Whether pixel centre (u, v) is inside the hull or within 1 pixel of it (a
+// margin for float rounding of the projection; the ray tracer decides).
+bool InsideHull(const std::vector<Vec2d>& hull, int u, int v) {
+  if (hull.size() < 3) return true;
+  const Vec2d p(u, v);
+  for (size_t i = 0; i < hull.size(); ++i) {
+    const Vec2d& a = hull[i];
+    const Vec2d& b = hull[(i + 1) % hull.size()];
+    const Vec2d e = b - a;
+    const double c = e.x() * (p.y() - a.y()) - e.y() * (p.x() - a.x());
+    if (c < -1.0 * e.norm()) return false;  // more than 1 px outside this edge
+  }
+  return true;
+}
+
 // Per-task visible-pixel statistics, merged under a lock at the end of each
 // task. Sums, minima and maxima do not depend on the merge order, so the
 // result is the same whatever the thread count.
@@ -688,6 +727,7 @@ void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const C
     int bx0 = lim_x0, by0 = lim_y0, bx1 = lim_x1, by1 = lim_y1;
     bool bounded = true;
     double umin = 1e300, umax = -1e300, vmin = 1e300, vmax = -1e300;
+    std::vector<Vec2d> corners;
     for (int c = 0; c < 8; ++c) {
       const Vec3f corner((c & 1) ? info.mesh->hi.x() : info.mesh->lo.x(),
                          (c & 2) ? info.mesh->hi.y() : info.mesh->lo.y(),
@@ -703,7 +743,12 @@ void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const C
       umax = std::max(umax, u);
       vmin = std::min(vmin, v);
       vmax = std::max(vmax, v);
+      corners.emplace_back(u, v);
     }
+    // The object lies inside its bbox, so every pixel it covers lies inside
+    // the convex hull of the 8 projected corners: pixels of the screen box
+    // outside the hull are known misses and are not traced.
+    const std::vector<Vec2d> hull = bounded ? ConvexHull(corners) : std::vector<Vec2d>();
     if (bounded) {
       // Pixel centres inside [umin, umax], plus one pixel for float rounding.
       auto clamp = [](double x, int lo, int hi) {
@@ -725,6 +770,7 @@ void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const C
     const TileGrid grid{bx0, by0, bx1, by1, options.tile_size};
     auto in_image = [w, h](int u, int v) { return u >= 0 && v >= 0 && u < w && v < h; };
     auto want = [&](int u, int v) {
+      if (!hull.empty() && !InsideHull(hull, u, v)) return false;
       if (!in_image(u, v)) return true;
       const size_t p = static_cast<size_t>(v) * w + u;
       return depth[p] > 0.0f && inst_map[p] != id;
@@ -741,7 +787,7 @@ void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const C
                           if (rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID) {
                             label = mesh.num_parts ? mesh.parts[rh.hit.primID[i]] + 1 : 1;
                           }
-                        } else {
+                        } else if (in_image(u, v)) {
                           const size_t p = static_cast<size_t>(v) * w + u;
                           if (inst_map[p] == id) label = mesh.num_parts ? part_map[p] : 1;
                         }
