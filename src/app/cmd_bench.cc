@@ -21,6 +21,9 @@
 #ifdef RBPSIM_HAVE_RENDERER
 #include "renderer/benchmark_scene.h"
 #endif
+#ifdef RBPSIM_HAVE_POSE
+#include "pose/rbp_pose.h"
+#endif
 #if defined(RBPSIM_HAVE_RENDERER) && defined(RBPSIM_HAVE_SHAPES)
 #include "core/category.h"
 #include "core/rng.h"
@@ -170,6 +173,35 @@ void ShapesSection(const BenchContext& context, BenchTable* table) {
 }
 #endif
 
+#ifdef RBPSIM_HAVE_POSE
+// Issue 6: RBP-Pose inference latency per object (fast path, random weights,
+// strided pooling) at batch 1 and 8 for both presets, with each stage's share,
+// and the cost of one cpu-preset training step at batch 32 (reference modules).
+void PoseSection(const BenchContext& context, BenchTable* table) {
+  const int repeats = std::min(context.repeats, 10);
+  for (const char* preset : {"paper", "cpu"}) {
+    for (int batch : {1, 8}) {
+      pose::RunnerOptions options;
+      options.config = pose::NetConfig::FromPreset(preset);
+      options.threads = context.threads;
+      const pose::LatencyResult r = pose::MeasureLatency(options, batch, repeats);
+      std::string shares;
+      for (const auto& [stage, share] : r.stage_share) {
+        shares += fmt::format("{}{} {:.0f}%", shares.empty() ? "" : "; ", stage, 100 * share);
+      }
+      table->Add("pose", fmt::format("{} inference, batch {}", preset, batch), context.threads,
+                 r.ms_per_object, "ms/object", shares);
+    }
+  }
+  const pose::NetConfig cpu = pose::NetConfig::Cpu();
+  for (bool face : {false, true}) {
+    table->Add("pose", fmt::format("cpu train step B=32{}", face ? " + face branch" : ""),
+               context.threads, pose::MeasureTrainStepMs(cpu, 32, face, 2), "ms",
+               "forward + backward + Adam, best of 2");
+  }
+}
+#endif
+
 std::vector<BenchSection> Sections() {
   std::vector<BenchSection> sections;
 #ifdef RBPSIM_HAVE_RENDERER
@@ -179,6 +211,9 @@ std::vector<BenchSection> Sections() {
 #ifdef RBPSIM_HAVE_SHAPES
   sections.push_back(
       {"shapes", "category generators (ms per instance) and .glb encoding", ShapesSection});
+#endif
+#ifdef RBPSIM_HAVE_POSE
+  sections.push_back({"pose", "RBP-Pose latency per object (both presets) and cpu training step", PoseSection});
 #endif
   return sections;
 }
