@@ -10,6 +10,9 @@ namespace rbpsim::pose {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
+// Observed points whose centred NOCS lies within this margin of the unit cube
+// belong to the object (others are mask bleed and do not size the box).
+constexpr double kNocsInside = 0.02;
 
 // A map of canonical metric coordinates (centred object frame, metres) applied
 // to the observed points, the NOCS points and the model points of one sample;
@@ -131,18 +134,23 @@ void Augment(const AugmentOptions& opt, TrainSample* s, Rng& rng) {
       const double f = (p.y() + sy / 2) / sy * (up - down) + down;
       return Vec3d(p.x() * f, p.y(), p.z() * f);
     };
-    // Size as the released code recomputes it: 2 max|x|, 2 max|z| of the
-    // deformed model; without model points the box scales by the largest factor.
-    Vec3d size = box.size;
-    if (s->model.rows() > 0) {
-      double mx = 0, mz = 0;
-      for (Eigen::Index i = 0; i < s->model.rows(); ++i) {
-        const Vec3d q = map(s->model.row(i).cast<double>().transpose() * box.size.norm());
-        mx = std::max(mx, std::abs(q.x()));
-        mz = std::max(mz, std::abs(q.z()));
-      }
-      size = Vec3d(2 * mx, sy, 2 * mz);
-    } else {
+    // Size as the released code recomputes it (2 max|x|, 2 max|z| of the
+    // deformed model), here over the model and the observed NOCS points so
+    // that every point stays inside the new box; without either, the box
+    // scales by the largest factor.
+    double mx = 0, mz = 0;
+    auto extend = [&](const Vec3d& c) {
+      const Vec3d q = map(Vec3d(c * box.size.norm()));
+      mx = std::max(mx, std::abs(q.x()));
+      mz = std::max(mz, std::abs(q.z()));
+    };
+    for (Eigen::Index i = 0; i < s->model.rows(); ++i) extend(s->model.row(i).cast<double>().transpose());
+    for (Eigen::Index i = 0; i < o.nocs.rows(); ++i) {
+      const Vec3d c = o.nocs.row(i).cast<double>().transpose() - Vec3d::Constant(0.5);
+      if ((c.cwiseAbs().array() <= 0.5 + kNocsInside).all()) extend(c);
+    }
+    Vec3d size(2 * mx, sy, 2 * mz);
+    if (mx == 0 || mz == 0) {
       const double f = std::max(up, down);
       size = Vec3d(box.size.x() * f, sy, box.size.z() * f);
     }

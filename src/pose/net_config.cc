@@ -21,6 +21,7 @@ NetConfig NetConfig::Cpu() {
   c.preset = "cpu";
   // Chosen from the measurements in src/pose/README.md ("cpu preset").
   c.num_points = 256;
+  c.prior_points = 256;  // the 1024-point prior subsampled (every 4th point) by the caller
   c.encoder = {32, 32, 64, 64, 128};
   c.head = {128, 64, 64};
   c.face_block = {128, 128, 64};

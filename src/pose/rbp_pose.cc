@@ -3,6 +3,7 @@
 #include <ATen/Parallel.h>
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -135,6 +136,75 @@ std::vector<RawPoseOutput> PoseNetRunner::Run(const std::vector<Points3f>& cloud
     (*stage_ms)["orthogonalisation + output"] += std::chrono::duration<double, std::milli>(end - post).count();
   }
   return result;
+}
+
+namespace {
+
+std::vector<Points3f> RandomClouds(int batch, int n, uint64_t seed) {
+  Rng rng(seed);
+  std::vector<Points3f> clouds(batch, Points3f(n, 3));
+  for (auto& c : clouds) {
+    for (int i = 0; i < n; ++i) c.row(i) << rng.Normal(0, 0.05), rng.Normal(0, 0.05), 0.8 + rng.Normal(0, 0.03);
+  }
+  return clouds;
+}
+
+}  // namespace
+
+LatencyResult MeasureLatency(const RunnerOptions& options, int batch, int repeats) {
+  PoseNetRunner runner(options);
+  const auto clouds = RandomClouds(batch, options.config.num_points, 1);
+  std::vector<Category> cats;
+  for (int b = 0; b < batch; ++b) cats.push_back(kAllCategories[b % kNumCategories]);
+  runner.Run(clouds, cats);  // warm-up
+  std::vector<double> times;
+  std::map<std::string, double> stages;
+  for (int i = 0; i < repeats; ++i) {
+    const auto t = std::chrono::steady_clock::now();
+    runner.Run(clouds, cats, {}, &stages);
+    times.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count());
+  }
+  std::sort(times.begin(), times.end());
+  LatencyResult r;
+  r.ms_per_object = times[times.size() / 2] / batch;
+  double total = 0;
+  for (const auto& [k, v] : stages) total += v;
+  for (const auto& [k, v] : stages) r.stage_share[k] = total > 0 ? v / total : 0;
+  return r;
+}
+
+double MeasureTrainStepMs(const NetConfig& config, int batch, bool face_branch, int repeats) {
+  torch::manual_seed(0);
+  PoseNet9D net(config);
+  net->train();
+  torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(1e-4));
+  PoseNetInputs in;
+  in.points = torch::randn({batch, config.num_points, 3}) * 0.05 + torch::tensor({0.0f, 0.0f, 0.8f});
+  in.obj_id = torch::arange(batch, torch::kLong) % NetConfig::kNumCategories;
+  in.mean_shape = torch::full({batch, 3}, 0.1f);
+  in.prior = torch::rand({batch, config.prior_points, 3}) - 0.5;
+  std::vector<Rng> rngs;
+  for (int b = 0; b < batch; ++b) rngs.emplace_back(b);
+  in.obs_subsets = MakePoolSubsets(config, config.num_points, PoolMode::kRandom, rngs);
+  in.prior_subsets = MakePoolSubsets(config, config.prior_points, PoolMode::kRandom, rngs);
+  ForwardOptions o;
+  o.prior_branch = true;
+  o.face_branch = face_branch;
+  double best = 1e300;
+  for (int i = 0; i <= repeats; ++i) {
+    const auto t = std::chrono::steady_clock::now();
+    opt.zero_grad();
+    const auto out = net->Forward(in, o);
+    auto loss = out.p_green_R.abs().sum() + out.p_red_R.abs().sum() + out.f_green_R.sum() +
+                out.f_red_R.sum() + out.Pred_T.abs().sum() + out.Pred_s.abs().sum() +
+                out.nocs_pred.abs().mean() + out.deform_field.abs().mean();
+    if (face_branch) loss = loss + out.face_shift.abs().mean() + out.recon.abs().mean() + out.point_mask_conf.mean();
+    loss.backward();
+    opt.step();
+    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
+    if (i > 0) best = std::min(best, ms);  // the first step warms up allocations
+  }
+  return best;
 }
 
 RbpPoseEstimator::RbpPoseEstimator(const EstimatorOptions& options)

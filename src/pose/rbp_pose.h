@@ -61,6 +61,18 @@ class PoseNetRunner {
   std::unique_ptr<Impl> impl_;
 };
 
+/// Inference latency of a runner on random clouds (for `rbpsim bench`).
+struct LatencyResult {
+  double ms_per_object = 0;                    ///< median over repeats of (batch time / batch)
+  std::map<std::string, double> stage_share;   ///< fraction of the time per stage (fast path)
+};
+LatencyResult MeasureLatency(const RunnerOptions& options, int batch, int repeats);
+
+/// Best-of-`repeats` wall time (ms) of one training step at `batch`: reference
+/// Forward with the prior branch (and the face branch when asked), a loss over
+/// every output, backward and an Adam step.
+double MeasureTrainStepMs(const NetConfig& config, int batch, bool face_branch, int repeats);
+
 struct EstimatorOptions {
   RunnerOptions runner;
   int batch_size = 8;  ///< objects per forward pass
