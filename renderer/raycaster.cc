@@ -165,7 +165,8 @@ struct TileGrid {
 };
 
 // Traces tiles [begin, end) of `grid` in packets of kW x kH pixels. A lane
-// is traced when its pixel lies in the tile and want(u, v) holds; then
+// is traced when its pixel lies in the tile and want(u, v) >= 0, which is
+// then the ray's tnear (a negative value skips the pixel); then
 // on_packet(px, py, in_tile, valid, rayhit) sees the whole packet (lanes not
 // traced keep geomID = RTC_INVALID_GEOMETRY_ID), so it can write misses too.
 template <int N, typename Want, typename OnPacket>
@@ -189,7 +190,8 @@ void TraceTiles(RTCScene scene, const RayGen& gen, const TileGrid& grid, int beg
         for (int i = 0; i < N; ++i) {
           const int u = px + i % P::kW, v = py + i / P::kW;
           in_tile[i] = u < tx1 && v < ty1;
-          const bool ok = in_tile[i] && want(u, v);
+          const float tnear = in_tile[i] ? want(u, v) : -1.0f;
+          const bool ok = tnear >= 0.0f;
           valid[i] = ok ? -1 : 0;
           any |= ok;
           rh.ray.org_x[i] = 0.0f;
@@ -198,7 +200,7 @@ void TraceTiles(RTCScene scene, const RayGen& gen, const TileGrid& grid, int beg
           rh.ray.dir_x[i] = gen.Dx(u);
           rh.ray.dir_y[i] = gen.Dy(v);
           rh.ray.dir_z[i] = 1.0f;
-          rh.ray.tnear[i] = 0.0f;
+          rh.ray.tnear[i] = ok ? tnear : 0.0f;
           rh.ray.tfar[i] = std::numeric_limits<float>::infinity();
           rh.ray.time[i] = 0.0f;
           rh.ray.mask[i] = 0xFFFFFFFFu;
@@ -260,7 +262,7 @@ void NormalizeAndIncidence(const float* dir_x, const float* dir_y, const float* 
 
 // Convex hull (counter-clockwise in image coordinates, Andrew's monotone
 // chain) of a few points; fewer than 3 distinct points give a degenerate hull
-// that InsideHull treats as "inside everywhere near it".
+// that HullTest does not prune with.
 std::vector<Vec2d> ConvexHull(std::vector<Vec2d> pts) {
   std::sort(pts.begin(), pts.end(), [](const Vec2d& a, const Vec2d& b) {
     return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
@@ -282,20 +284,29 @@ std::vector<Vec2d> ConvexHull(std::vector<Vec2d> pts) {
   return hull;
 }
 
-// Whether pixel centre (u, v) is inside the hull or within 1 pixel of it (a
-// margin for float rounding of the projection; the ray tracer decides).
-bool InsideHull(const std::vector<Vec2d>& hull, int u, int v) {
-  if (hull.size() < 3) return true;
-  const Vec2d p(u, v);
-  for (size_t i = 0; i < hull.size(); ++i) {
-    const Vec2d& a = hull[i];
-    const Vec2d& b = hull[(i + 1) % hull.size()];
-    const Vec2d e = b - a;
-    const double c = e.x() * (p.y() - a.y()) - e.y() * (p.x() - a.x());
-    if (c < -1.0 * e.norm()) return false;  // more than 1 px outside this edge
+// The hull as edge lines n . p + c >= 0 inside, |n| = 1, so the test per
+// pixel is a few multiply-adds. A pixel centre passes within 1 pixel of the
+// hull (a margin for float rounding of the projection; the ray decides).
+struct HullTest {
+  std::vector<Vec3d> edges;  // (nx, ny, c)
+  explicit HullTest(const std::vector<Vec2d>& hull) {
+    if (hull.size() < 3) return;  // degenerate: no pruning
+    for (size_t i = 0; i < hull.size(); ++i) {
+      const Vec2d& a = hull[i];
+      const Vec2d e = hull[(i + 1) % hull.size()] - a;
+      const double len = e.norm();
+      if (!(len > 0.0)) continue;
+      const Vec2d n(-e.y() / len, e.x() / len);
+      edges.emplace_back(n.x(), n.y(), -n.dot(a));
+    }
   }
-  return true;
-}
+  bool Inside(int u, int v) const {
+    for (const Vec3d& e : edges) {
+      if (e.x() * u + e.y() * v + e.z() < -1.0) return false;
+    }
+    return true;
+  }
+};
 
 // Per-task visible-pixel statistics, merged under a lock at the end of each
 // task. Sums, minima and maxima do not depend on the merge order, so the
@@ -582,7 +593,7 @@ void Raycaster::Impl::RenderN(const RenderScene& scene, const Camera& camera,
   float* incidence = options.normals ? frame->incidence.data.data() : nullptr;
   const bool depth_only = !labels && !nocs && !normals;
   const InstanceInfo* info_table = infos.data();
-  auto all = [](int, int) { return true; };
+  auto all = [](int, int) { return 0.0f; };
 
   VisibleStats visible(stats ? num_objects : 0, part_offset[num_objects]);
   std::mutex merge;
@@ -748,7 +759,7 @@ void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const C
     // The object lies inside its bbox, so every pixel it covers lies inside
     // the convex hull of the 8 projected corners: pixels of the screen box
     // outside the hull are known misses and are not traced.
-    const std::vector<Vec2d> hull = bounded ? ConvexHull(corners) : std::vector<Vec2d>();
+    const HullTest hull(bounded ? ConvexHull(corners) : std::vector<Vec2d>());
     if (bounded) {
       // Pixel centres inside [umin, umax], plus one pixel for float rounding.
       auto clamp = [](double x, int lo, int hi) {
@@ -769,11 +780,16 @@ void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const C
     const SceneHandle alone = MakeScene(infos, static_cast<int>(k));
     const TileGrid grid{bx0, by0, bx1, by1, options.tile_size};
     auto in_image = [w, h](int u, int v) { return u >= 0 && v >= 0 && u < w && v < h; };
-    auto want = [&](int u, int v) {
-      if (!hull.empty() && !InsideHull(hull, u, v)) return false;
-      if (!in_image(u, v)) return true;
+    // Where the full frame saw other geometry at depth z, the object cannot
+    // be hit before z (the frame would have seen it), so the ray starts just
+    // short of z: BVH nodes in front, i.e. most of an object standing on the
+    // table, are culled at once. Negative = known answer, not traced.
+    auto want = [&](int u, int v) -> float {
+      if (!hull.Inside(u, v)) return -1.0f;
+      if (!in_image(u, v)) return 0.0f;
       const size_t p = static_cast<size_t>(v) * w + u;
-      return depth[p] > 0.0f && inst_map[p] != id;
+      if (!(depth[p] > 0.0f) || inst_map[p] == id) return -1.0f;
+      return depth[p] * (1.0f - 1e-5f);
     };
     tbb::parallel_for(tbb::blocked_range<int>(0, grid.count()), [&](const tbb::blocked_range<int>& r) {
       FlushDenormalsScope ftz;
@@ -854,7 +870,7 @@ int64_t Raycaster::Impl::TraceBareN(const RenderScene& scene, const Camera& came
   tbb::parallel_for(tbb::blocked_range<int>(0, grid.count()), [&](const tbb::blocked_range<int>& r) {
     FlushDenormalsScope ftz;
     int64_t hits = 0;
-    TraceTiles<N>(top.scene, gen, grid, r.begin(), r.end(), [](int, int) { return true; },
+    TraceTiles<N>(top.scene, gen, grid, r.begin(), r.end(), [](int, int) { return 0.0f; },
                   [&hits](int, int, const int* in_tile, const int*, const RayHit& rh) {
                     for (int i = 0; i < N; ++i) {
                       hits += in_tile[i] && rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID;
