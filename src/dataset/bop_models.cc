@@ -105,7 +105,7 @@ nlohmann::json ModelInfo(const TriangleMesh& mesh, Category category) {
   mesh.Bounds(&lo, &hi);
   std::vector<Vec3f> pts;
   const size_t n = mesh.NumVertices();
-  const size_t stride = std::max<size_t>(1, n / 600);
+  const size_t stride = std::max<size_t>(1, n / 400);
   for (size_t i = 0; i < n; i += stride) pts.push_back(mesh.vertices[i]);
   // The extreme vertices along each axis carry the diameter of box-like shapes.
   for (int k = 0; k < 3; ++k) {

@@ -17,7 +17,7 @@ std::string EncodePly(const TriangleMesh& mesh, double scale_to_mm);
 TriangleMesh DecodePly(const std::string& bytes, const std::string& what);
 
 /// models_info entry of a mesh in mm: diameter (max vertex distance, exact for
-/// <= 600 vertices, else over an even subsample plus the bbox extremes:
+/// <= 400 vertices, else over an even subsample plus the bbox extremes:
 /// within ~1 %), min_x/y/z, size_x/y/z, and the category's rotational
 /// symmetries in the NOCS frame: bottle and bowl continuous about y; can
 /// continuous about y plus the discrete half turn about x; others none

@@ -4,6 +4,7 @@ find_package(yaml-cpp REQUIRED)
 
 set(SCENE_SRCS
   distance_transform.cc
+  fast_normal.cc
   segmentation.cc
   sensor.cc
   sensor_dropout.cc

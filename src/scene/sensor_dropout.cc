@@ -210,7 +210,7 @@ class Quantize : public DepthStage {
   void Apply(const SensorContext&, Rng&, DepthImage* depth) const override {
     const double step = options_.step_m;
     for (float& z : depth->data) {
-      if (z > 0) z = static_cast<float>(std::round(z / step) * step);
+      if (z > 0) z = static_cast<float>(static_cast<int64_t>(z / step + 0.5) * step);  // z > 0
     }
   }
 

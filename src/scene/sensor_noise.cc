@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "core/error.h"
+#include "scene/fast_normal.h"
 #include "scene/sensor.h"
 
 namespace rbpsim::scene {
@@ -36,7 +37,7 @@ class RoundedNormalTable {
   static bool Covers(double sigma) { return sigma <= kMaxTableSigma; }
   /// round(N(0, sigma^2)) from 32 random bits (sigma within Covers).
   int Sample(double sigma, uint32_t bits) const {
-    const int b = static_cast<int>(std::lround(sigma * (kSigmaBins / kMaxTableSigma)));
+    const int b = static_cast<int>(sigma * (kSigmaBins / kMaxTableSigma) + 0.5);
     const uint32_t u = bits << 1;  // 31 bits of magnitude, the lowest bit is the sign
     int j = 0;
     while (j < kMaxOffset && (u | 1u) > cumulative_[b][j]) ++j;
@@ -60,7 +61,7 @@ class GaussianNoise : public DepthStage {
     const double sigma = context.level * options_.sigma_m;
     if (sigma <= 0) return;
     for (float& z : depth->data) {
-      if (z > 0) z = static_cast<float>(std::max(0.0, z + rng.Normal(0.0, sigma)));
+      if (z > 0) z = static_cast<float>(std::max(0.0, z + sigma * FastNormal(rng)));
     }
   }
 
@@ -91,8 +92,8 @@ class KinectNoise : public DepthStage {
             su = u + table.Sample(sigma_px, static_cast<uint32_t>(bits));
             sv = v + table.Sample(sigma_px, static_cast<uint32_t>(bits >> 32));
           } else {
-            su = u + static_cast<int>(std::lround(rng.Normal(0.0, sigma_px)));
-            sv = v + static_cast<int>(std::lround(rng.Normal(0.0, sigma_px)));
+            su = u + static_cast<int>(std::lround(sigma_px * FastNormal(rng)));
+            sv = v + static_cast<int>(std::lround(sigma_px * FastNormal(rng)));
           }
           if (source.Contains(su, sv)) depth->at(u, v) = source.at(su, sv);
         }
@@ -104,7 +105,7 @@ class KinectNoise : public DepthStage {
           float& z = depth->at(u, v);
           if (z <= 0) continue;
           const double sigma = level * NguyenAxialSigma(z, Angle(context, u, v));
-          z = static_cast<float>(std::max(0.0, z + rng.Normal(0.0, sigma)));
+          z = static_cast<float>(std::max(0.0, z + sigma * FastNormal(rng)));
         }
       }
     }
@@ -131,8 +132,9 @@ class DisparityQuantization : public DepthStage {
     for (float& z : depth->data) {
       if (z <= 0) continue;
       double d = fb / z;
-      if (sigma > 0) d += rng.Normal(0.0, sigma);
-      d = std::round(d * steps) / steps;
+      if (sigma > 0) d += sigma * FastNormal(rng);
+      // d > 0 in practice; truncation of x + 0.5 rounds like std::round without a libm call.
+      d = d > 0 ? static_cast<double>(static_cast<int64_t>(d * steps + 0.5)) / steps : 0.0;
       z = d > 0 ? static_cast<float>(fb / d) : 0.0f;
     }
   }

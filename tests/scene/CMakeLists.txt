@@ -1,4 +1,4 @@
-foreach(name sensor_noise_test sensor_dropout_test segmentation_test suite_test)
+foreach(name sensor_noise_test sensor_dropout_test segmentation_test suite_test fast_normal_test)
   rbpsim_add_test(NAME scene/${name} SRCS ${name}.cc LINK_LIBS rbpsim_scene)
 endforeach()
 if(TARGET rbpsim_renderer AND TARGET rbpsim_shapes)
