@@ -167,5 +167,29 @@ TEST(Depth, BoxOccluderFrontFaceDepth) {
   EXPECT_NEAR(hits, area, 0.01 * area);
 }
 
+TEST(Depth, CylinderOccluderDepthAndSilhouette) {
+  Raycaster raycaster;
+  const Camera camera = Camera::Camera25();
+  RenderScene scene;
+  Pose camera_from_cylinder;
+  camera_from_cylinder.t = Vec3d(0.0, 0.0, 1.0);
+  const double radius = 0.05, height = 0.2;
+  scene.supports.push_back(SupportPrimitive::Cylinder(camera_from_cylinder, radius, height));
+  const Frame frame = raycaster.Render(scene, camera);
+  // The front generator line (x = 0, z = 1 - r) is an edge of the 64-gon.
+  int hits = 0;
+  for (float z : frame.depth.data) hits += z > 0.0f;
+  const int u = 319, v = 239;  // pixel centres 0.5 px off the axis
+  const double x = (u - camera.cx) / camera.fx;
+  EXPECT_NEAR(frame.depth.at(u, v), 1.0 - radius + 1e-4, 2e-4) << x;
+  // Seen from 1 m the silhouette is about 2 r wide (tangent rays) and h tall
+  // at the front, a bit taller at the far rim of the top and bottom caps.
+  const double width = 2.0 * camera.fx * radius / std::sqrt(1.0 - radius * radius);
+  const double tall = camera.fy * height / (1.0 - radius);
+  EXPECT_GT(hits, 0.98 * width * tall);
+  EXPECT_LT(hits, 1.02 * width * camera.fy * height / (1.0 - 2 * radius));
+  EXPECT_TRUE(frame.objects.empty());
+}
+
 }  // namespace
 }  // namespace rbpsim::renderer
