@@ -6,6 +6,7 @@
 #include "core/error.h"
 #include "core/rng.h"
 #include "shapes/generate.h"
+#include "shapes/mesh_import.h"
 #include "shapes/param_space.h"
 
 namespace rbpsim::scene {
@@ -29,14 +30,25 @@ shapes::DeformMode ToShapes(DeformMode mode) {
 // One object's shape: generated from its family, deformed as the cell says,
 // and (laptops, when the cell fixes it) with the lid at a sampled opening angle.
 shapes::ShapeInstance MakeShape(const Suite& suite, const CellSpec& cell, Category category,
-                                Rng& rng) {
-  shapes::GeneratorOptions generator;
-  generator.target_triangles = suite.objects.triangles;
-  const shapes::Family family = shapes::ParseFamily(cell.family);
-  shapes::ShapeInstance shape = shapes::Generate(category, family, rng, generator);
+                                Rng& rng, const shapes::ShapeInstance* imported) {
+  shapes::ShapeInstance shape;
+  if (imported) {
+    shape = *imported;
+    shape.scale = MeanSizeReal(category).norm() * rng.Uniform(0.85, 1.15);
+    Vec3f lo, hi;
+    shape.mesh.Bounds(&lo, &hi);
+    shape.size = (hi - lo).cast<double>() * shape.scale;
+  } else {
+    shapes::GeneratorOptions generator;
+    generator.target_triangles = suite.objects.triangles;
+    const shapes::Family family = shapes::ParseFamily(cell.family);
+    shape = shapes::Generate(category, family, rng, generator);
+  }
   const DeformationSpec& d = cell.deformation;
   const shapes::DeformationOptions options = DeformationOptionsFor(d.strength);
-  if (d.mode != DeformMode::kNone && d.strength > 0) {
+  // A2 needs the laptop's articulation, which imported meshes do not have.
+  const bool can_deform = category != Category::kLaptop || shape.articulation.valid;
+  if (d.mode != DeformMode::kNone && d.strength > 0 && can_deform) {
     const shapes::DeformationRecord record =
         shapes::SampleDeformation(category, ToShapes(d.mode), options, rng);
     shape = shapes::Deform(shape, record, options);
@@ -90,7 +102,21 @@ Pose LookAt(const Vec3d& eye, const Vec3d& target, double roll) {
   return Pose::FromRt(R, eye);
 }
 
-SampledScene SampleScene(const Suite& suite, int frame) {
+std::vector<shapes::ShapeInstance> ImportMeshes(const Suite& suite) {
+  std::vector<shapes::ShapeInstance> out;
+  for (const MeshSource& source : suite.objects.meshes) {
+    try {
+      out.push_back(shapes::InstanceFromImport(shapes::ImportMesh(source.path), source.category));
+    } catch (const InputError& e) {
+      ThrowInputError("{}: objects.meshes: {}", suite.path, e.what());
+    }
+  }
+  return out;
+}
+
+SampledScene SampleScene(const Suite& suite, int frame,
+                         const std::vector<shapes::ShapeInstance>* imported) {
+  if (imported) RBPSIM_CHECK_EQ(imported->size(), suite.objects.meshes.size());
   RBPSIM_CHECK_GE(frame, 0);
   RBPSIM_CHECK_LT(frame, suite.NumFrames());
   SampledScene scene;
@@ -104,11 +130,17 @@ SampledScene SampleScene(const Suite& suite, int frame) {
   const auto& categories = suite.objects.categories;
   const TableSpec& table = suite.table;
   for (int i = 0; i < count; ++i) {
-    const Category category =
-        categories[layout.UniformInt(0, static_cast<int64_t>(categories.size()) - 1)];
+    const shapes::ShapeInstance* source = nullptr;
+    Category category;
+    if (imported && !imported->empty()) {
+      source = &(*imported)[layout.UniformInt(0, static_cast<int64_t>(imported->size()) - 1)];
+      category = source->category;
+    } else {
+      category = categories[layout.UniformInt(0, static_cast<int64_t>(categories.size()) - 1)];
+    }
     Rng shape_rng = Rng::Derive(suite.seed, {k, kShapeStream, static_cast<uint64_t>(i)});
     SceneObject object;
-    object.shape = MakeShape(suite, scene.cell, category, shape_rng);
+    object.shape = MakeShape(suite, scene.cell, category, shape_rng, source);
     const Vec3d& size = object.shape.size;
     object.footprint_radius_m = 0.5 * std::hypot(size.x(), size.z());
     // Rejection sampling in the spread disc; the disc widens slowly when the

@@ -43,8 +43,16 @@ struct SampledScene {
   }
 };
 
-/// Samples frame `frame` of `suite` (0 <= frame < NumFrames()).
-SampledScene SampleScene(const Suite& suite, int frame);
+/// Samples frame `frame` of `suite` (0 <= frame < NumFrames()). With
+/// `imported` (one instance per suite.objects.meshes entry, see ImportMeshes)
+/// objects are drawn from those meshes instead of the generators.
+SampledScene SampleScene(const Suite& suite, int frame,
+                         const std::vector<shapes::ShapeInstance>* imported = nullptr);
+
+/// Imports suite.objects.meshes (assimp via shapes::ImportMesh) into NOCS-frame
+/// instances. The metric scale is redrawn per object around the category's
+/// REAL275 mean size (x U[0.85, 1.15]), since file units are often arbitrary.
+std::vector<shapes::ShapeInstance> ImportMeshes(const Suite& suite);
 
 /// The camera pose looking from `eye` at `target` (world points), OpenCV
 /// frame (z forward, y down as close to -world_up as the view allows), then

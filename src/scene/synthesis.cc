@@ -141,16 +141,14 @@ std::optional<OccluderInfo> SearchOccluder(const renderer::Raycaster& raycaster,
 
 FrameSynthesizer::FrameSynthesizer(Suite suite) : suite_(std::move(suite)) {
   suite_.camera.Check();
-  if (!suite_.objects.meshes.empty())
-    ThrowInputError("{}: objects.meshes: user meshes are not supported by this build yet",
-                    suite_.path);
+  imported_ = ImportMeshes(suite_);
 }
 
 Observation FrameSynthesizer::Synthesize(int frame) const {
   Observation obs;
   obs.frame = frame;
   obs.camera = suite_.camera;
-  obs.scene = SampleScene(suite_, frame);
+  obs.scene = SampleScene(suite_, frame, imported_.empty() ? nullptr : &imported_);
   obs.cell = obs.scene.cell;
   const Camera& camera = obs.camera;
 

@@ -57,6 +57,7 @@ struct Observation {
 
 class FrameSynthesizer {
  public:
+  /// Imports the suite's user meshes once (InputError when one cannot be read).
   explicit FrameSynthesizer(Suite suite);
   const Suite& suite() const { return suite_; }
   int NumFrames() const { return suite_.NumFrames(); }
@@ -65,6 +66,7 @@ class FrameSynthesizer {
 
  private:
   Suite suite_;
+  std::vector<shapes::ShapeInstance> imported_;  ///< objects.meshes, NOCS frame
 };
 
 struct SampleOptions {

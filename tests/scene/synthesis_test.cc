@@ -131,3 +131,27 @@ sweep:
 
 }  // namespace
 }  // namespace rbpsim::scene
+
+namespace rbpsim::scene {
+namespace {
+
+// objects.meshes: every object is the user's mesh (a tetrahedron), as a mug.
+TEST(Synthesis, UserMeshesReplaceTheGenerators) {
+  Suite suite = LoadSuite(std::string(RBPSIM_SOURCE_DIR) + "/tests/scene/data/good_meshes.yaml");
+  suite.camera = Camera::Real275();
+  const FrameSynthesizer synth(suite);
+  const Observation obs = synth.Synthesize(0);
+  ASSERT_FALSE(obs.objects.empty());
+  for (const auto& o : obs.scene.objects) {
+    EXPECT_EQ(o.shape.category, Category::kMug);
+    EXPECT_EQ(o.shape.mesh.NumFaces(), 4u);
+    EXPECT_NEAR(o.shape.scale, MeanSizeReal(Category::kMug).norm(),
+                0.16 * MeanSizeReal(Category::kMug).norm());
+  }
+  int visible = 0;
+  for (const auto& t : obs.objects) visible += t.stats.px_count_visib > 0;
+  EXPECT_GT(visible, 0);
+}
+
+}  // namespace
+}  // namespace rbpsim::scene
