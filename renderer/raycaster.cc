@@ -122,6 +122,8 @@ struct InstanceInfo {
   uint16_t instance_id = 0;
   uint16_t category_id = 0;
   Mat3f normal_from_mesh;  // inverse transpose of the linear part (up to scale)
+  bool flat = false;       // support plane: one normal for every face
+  Vec3f flat_normal = Vec3f::Zero();
   Mat3f linear;            // camera_from_mesh linear part (R * scale)
   Vec3f translation;
 };
@@ -515,6 +517,12 @@ struct Raycaster::Impl {
       info.mesh = &Support(s.kind);
       info.linear = ToFloat(s.camera_from_primitive.R * size.asDiagonal());
       info.normal_from_mesh = ToFloat(s.camera_from_primitive.R * size.cwiseInverse().asDiagonal());
+      if (s.kind == SupportKind::kPlane) {
+        info.flat = true;
+        info.flat_normal = info.normal_from_mesh * Vec3f(info.mesh->face_normals[0],
+                                                         info.mesh->face_normals[1],
+                                                         info.mesh->face_normals[2]);
+      }
       info.translation = s.camera_from_primitive.t.cast<float>();
       infos.push_back(info);
     }
@@ -615,6 +623,48 @@ void Raycaster::Impl::RenderN(const RenderScene& scene, const Camera& camera,
                                                                         const int* in_tile,
                                                                         const int*,
                                                                         const RayHit& rh) {
+        // Fast path: a whole packet on one support plane (most of a table
+        // scene) needs only depth and one normal.
+        if (normals) {
+          const unsigned first = rh.hit.instID[0][0];
+          bool flat = first != RTC_INVALID_GEOMETRY_ID && info_table[first].flat;
+          for (int i = 0; i < N && flat; ++i) {
+            flat = in_tile[i] && rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID &&
+                   rh.hit.instID[0][i] == first;
+          }
+          if (flat) {
+            const Vec3f& n = info_table[first].flat_normal;
+            alignas(64) float fx[N], fy[N], fz[N], one[N], inc[N];
+            for (int i = 0; i < N; ++i) {
+              fx[i] = n.x();
+              fy[i] = n.y();
+              fz[i] = n.z();
+              one[i] = 1.0f;
+            }
+            NormalizeAndIncidence<N>(rh.ray.dir_x, rh.ray.dir_y, one, fx, fy, fz, inc);
+            for (int row = 0; row < N / kW; ++row) {
+              const size_t p0 = static_cast<size_t>(py + row) * w + px;
+              for (int c = 0; c < kW; ++c) {
+                const int i = row * kW + c;
+                const size_t p = p0 + c;
+                depth[p] = rh.ray.tfar[i];
+                if (inst_map) {
+                  inst_map[p] = 0;
+                  cat_map[p] = 0;
+                  if (part_map) part_map[p] = 0;
+                }
+                if (nocs) {
+                  nocs[3 * p] = nocs[3 * p + 1] = nocs[3 * p + 2] = 0.0f;
+                }
+                normals[3 * p] = fx[i];
+                normals[3 * p + 1] = fy[i];
+                normals[3 * p + 2] = fz[i];
+                incidence[p] = inc[i];
+              }
+            }
+            return;
+          }
+        }
         // Two stages so that no output store can alias an input the compiler
         // would then have to reload: gather into packet-local arrays, then
         // scatter the packet's rows into the images.
