@@ -35,6 +35,10 @@ if(TARGET rbpsim_scene AND TARGET rbpsim_shapes AND TARGET rbpsim_baselines AND 
   list(APPEND APP_SRCS cmd_eval.cc)
   list(APPEND APP_LIBS rbpsim_scene rbpsim_baselines rbpsim_report)
   list(APPEND APP_DEFS RBPSIM_HAVE_EVAL)
+  if(TARGET rbpsim_dataset)  # `rbpsim eval --data DIR` (BOP / NOCS layout)
+    list(APPEND APP_LIBS rbpsim_dataset)
+    list(APPEND APP_DEFS RBPSIM_EVAL_DATA)
+  endif()
 endif()
 # `rbpsim bench` is always built; each module adds its section under its RBPSIM_HAVE_ definition.
 list(APPEND APP_SRCS cmd_bench.cc)

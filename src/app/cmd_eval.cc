@@ -12,6 +12,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <functional>
 #include <memory>
 #include <mutex>
 
@@ -24,6 +25,10 @@
 #include "report/records_io.h"
 #include "scene/synthesis.h"
 #include "shapes/priors.h"
+#ifdef RBPSIM_EVAL_DATA
+#include "dataset/bop_reader.h"
+#include "dataset/nocs_reader.h"
+#endif
 
 namespace rbpsim::app {
 namespace {
@@ -32,6 +37,9 @@ using Clock = std::chrono::steady_clock;
 
 struct EvalOptions {
   std::string suite = "scenes/robustness.yaml";
+  std::string data;             ///< dataset folder (BOP or NOCS layout) instead of a suite
+  std::string format = "auto";  ///< auto | bop | nocs
+  std::string split = "test";
   std::string estimator = "oracle";
   std::string out = "reports/latest";
   int frames = 0;     ///< 0 = all
@@ -113,7 +121,116 @@ std::vector<eval::Record> EvaluateFrame(const scene::Observation& obs,
   return records;
 }
 
+void WriteReport(const EvalOptions& o, const std::vector<eval::Record>& records,
+                 report::RunInfo run);
+
+#ifdef RBPSIM_EVAL_DATA
+// Detects the layout of --data: a BOP split holds <scene>/scene_gt.json, a NOCS
+// split <folder>/<im>_meta.txt; a `rbpsim render` output root holds bop/ or nocs/.
+std::pair<std::string, fs::path> DataLayout(const EvalOptions& o) {
+  const fs::path root = o.data;
+  if (!fs::is_directory(root)) ThrowInputError("--data {}: not a folder", o.data);
+  if (o.format == "bop" || o.format == "nocs") return {o.format, root};
+  if (o.format != "auto") ThrowInputError("--format {}: unknown (use auto, bop, nocs)", o.format);
+  auto layout_of = [&](const fs::path& dir) -> std::string {
+    const fs::path split = dir / o.split;
+    if (!fs::is_directory(split)) return "";
+    for (const auto& entry : fs::directory_iterator(split)) {
+      if (!entry.is_directory()) continue;
+      if (fs::exists(entry.path() / "scene_gt.json")) return "bop";
+      for (const auto& file : fs::directory_iterator(entry.path()))
+        if (file.path().filename().string().size() == 13 &&
+            file.path().filename().string().substr(4) == "_meta.txt")
+          return "nocs";
+    }
+    return "";
+  };
+  for (const fs::path& dir : {root, root / "bop", root / "nocs"})
+    if (const std::string layout = layout_of(dir); !layout.empty()) return {layout, dir};
+  ThrowInputError(
+      "--data {}: neither a BOP nor a NOCS-layout dataset (no {}/<scene>/scene_gt.json "
+      "or {}/<folder>/<im>_meta.txt)",
+      o.data, o.split, o.split);
+}
+
+// One record per ground-truth object of every image of a dataset.
+void RunEvalData(const EvalOptions& o) {
+  const auto t_start = Clock::now();
+  const auto [layout, dir] = DataLayout(o);
+  std::unique_ptr<PoseEstimator> estimator = MakeEstimator(o);
+  CheckReplaceable(o.out);
+  std::function<dataset::DatasetFrame(size_t)> read;
+  std::vector<std::pair<std::string, int>> images;
+  std::unique_ptr<dataset::BopReader> bop;
+  std::unique_ptr<dataset::NocsReader> nocs;
+  if (layout == "bop") {
+    dataset::BopReaderOptions options;
+    options.split = o.split;
+    bop = std::make_unique<dataset::BopReader>(dir, options);
+    images = bop->Images();
+    read = [&](size_t i) { return bop->Read(images[i].first, images[i].second); };
+  } else {
+    dataset::NocsReaderOptions options;
+    options.split = o.split;
+    nocs = std::make_unique<dataset::NocsReader>(dir, options);
+    images = nocs->Images();
+    read = [&](size_t i) { return nocs->Read(images[i].first, images[i].second).frame; };
+  }
+  const size_t count = o.frames > 0 ? std::min<size_t>(o.frames, images.size()) : images.size();
+  const std::string name = "data:" + fs::path(o.data).lexically_normal().filename().string();
+  std::vector<eval::Record> records;
+  double estimate_s = 0.0;
+  for (size_t i = 0; i < count; ++i) {
+    const dataset::DatasetFrame frame = read(i);
+    std::vector<ObjectSample> samples = dataset::ToObjectSamples(frame, !o.gt_masks);
+    for (ObjectSample& s : samples) s.frame = static_cast<int>(i);  // unique per image
+    const auto t0 = Clock::now();
+    const std::vector<PoseEstimate> estimates = estimator->Estimate(samples);
+    estimate_s += Seconds(t0);
+    for (const dataset::DatasetObject& object : frame.objects) {
+      const std::string where = fmt::format("{}: {}/{} object {}", o.data, frame.scene,
+                                            frame.image_id, object.instance_id);
+      if (!object.category || !object.gt)
+        ThrowInputError("{}: no category or ground-truth pose (not an rbpsim dataset?)", where);
+      size_t k = 0;
+      while (k < samples.size() && samples[k].instance != object.instance_id) ++k;
+      if (k < samples.size()) {
+        records.push_back(eval::MakeRecord(name, samples[k], estimates[k]));
+        continue;
+      }
+      ObjectSample missing;
+      missing.frame = static_cast<int>(i);
+      missing.instance = object.instance_id;
+      missing.category = *object.category;
+      missing.gt = object.gt;
+      missing.handle_visible = object.handle_visible;
+      missing.factors = object.factors;
+      PoseEstimate none;
+      none.failure = "not detected (no mask or no valid depth)";
+      records.push_back(eval::MakeRecord(name, missing, none));
+    }
+  }
+  report::RunInfo run;
+  run.suite = name;
+  run.estimator = estimator->Name();
+  run.num_frames = static_cast<int>(count);
+  const double run_s = Seconds(t_start);
+  run.timing = {{"estimate_s", estimate_s},
+                {"run_wall_s", run_s},
+                {"objects_per_s", records.size() / std::max(run_s, 1e-9)},
+                {"threads", 1.0}};
+  WriteReport(o, records, run);
+}
+#endif
+
 void RunEval(const EvalOptions& o) {
+  if (!o.data.empty()) {
+#ifdef RBPSIM_EVAL_DATA
+    return RunEvalData(o);
+#else
+    ThrowInputError("--data: this binary was built without the dataset module");
+#endif
+  }
   const auto t_start = Clock::now();
   if (o.frames < 0) ThrowInputError("--frames must be >= 0 (got {})", o.frames);
   o.oracle.Check();
@@ -156,18 +273,24 @@ void RunEval(const EvalOptions& o) {
     for (auto& r : frame_records) records.push_back(std::move(r));
   const double run_s = Seconds(t_start);
 
-  const auto t_report = Clock::now();
   report::RunInfo run;
   run.suite = suite.name;
   run.seed = suite.seed;
   run.estimator = estimator->Name();
-  run.commit = Commit();
   run.num_frames = num_frames;
   run.timing = {{"synthesize_s", synth_ns * 1e-9},
                 {"estimate_s", estimate_ns * 1e-9},
                 {"run_wall_s", run_s},
                 {"objects_per_s", records.size() / std::max(run_s, 1e-9)},
                 {"threads", static_cast<double>(threads)}};
+  WriteReport(o, records, run);
+}
+
+void WriteReport(const EvalOptions& o, const std::vector<eval::Record>& records,
+                 report::RunInfo run) {
+  const auto t_report = Clock::now();
+  const double run_s = run.timing["run_wall_s"];
+  run.commit = Commit();
   StagingDir staging(o.out);
   report::WriteRecordsJsonl(staging.staging() / "records.jsonl", records);
   report::WriteRecordsCsv(staging.staging() / "records.csv", records);
@@ -178,7 +301,7 @@ void RunEval(const EvalOptions& o) {
 
   const eval::Metrics& m = summary.mean;
   fmt::print("{} on {} ({} frames, seed {}): {} objects, {} failures, {:.1f} objects/s\n",
-             run.estimator, suite.name, num_frames, suite.seed, m.num_objects, m.num_failures,
+             run.estimator, run.suite, run.num_frames, run.seed, m.num_objects, m.num_failures,
              records.size() / std::max(run_s, 1e-9));
   fmt::print(
       "IoU25 {:.1f}  IoU50 {:.1f}  IoU75 {:.1f}  | true IoU25 {:.1f}  IoU50 {:.1f}  IoU75 {:.1f}\n",
@@ -195,6 +318,9 @@ void AddEvalCommand(CLI::App& app) {
   auto o = std::make_shared<EvalOptions>();
   CLI::App* cmd = app.add_subcommand("eval", "Run an estimator over a scene suite, write a report");
   cmd->add_option("--suite", o->suite, "Scene suite YAML")->capture_default_str();
+  cmd->add_option("--data", o->data, "Dataset folder (BOP or NOCS layout) instead of --suite");
+  cmd->add_option("--format", o->format, "--data layout: auto, bop, nocs")->capture_default_str();
+  cmd->add_option("--split", o->split, "--data split folder")->capture_default_str();
   cmd->add_option("--estimator", o->estimator, "oracle | icp")->capture_default_str();
   cmd->add_option("--out", o->out, "Report folder (replaced atomically)")->capture_default_str();
   cmd->add_option("--frames", o->frames, "Evaluate the first N frames (0 = all)")

@@ -17,4 +17,7 @@ if(TARGET rbpsim_scene AND TARGET rbpsim_shapes AND TARGET rbpsim_baselines AND 
                   LINK_LIBS rbpsim_core nlohmann_json::nlohmann_json)
   target_compile_definitions(eval_eval_command_test PRIVATE RBPSIM_BINARY="$<TARGET_FILE:rbpsim>")
   add_dependencies(eval_eval_command_test rbpsim)
+  if(TARGET rbpsim_dataset)
+    target_compile_definitions(eval_eval_command_test PRIVATE RBPSIM_EVAL_DATA)
+  endif()
 endif()

@@ -97,5 +97,56 @@ TEST(EvalCommand, BadInputExitsTwoAndWritesNothing) {
   EXPECT_TRUE(fs::exists(dir / "keep" / "notes.txt"));
 }
 
+#ifdef RBPSIM_EVAL_DATA
+// Render two smoke frames to BOP and NOCS layouts, then evaluate the datasets.
+TEST(EvalCommand, DatasetsInBothLayouts) {
+  const fs::path dir = TempDir("data");
+  const RunResult render = RunRbpsim(
+      "render --scene scenes/smoke.yaml --frames 2 --format bop,nocs "
+      "--out " +
+      (dir / "render").string());
+  ASSERT_EQ(render.exit_code, 0) << render.output;
+  for (const char* layout : {"bop", "nocs"}) {
+    SCOPED_TRACE(layout);
+    const fs::path out = dir / (std::string("run_") + layout);
+    const RunResult r = RunRbpsim("eval --estimator oracle --gt-masks --data " +
+                                  (dir / "render" / layout).string() + " --out " + out.string());
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    const auto doc = nlohmann::json::parse(ReadFile(out / "metrics.json"));
+    EXPECT_GT(doc["overall"]["counts"]["objects"].get<int>(), 0);
+    // Ground truth read back from files (BOP: mm, rounded): the zero-noise oracle
+    // reproduces it, so every pose AP is 100.
+    EXPECT_NEAR(doc["overall"]["percent"]["10deg2cm"].get<double>(), 100.0, 1e-6);
+  }
+  // The render root is accepted too (bop/ is found inside).
+  EXPECT_EQ(RunRbpsim("eval --data " + (dir / "render").string() + " --out " +
+                      (dir / "run_root").string())
+                .exit_code,
+            0);
+}
+
+TEST(EvalCommand, MalformedDatasetNamesTheFile) {
+  const fs::path dir = TempDir("bad_data");
+  ASSERT_EQ(RunRbpsim("render --scene scenes/smoke.yaml --frames 1 --format bop --out " +
+                      (dir / "render").string())
+                .exit_code,
+            0);
+  fs::path gt;
+  for (const auto& e : fs::recursive_directory_iterator(dir / "render" / "bop"))
+    if (e.path().filename() == "scene_gt.json") gt = e.path();
+  ASSERT_FALSE(gt.empty());
+  WriteFileAtomic(gt, "{\"0\": [");
+  RunResult r = RunRbpsim("eval --data " + (dir / "render" / "bop").string() + " --out " +
+                          (dir / "run").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("scene_gt.json"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "run"));
+  r = RunRbpsim("eval --data " + dir.string() + " --out " + (dir / "run").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("neither a BOP nor a NOCS-layout dataset"), std::string::npos)
+      << r.output;
+}
+#endif
+
 }  // namespace
 }  // namespace rbpsim
