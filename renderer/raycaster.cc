@@ -151,11 +151,20 @@ struct Packet<8> {
 // Ray directions ((u - cx)/fx, (v - cy)/fy, 1): with dz = 1 the hit distance
 // tfar IS the depth z. Computed the same way in every pass so that a pixel
 // gets the same ray in the full frame and in an object's amodal render.
+// The components are tabulated once per pass over the pixel range it covers
+// (a double division per lane would cost a fifth of the shading).
 struct RayGen {
-  double fx, fy, cx, cy;
-  explicit RayGen(const Camera& c) : fx(c.fx), fy(c.fy), cx(c.cx), cy(c.cy) {}
-  float Dx(int u) const { return static_cast<float>((u - cx) / fx); }
-  float Dy(int v) const { return static_cast<float>((v - cy) / fy); }
+  int x0, y0;
+  std::vector<float> dx, dy;
+  RayGen(const Camera& c, int x_begin, int x_end, int y_begin, int y_end)
+      : x0(x_begin), y0(y_begin) {
+    for (int u = x_begin; u < x_end; ++u) dx.push_back(static_cast<float>((u - c.cx) / c.fx));
+    for (int v = y_begin; v < y_end; ++v) dy.push_back(static_cast<float>((v - c.cy) / c.fy));
+  }
+  // Lanes past the end of a tile still get a ray (they are masked off), so
+  // clamp to the table instead of reading past it.
+  float Dx(int u) const { return dx[std::min<size_t>(u - x0, dx.size() - 1)]; }
+  float Dy(int v) const { return dy[std::min<size_t>(v - y0, dy.size() - 1)]; }
 };
 
 // A pixel rectangle [x0, x1) x [y0, y1) cut into square tiles.
@@ -590,7 +599,7 @@ void Raycaster::Impl::RenderN(const RenderScene& scene, const Camera& camera,
   Ensure(&frame->incidence, w, h, 1, options.normals);
   frame->objects.clear();
 
-  const RayGen gen(camera);
+  const RayGen gen(camera, 0, w, 0, h);
   const TileGrid grid{0, 0, w, h, options.tile_size};
   float* depth = frame->depth.data.data();
   uint16_t* inst_map = labels ? frame->instance_ids.data.data() : nullptr;
@@ -772,11 +781,11 @@ void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const C
                                  const RenderOptions& options, Frame* frame) const {
   using RayHit = typename Packet<N>::RayHit;
   constexpr int kW = Packet<N>::kW;
-  const RayGen gen(camera);
   const int w = camera.width, h = camera.height;
   const int lim_x0 = -static_cast<int>(std::ceil(options.amodal_margin * w));
   const int lim_y0 = -static_cast<int>(std::ceil(options.amodal_margin * h));
   const int lim_x1 = w - lim_x0, lim_y1 = h - lim_y0;
+  const RayGen gen(camera, lim_x0, lim_x1, lim_y0, lim_y1);
   const float* depth = frame->depth.data.data();
   const uint16_t* inst_map = frame->instance_ids.data.data();
   const uint16_t* part_map = frame->part_ids.empty() ? nullptr : frame->part_ids.data.data();
@@ -914,7 +923,7 @@ int64_t Raycaster::Impl::TraceBareN(const RenderScene& scene, const Camera& came
   using RayHit = typename Packet<N>::RayHit;
   const std::vector<InstanceInfo> infos = Instances(scene);
   const SceneHandle top = MakeScene(infos);
-  const RayGen gen(camera);
+  const RayGen gen(camera, 0, camera.width, 0, camera.height);
   const TileGrid grid{0, 0, camera.width, camera.height, options.tile_size};
   std::atomic<int64_t> total{0};
   tbb::parallel_for(tbb::blocked_range<int>(0, grid.count()), [&](const tbb::blocked_range<int>& r) {
