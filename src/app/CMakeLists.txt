@@ -17,6 +17,8 @@ endmacro()
 # One line per module, e.g.:
 # rbpsim_app_module(rbpsim_shapes RBPSIM_HAVE_SHAPES cmd_shapes.cc cmd_priors.cc)
 rbpsim_app_module(rbpsim_shapes RBPSIM_HAVE_SHAPES cmd_shapes.cc cmd_priors.cc)
+# `rbpsim report` writes the HTML page of an eval run folder (report only).
+rbpsim_app_module(rbpsim_report RBPSIM_HAVE_REPORT cmd_report.cc)
 # `rbpsim shapes --preview` ray-casts the contact sheet (renderer), writes it
 # with the dataset PNG writer and labels the tiles with OpenCV.
 if(TARGET rbpsim_shapes AND TARGET rbpsim_renderer AND TARGET rbpsim_dataset)

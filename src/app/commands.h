@@ -20,6 +20,7 @@ void AddPriorsCommand(CLI::App& app);  // cmd_priors.cc (RBPSIM_HAVE_SHAPES)
 void AddRenderCommand(CLI::App& app);  // cmd_render.cc (RBPSIM_HAVE_SCENE)
 void AddPoseNetCommand(CLI::App& app);  // cmd_pose_net.cc (RBPSIM_HAVE_POSE)
 void AddEvalCommand(CLI::App& app);    // cmd_eval.cc (RBPSIM_HAVE_EVAL)
+void AddReportCommand(CLI::App& app);  // cmd_report.cc (RBPSIM_HAVE_REPORT)
 void AddBenchCommand(CLI::App& app);  // cmd_bench.cc: one section per module
 
 }  // namespace rbpsim::app

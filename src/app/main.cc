@@ -44,6 +44,9 @@ int main(int argc, char** argv) {
 #ifdef RBPSIM_HAVE_EVAL
   app::AddEvalCommand(app);
 #endif
+#ifdef RBPSIM_HAVE_REPORT
+  app::AddReportCommand(app);
+#endif
   app::AddBenchCommand(app);  // last in the CLI table; always built (sections per module)
 
   try {

@@ -1,0 +1,53 @@
+// `rbpsim report`: the self-contained HTML page (report/html_report.h) of an
+// eval run folder. Reads DIR/metrics.json (+ DIR/records.jsonl when present) and
+// writes DIR/index.html, or --out, atomically; bad input is an InputError (exit 2)
+// that names the file, and leaves no output behind.
+
+#include <fmt/format.h>
+
+#include <memory>
+
+#include "app/commands.h"
+#include "core/error.h"
+#include "report/html_report.h"
+
+namespace rbpsim::app {
+namespace {
+
+struct ReportOptions {
+  std::string run;
+  std::string out;  ///< empty = <run>/index.html
+  report::HtmlReportOptions html;
+};
+
+void RunReport(const ReportOptions& o) {
+  o.html.Check();
+  std::error_code ec;
+  if (!fs::is_directory(o.run, ec)) ThrowInputError("--run {}: not a folder", o.run);
+  const fs::path out = o.out.empty() ? fs::path(o.run) / "index.html" : fs::path(o.out);
+  report::WriteHtmlReport(o.run, out, o.html);
+  fmt::print("wrote {}\n", out.string());
+}
+
+}  // namespace
+
+void AddReportCommand(CLI::App& app) {
+  auto o = std::make_shared<ReportOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "report", "Write the self-contained HTML report (index.html) of an eval run folder");
+  cmd->add_option("--run", o->run, "Run folder written by `rbpsim eval` (holds metrics.json)")
+      ->required();
+  cmd->add_option("--out", o->out, "Output HTML file (default: <run>/index.html)");
+  cmd->add_option("--sweep-metrics", o->html.sweep_metrics,
+                  "metrics.json percent keys plotted against each sweep axis")
+      ->capture_default_str();
+  cmd->add_option("--rot-cdf-max", o->html.rotation_cdf_max_deg,
+                  "Rotation-error CDF x range in degrees (0 = from the data)")
+      ->capture_default_str();
+  cmd->add_option("--trans-cdf-max", o->html.translation_cdf_max_cm,
+                  "Translation-error CDF x range in cm (0 = from the data)")
+      ->capture_default_str();
+  cmd->callback([o] { RunReport(*o); });
+}
+
+}  // namespace rbpsim::app
