@@ -31,6 +31,12 @@ if(TARGET rbpsim_dataset AND TARGET rbpsim_renderer AND TARGET rbpsim_shapes)
   rbpsim_app_module(rbpsim_scene RBPSIM_HAVE_SCENE cmd_render.cc)
   list(APPEND APP_LIBS rbpsim_dataset)
 endif()
+# `rbpsim train` needs the trainer (pose) and on-the-fly frames (scene).
+if(TARGET rbpsim_pose_train AND TARGET rbpsim_scene)
+  list(APPEND APP_SRCS cmd_train.cc train_source.cc)
+  list(APPEND APP_LIBS rbpsim_pose_train rbpsim_scene)
+  list(APPEND APP_DEFS RBPSIM_HAVE_TRAIN)
+endif()
 rbpsim_app_module(rbpsim_pose RBPSIM_HAVE_POSE cmd_pose_net.cc)
 # `rbpsim eval` needs the scene (frames), shapes (priors), baselines and report modules.
 if(TARGET rbpsim_scene AND TARGET rbpsim_shapes AND TARGET rbpsim_baselines AND TARGET rbpsim_report)

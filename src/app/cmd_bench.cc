@@ -24,6 +24,9 @@
 #ifdef RBPSIM_HAVE_POSE
 #include "pose/rbp_pose.h"
 #endif
+#ifdef RBPSIM_HAVE_TRAIN
+#include "app/train_source.h"
+#endif
 #if defined(RBPSIM_HAVE_RENDERER) && defined(RBPSIM_HAVE_SHAPES)
 #include "core/category.h"
 #include "core/rng.h"
@@ -202,6 +205,24 @@ void PoseSection(const BenchContext& context, BenchTable* table) {
 }
 #endif
 
+#ifdef RBPSIM_HAVE_TRAIN
+// Issue 7: one trainer step (forward + backward + Ranger, every loss of the
+// stage) at batch 32 with the cpu preset, and the scene source's data rate on
+// scenes/train.yaml; the source keeps up when samples/s >= 32 / step time.
+void TrainSection(const BenchContext& context, BenchTable* table) {
+  const int steps = std::max(2, std::min(context.repeats, 5));
+  for (int stage : {1, 2}) {
+    const TrainBenchResult r = MeasureTraining("scenes/train.yaml", stage, 32, steps);
+    table->Add("train", fmt::format("stage {} step B=32 cpu preset", stage), context.threads, r.step_s, "s",
+               fmt::format("median of {} (min {:.3f}); forward + backward + Ranger", steps, r.step_s_min));
+    if (stage == 1) {
+      table->Add("train", "scene source (train.yaml)", context.threads, r.samples_per_s, "samples/s",
+                 fmt::format("{:.2f} frames/s; keeps up if >= {:.1f}", r.frames_per_s, 32 / r.step_s));
+    }
+  }
+}
+#endif
+
 std::vector<BenchSection> Sections() {
   std::vector<BenchSection> sections;
 #ifdef RBPSIM_HAVE_RENDERER
@@ -211,6 +232,9 @@ std::vector<BenchSection> Sections() {
 #ifdef RBPSIM_HAVE_SHAPES
   sections.push_back(
       {"shapes", "category generators (ms per instance) and .glb encoding", ShapesSection});
+#endif
+#ifdef RBPSIM_HAVE_TRAIN
+  sections.push_back({"train", "trainer step at batch 32 (cpu preset) and scene data rate", TrainSection});
 #endif
 #ifdef RBPSIM_HAVE_POSE
   sections.push_back({"pose", "RBP-Pose latency per object (both presets) and cpu training step", PoseSection});

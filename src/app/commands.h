@@ -21,6 +21,7 @@ void AddRenderCommand(CLI::App& app);  // cmd_render.cc (RBPSIM_HAVE_SCENE)
 void AddPoseNetCommand(CLI::App& app);  // cmd_pose_net.cc (RBPSIM_HAVE_POSE)
 void AddEvalCommand(CLI::App& app);    // cmd_eval.cc (RBPSIM_HAVE_EVAL)
 void AddReportCommand(CLI::App& app);  // cmd_report.cc (RBPSIM_HAVE_REPORT)
+void AddTrainCommand(CLI::App& app);   // cmd_train.cc (RBPSIM_HAVE_TRAIN)
 void AddBenchCommand(CLI::App& app);  // cmd_bench.cc: one section per module
 
 }  // namespace rbpsim::app

@@ -47,6 +47,9 @@ int main(int argc, char** argv) {
 #ifdef RBPSIM_HAVE_REPORT
   app::AddReportCommand(app);
 #endif
+#ifdef RBPSIM_HAVE_TRAIN
+  app::AddTrainCommand(app);
+#endif
   app::AddBenchCommand(app);  // last in the CLI table; always built (sections per module)
 
   try {

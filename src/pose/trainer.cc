@@ -30,6 +30,8 @@ double Seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::d
 constexpr double kPi = 3.14159265358979323846;
 // Rng::Derive streams of step s: Derive(seed, {s, b, kStream...}).
 constexpr uint64_t kAugmentStream = 1, kResampleStream = 2, kPoolStream = 3, kModelStream = 4, kTorchStream = 5;
+// log.csv columns after the loss terms (grad_norm ... elapsed_s).
+constexpr size_t kTrailingColumns = 11;
 constexpr float kNocsMargin = 0.02f;  // a point is the object's when its NOCS is in [-m, 1+m]^3
 
 struct Batch {
@@ -234,13 +236,18 @@ struct Trainer::Impl {
     const PoseNetOutputs out = net->Forward(batch.in, fo);
     const LossTerms terms = ComputeLosses(out, batch.gt, batch.in.prior, loss);
     ranger->ZeroGrad();
+    const auto fwd_end = Clock::now();
+    rec.forward_s = Seconds(start, fwd_end);
     rec.total = terms.total.item<double>();
     for (const auto& [name, v] : terms.terms) rec.terms.emplace_back(name, v.item<double>());
     if (std::isfinite(rec.total)) {
       terms.total.backward();
+      const auto bwd_end = Clock::now();
+      rec.backward_s = Seconds(fwd_end, bwd_end);
       rec.grad_norm = torch::nn::utils::clip_grad_norm_(params, opt.grad_clip);
       if (std::isfinite(rec.grad_norm)) {
         ranger->Step(rec.lr);
+        rec.optim_s = Seconds(bwd_end, Clock::now());
       } else {
         rec.skipped = true;
       }
@@ -342,10 +349,18 @@ Trainer::Trainer(const TrainOptions& options, std::vector<CategoryPriorData> pri
   options.Check();
   RBPSIM_CHECK(source != nullptr);
   if (priors.size() != static_cast<size_t>(kNumCategories)) ThrowInputError("need priors for all 6 categories");
-  for (const auto& p : priors) {
-    if (p.points.rows() != options.net.prior_points) {
-      ThrowInputError("shape prior has {} points, the network takes {}", p.points.rows(), options.net.prior_points);
+  // A denser prior is subsampled with a stride (every 4th point of the
+  // 1024-point prior for the cpu preset's 256, as NetConfig::Cpu documents).
+  const int64_t M = options.net.prior_points;
+  for (auto& p : priors) {
+    const int64_t rows = p.points.rows();
+    if (rows == M) continue;
+    if (rows < M || rows % M != 0) {
+      ThrowInputError("shape prior has {} points, the network takes {} (or a multiple)", rows, M);
     }
+    Points3f sub(M, 3);
+    for (int64_t i = 0; i < M; ++i) sub.row(i) = p.points.row(i * (rows / M));
+    p.points = std::move(sub);
   }
   Impl& m = *impl_;
   m.opt = options;
@@ -435,7 +450,7 @@ TrainSummary Trainer::Run(const std::string& out_dir, bool resume, const std::at
           std::string col;
           std::vector<std::string> cols;
           while (std::getline(hs, col, ',')) cols.push_back(col);
-          m.csv_terms.assign(cols.begin() + std::min<size_t>(3, cols.size()), cols.end() - std::min<size_t>(8, cols.size()));
+          m.csv_terms.assign(cols.begin() + std::min<size_t>(3, cols.size()), cols.end() - std::min<size_t>(kTrailingColumns, cols.size()));
           continue;
         }
         if (std::stoll(line.substr(0, line.find(','))) <= m.iter) kept += line + "\n";
@@ -493,7 +508,8 @@ TrainSummary Trainer::Run(const std::string& out_dir, bool resume, const std::at
       for (const auto& t : rec.terms) m.csv_terms.push_back(t.first);
       log << "iter,lr,total";
       for (const auto& n : m.csv_terms) log << "," << n;
-      log << ",grad_norm,step_s,data_wait_s,skipped,val_rot_deg,val_trans_cm,val_size_cm,elapsed_s\n";
+      log << ",grad_norm,step_s,forward_s,backward_s,optim_s,data_wait_s,skipped,val_rot_deg,val_trans_cm,"
+             "val_size_cm,elapsed_s\n";
     }
     log << rec.iter << "," << fmt::format("{:.6g}", rec.lr) << "," << fmt::format("{:.6g}", rec.total);
     for (const auto& n : m.csv_terms) {
@@ -505,6 +521,7 @@ TrainSummary Trainer::Run(const std::string& out_dir, bool resume, const std::at
     }
     auto opt_val = [](double v) { return v < 0 ? std::string() : fmt::format("{:.4g}", v); };
     log << "," << fmt::format("{:.4g}", rec.grad_norm) << "," << fmt::format("{:.4f}", rec.step_s) << ","
+        << fmt::format("{:.4f},{:.4f},{:.4f}", rec.forward_s, rec.backward_s, rec.optim_s) << ","
         << fmt::format("{:.4f}", rec.data_wait_s) << "," << (rec.skipped ? 1 : 0) << "," << opt_val(rec.val_rot_deg)
         << "," << opt_val(rec.val_trans_cm) << "," << opt_val(rec.val_size_cm) << ","
         << fmt::format("{:.1f}", Seconds(run_start, Clock::now())) << "\n";

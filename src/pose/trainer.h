@@ -86,6 +86,7 @@ struct StepRecord {
   std::vector<std::pair<std::string, double>> terms;
   double grad_norm = 0;
   double step_s = 0, data_wait_s = 0;
+  double forward_s = 0, backward_s = 0, optim_s = 0;  ///< parts of step_s (forward includes the losses)
   bool skipped = false;  ///< non-finite loss: no update
   // Validation (when computed at this step; else NaN).
   double val_rot_deg = -1, val_trans_cm = -1, val_size_cm = -1;
@@ -101,7 +102,8 @@ struct TrainSummary {
 
 class Trainer {
  public:
-  /// `priors`: one per category (kNumCategories). `validation`: a fixed set of
+  /// `priors`: one per category (kNumCategories), net.prior_points rows or a
+  /// multiple (then every k-th row is used). `validation`: a fixed set of
   /// samples (not augmented) scored every val_every steps; may be empty.
   Trainer(const TrainOptions& options, std::vector<CategoryPriorData> priors, SampleSource* source,
           std::vector<TrainSample> validation);

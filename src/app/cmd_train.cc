@@ -1,0 +1,202 @@
+// `rbpsim train`: train RBP-Pose (two stages) on on-the-fly synthetic frames
+// of a scene suite, resumable (pose/trainer.h; the paper's Sec. 4 and
+// shared/design/rbp_pose_reference.md §6).
+
+#include <fmt/format.h>
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <memory>
+#include <string>
+
+#include "app/commands.h"
+#include "app/train_source.h"
+#include "core/error.h"
+#include "core/fs.h"
+#include "core/log.h"
+#include "pose/trainer.h"
+#include "scene/suite.h"
+#include "shapes/priors.h"
+
+namespace rbpsim::app {
+namespace {
+
+std::atomic<bool> g_stop{false};
+extern "C" void OnStopSignal(int) { g_stop.store(true); }
+
+struct TrainCliOptions {
+  std::string suite;
+  std::string preset = "cpu";
+  int stage = 1;
+  int64_t iters = 1000;
+  std::string out;
+  bool resume = false;
+  int batch = 32;
+  uint64_t seed = 1;
+  int64_t checkpoint_every = 500;
+  int64_t val_every = 50;
+  int val_size = 32;
+  std::string init;
+  std::string ablation;  ///< E1..E7
+  std::string face;      ///< override: none | dvpb | sprv
+  std::string shape_aug;  ///< empty: the ablation row's, else nonlinear
+  bool no_consistency = false;
+  std::string priors = "assets/priors";
+  bool no_prefetch = false;
+  int64_t warmup = 1000;
+};
+
+// The paper's Tab. 3 rows as (face branch, consistency, shape augmentation).
+void ApplyAblation(const std::string& row, int stage, std::string* aug, pose::TrainOptions* t) {
+  struct Row {
+    const char* name;
+    const char* face;
+    bool con;
+    const char* aug;
+  };
+  static const Row rows[] = {{"E1", "none", false, "nonlinear"}, {"E2", "dvpb", false, "nonlinear"},
+                             {"E3", "sprv", false, "nonlinear"}, {"E4", "dvpb", true, "nonlinear"},
+                             {"E5", "sprv", true, "none"},       {"E6", "sprv", true, "linear"},
+                             {"E7", "sprv", true, "nonlinear"}};
+  for (const Row& r : rows) {
+    if (row != r.name) continue;
+    if (stage == 2) {
+      t->loss.face = r.face;
+      t->loss.consistency = r.con;
+    }
+    *aug = r.aug;
+    return;
+  }
+  ThrowInputError("--ablation: unknown row \"{}\" (expected E1 .. E7)", row);
+}
+
+void RunTrain(TrainCliOptions o) {
+  ThreadLimit limit(Globals().threads);
+  pose::TrainOptions t;
+  t.stage = o.stage;
+  t.iters = o.iters;
+  t.batch_size = o.batch;
+  t.seed = o.seed;
+  t.net = pose::NetConfig::FromPreset(o.preset);
+  t.checkpoint_every = o.checkpoint_every;
+  t.val_every = o.val_every;
+  t.threads = limit.threads();
+  t.prefetch = !o.no_prefetch;
+  t.warmup_iters = o.warmup;
+  t.init_weights = o.init;
+  // Stage 1: pose + shape (Sec. 4); stage 2 adds SPRV and the consistency term.
+  t.loss.face = o.stage == 2 ? "sprv" : "none";
+  t.loss.consistency = o.stage == 2;
+  std::string aug = "nonlinear";
+  if (!o.ablation.empty()) ApplyAblation(o.ablation, o.stage, &aug, &t);
+  if (!o.face.empty()) t.loss.face = o.face;
+  if (o.no_consistency) t.loss.consistency = false;
+  if (!o.shape_aug.empty()) aug = o.shape_aug;
+  t.augment.shape = shapes::ParseDeformMode(aug);
+  if (o.stage == 2 && o.init.empty() && !o.resume) {
+    spdlog::warn("train: stage 2 without --init starts from random weights (pass the stage-1 model.ckpt)");
+  }
+
+  scene::Suite suite = scene::LoadSuite(o.suite);
+  const shapes::ShapePriors priors = shapes::LoadPriors(o.priors);
+  std::vector<pose::CategoryPriorData> prior_data;
+  for (Category c : kAllCategories) prior_data.push_back({priors[c].points});
+
+  // Validation: a fixed set from the same distribution under another seed.
+  scene::Suite val_suite = suite;
+  val_suite.seed = suite.seed ^ 0x5a11'da7e;
+  SceneSampleSource val_source(val_suite, 0, t.model_points);
+  std::vector<pose::TrainSample> validation = val_source.Next(o.val_size);
+
+  SceneSampleSource source(suite, 0, 1024);
+  pose::Trainer trainer(t, std::move(prior_data), &source, std::move(validation));
+  spdlog::info("train: stage {} preset {} {} iters batch {} on {}, {} threads -> {}{}", t.stage, o.preset, t.iters,
+               t.batch_size, source.Describe(), t.threads, o.out, o.resume ? " (resume)" : "");
+  g_stop.store(false);
+  std::signal(SIGINT, OnStopSignal);
+  std::signal(SIGTERM, OnStopSignal);
+  const pose::TrainSummary s = trainer.Run(o.out, o.resume, &g_stop);
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+  fmt::print("{} steps {}..{} ({:.3f} s/step incl. data wait; source {:.1f} samples/s), last loss {:.4f}{}\n",
+             s.interrupted ? "interrupted after" : "trained", s.first_iter, s.last_iter, s.mean_step_s,
+             s.samples_per_s_source, s.last.total, s.interrupted ? " — checkpoint written, rerun with --resume" : "");
+}
+
+}  // namespace
+
+TrainBenchResult MeasureTraining(const std::string& suite_path, int stage, int batch, int steps) {
+  using Clock = std::chrono::steady_clock;
+  TrainBenchResult r;
+  const scene::Suite suite = scene::LoadSuite(suite_path);
+  SceneSampleSource source(suite, 0, 1024);
+  const auto t0 = Clock::now();
+  std::vector<pose::TrainSample> samples = source.Next(2 * batch);
+  const double data_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  r.samples_per_s = samples.size() / data_s;
+  r.frames_per_s = std::stod(source.State()) / data_s;
+
+  pose::TrainOptions t;
+  t.stage = stage;
+  t.iters = steps + 1;
+  t.batch_size = batch;
+  t.loss.face = stage == 2 ? "sprv" : "none";
+  t.loss.consistency = stage == 2;
+  t.prefetch = false;
+  t.progress = false;
+  t.val_every = t.checkpoint_every = t.log_every = 1000000;
+  const shapes::ShapePriors priors = shapes::LoadPriors("assets/priors");
+  std::vector<pose::CategoryPriorData> prior_data;
+  for (Category c : kAllCategories) prior_data.push_back({priors[c].points});
+  pose::VectorSampleSource fixed(std::move(samples));
+  pose::Trainer trainer(t, std::move(prior_data), &fixed, {});
+  const fs::path dir = fs::temp_directory_path() / fmt::format("rbpsim_train_bench_{}", ::getpid());
+  fs::remove_all(dir);
+  std::vector<double> times;
+  trainer.Run(dir.string(), false, nullptr, [&](const pose::StepRecord& s) {
+    if (s.iter > 1) times.push_back(s.step_s);
+  });
+  fs::remove_all(dir);
+  std::sort(times.begin(), times.end());
+  r.step_s = times[times.size() / 2];
+  r.step_s_min = times.front();
+  return r;
+}
+
+void AddTrainCommand(CLI::App& app) {
+  auto o = std::make_shared<TrainCliOptions>();
+  CLI::App* cmd = app.add_subcommand("train", "Train RBP-Pose (two stages) on on-the-fly synthetic data, resumable");
+  cmd->add_option("--suite", o->suite, "Scene suite YAML (scenes/train.yaml)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--preset", o->preset, "Network preset: cpu or paper")->capture_default_str();
+  cmd->add_option("--stage", o->stage, "1: pose + shape losses; 2: + SPRV and consistency")
+      ->capture_default_str()
+      ->check(CLI::IsMember({1, 2}));
+  cmd->add_option("--iters", o->iters, "Steps of this stage")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--out", o->out, "Output folder (checkpoint.pt, model.ckpt, log.csv)")->required();
+  cmd->add_flag("--resume", o->resume, "Continue the run in --out from its checkpoint (bit-exact)");
+  cmd->add_option("--batch", o->batch, "Batch size")->capture_default_str()->check(CLI::Range(2, 4096));
+  cmd->add_option("--seed", o->seed, "Training seed (augmentation, pooling, dropout, init)")->capture_default_str();
+  cmd->add_option("--checkpoint-every", o->checkpoint_every, "Checkpoint every K steps")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--val-every", o->val_every, "Validation errors every K steps")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--val-size", o->val_size, "Validation samples")->capture_default_str()->check(CLI::Range(1, 4096));
+  cmd->add_option("--warmup", o->warmup, "Warm-up steps (released: 1000)")->capture_default_str()->check(CLI::NonNegativeNumber);
+  cmd->add_option("--init", o->init, "Stage 2: the stage-1 model.ckpt (face branch re-initialised)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--ablation", o->ablation, "Paper Tab. 3 row E1..E7 (face branch, consistency, shape aug.)");
+  cmd->add_option("--face", o->face, "Override the face branch: none, dvpb, sprv");
+  cmd->add_option("--shape-aug", o->shape_aug, "Shape augmentation: none, linear, nonlinear (default: nonlinear, or the --ablation row's)");
+  cmd->add_flag("--no-consistency", o->no_consistency, "Stage 2 without the consistency loss (Eq. 6)");
+  cmd->add_option("--priors", o->priors, "Shape priors folder")->capture_default_str();
+  cmd->add_flag("--no-prefetch", o->no_prefetch, "Produce each batch on the training thread");
+  cmd->callback([o] { RunTrain(*o); });
+}
+
+}  // namespace rbpsim::app
