@@ -1,0 +1,3 @@
+name: bad
+segmentation:
+  miss_prob: 1.5

@@ -1,0 +1,3 @@
+name: bad
+camera_pose:
+  elevation_deg: [60, 20]

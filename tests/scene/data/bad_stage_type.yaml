@@ -1,0 +1,5 @@
+name: bad
+sensor:
+  stages:
+    - type: kinect
+    - type: salt_and_pepper

@@ -1,0 +1,5 @@
+name: meshes
+objects:
+  meshes:
+    - category: mug
+      file: meshes/tetra.obj
