@@ -11,10 +11,13 @@
 #include <tuple>
 #include <utility>
 
+#include "core/category.h"
 #include "core/error.h"
+#include "report/metrics_doc.h"
 #include "report/metrics_json.h"
 #include "report/records_io.h"
 #include "report/svg_plot.h"
+#include "report/sweep_axes.h"
 
 namespace rbpsim::report {
 namespace {
@@ -38,212 +41,13 @@ std::string PercentTitle(const std::string& key) {
 }
 
 // Class colours (Tableau 10), by official category id; the mean is near-black.
-constexpr const char* kClassNames[] = {"bottle", "bowl", "camera", "can", "laptop", "mug"};
 constexpr const char* kClassColors[] = {"#4e79a7", "#f28e2b", "#59a14f",
                                         "#e15759", "#b07aa1", "#9c755f"};
 constexpr const char* kMeanColor = "#111827";
 
 std::string ClassColor(const std::string& name) {
-  for (int i = 0; i < 6; ++i)
-    if (name == kClassNames[i]) return kClassColors[i];
-  return "#9ca3af";
-}
-int ClassOrder(const std::string& name) {
-  for (int i = 0; i < 6; ++i)
-    if (name == kClassNames[i]) return i;
-  return 6;
-}
-
-// ---------------------------------------------------------------------------
-// metrics.json, read into plain structs with "file: path: what" errors.
-
-class Fields {
- public:
-  explicit Fields(std::string source) : source_(std::move(source)) {}
-
-  [[noreturn]] void Fail(const std::string& path, const std::string& what) const {
-    ThrowInputError("{}: {}: {}", source_, path, what);
-  }
-  const json& Get(const json& j, const std::string& key, const std::string& path) const {
-    if (!j.is_object()) Fail(path, "must be an object");
-    auto it = j.find(key);
-    if (it == j.end()) Fail(Join(path, key), "missing");
-    return *it;
-  }
-  const json& Object(const json& j, const std::string& key, const std::string& path) const {
-    const json& v = Get(j, key, path);
-    if (!v.is_object()) Fail(Join(path, key), "must be an object");
-    return v;
-  }
-  double Number(const json& j, const std::string& key, const std::string& path) const {
-    const json& v = Get(j, key, path);
-    if (!v.is_number()) Fail(Join(path, key), "must be a number");
-    return v.get<double>();
-  }
-  // A string, or a number shown as written.
-  std::string Text(const json& j, const std::string& key, const std::string& path) const {
-    const json& v = Get(j, key, path);
-    if (v.is_string()) return v.get<std::string>();
-    if (v.is_number()) return v.dump();
-    Fail(Join(path, key), "must be a string or a number");
-  }
-  std::vector<double> Numbers(const json& j, const std::string& key,
-                              const std::string& path) const {
-    const json& v = Get(j, key, path);
-    if (!v.is_array()) Fail(Join(path, key), "must be an array of numbers");
-    std::vector<double> out;
-    for (const json& x : v) {
-      if (!x.is_number()) Fail(Join(path, key), "must be an array of numbers");
-      out.push_back(x.get<double>());
-    }
-    return out;
-  }
-  static std::string Join(const std::string& path, const std::string& key) {
-    return path.empty() ? key : path + "." + key;
-  }
-
- private:
-  std::string source_;
-};
-
-struct Stats {
-  double count = 0, mean = 0, median = 0, p90 = 0;
-};
-
-struct Row {
-  std::string name;  ///< "mean" or a class name
-  double objects = 0, predictions = 0, failures = 0, failure_rate = 0;
-  std::map<std::string, double> percent;
-  Stats rotation, translation, size;
-};
-
-struct Curves {
-  std::vector<double> iou_legacy, iou_true, degree, shift;
-};
-
-struct Cell {
-  std::map<std::string, std::string> factors;
-  Row overall;
-  std::vector<Row> per_class;
-};
-
-struct Doc {
-  std::string suite, seed, estimator, commit, num_frames;
-  std::vector<std::pair<std::string, double>> timing;
-  Row overall;
-  std::vector<Row> per_class;
-  std::vector<double> grid_iou, grid_degree, grid_shift;
-  bool has_curves = false;
-  Curves overall_curves;
-  std::map<std::string, Curves> class_curves;
-  std::vector<Cell> cells;
-};
-
-Stats ParseStats(const Fields& f, const json& j, const std::string& path) {
-  return {f.Number(j, "count", path), f.Number(j, "mean", path), f.Number(j, "median", path),
-          f.Number(j, "p90", path)};
-}
-
-Row ParseRow(const Fields& f, const json& j, const std::string& name, const std::string& path) {
-  Row r;
-  r.name = name;
-  const std::string counts_path = Fields::Join(path, "counts");
-  const json& counts = f.Object(j, "counts", path);
-  r.objects = f.Number(counts, "objects", counts_path);
-  r.predictions = f.Number(counts, "predictions", counts_path);
-  r.failures = f.Number(counts, "failures", counts_path);
-  r.failure_rate = f.Number(counts, "failure_rate", counts_path);
-  const std::string percent_path = Fields::Join(path, "percent");
-  const json& percent = f.Object(j, "percent", path);
-  for (const auto& [key, label] : kPercent) r.percent[key] = f.Number(percent, key, percent_path);
-  const std::string errors_path = Fields::Join(path, "errors");
-  const json& errors = f.Object(j, "errors", path);
-  r.rotation = ParseStats(f, f.Object(errors, "rotation_deg", errors_path),
-                          Fields::Join(errors_path, "rotation_deg"));
-  r.translation = ParseStats(f, f.Object(errors, "translation_cm", errors_path),
-                             Fields::Join(errors_path, "translation_cm"));
-  r.size = ParseStats(f, f.Object(errors, "size_rel", errors_path),
-                      Fields::Join(errors_path, "size_rel"));
-  return r;
-}
-
-std::vector<Row> ParseClasses(const Fields& f, const json& j, const std::string& path) {
-  std::vector<Row> rows;
-  for (const auto& [name, m] : j.items())
-    rows.push_back(ParseRow(f, m, name, Fields::Join(path, name)));
-  std::stable_sort(rows.begin(), rows.end(), [](const Row& a, const Row& b) {
-    return ClassOrder(a.name) < ClassOrder(b.name);
-  });
-  return rows;
-}
-
-// Curves are optional as a whole; when present they must match the grids.
-bool ParseCurves(const Fields& f, const json& m, const std::string& path, const Doc& doc,
-                 Curves* out) {
-  if (!m.contains("curves")) return false;
-  const std::string p = Fields::Join(path, "curves");
-  const json& c = f.Object(m, "curves", path);
-  out->iou_legacy = f.Numbers(c, "ap_iou_legacy", p);
-  out->iou_true = f.Numbers(c, "ap_iou_true", p);
-  out->degree = f.Numbers(c, "ap_degree", p);
-  out->shift = f.Numbers(c, "ap_shift", p);
-  auto check = [&](const std::vector<double>& v, const std::vector<double>& grid, const char* name,
-                   const char* grid_name) {
-    if (v.size() != grid.size())
-      f.Fail(Fields::Join(p, name),
-             fmt::format("has {} values but grids.{} has {}", v.size(), grid_name, grid.size()));
-  };
-  check(out->iou_legacy, doc.grid_iou, "ap_iou_legacy", "iou");
-  check(out->iou_true, doc.grid_iou, "ap_iou_true", "iou");
-  check(out->degree, doc.grid_degree, "ap_degree", "degree");
-  check(out->shift, doc.grid_shift, "ap_shift", "shift_cm");
-  return true;
-}
-
-Doc ParseDoc(const json& j, const std::string& source) {
-  const Fields f(source);
-  if (!j.is_object()) f.Fail("(top level)", "must be an object");
-  Doc doc;
-  const json& run = f.Object(j, "run", "");
-  doc.suite = f.Text(run, "suite", "run");
-  doc.seed = f.Text(run, "seed", "run");
-  doc.estimator = f.Text(run, "estimator", "run");
-  doc.commit = f.Text(run, "commit", "run");
-  doc.num_frames = f.Text(run, "num_frames", "run");
-  if (run.contains("timing")) {
-    for (const auto& [key, value] : f.Object(run, "timing", "run").items()) {
-      if (!value.is_number()) f.Fail("run.timing." + key, "must be a number");
-      doc.timing.emplace_back(key, value.get<double>());
-    }
-  }
-  doc.overall = ParseRow(f, f.Object(j, "overall", ""), "mean", "overall");
-  doc.per_class = ParseClasses(f, f.Object(j, "per_class", ""), "per_class");
-  if (j.contains("grids")) {
-    const json& grids = f.Object(j, "grids", "");
-    doc.grid_iou = f.Numbers(grids, "iou", "grids");
-    doc.grid_degree = f.Numbers(grids, "degree", "grids");
-    doc.grid_shift = f.Numbers(grids, "shift_cm", "grids");
-    doc.has_curves = ParseCurves(f, j["overall"], "overall", doc, &doc.overall_curves);
-    for (const Row& row : doc.per_class) {
-      Curves c;
-      if (ParseCurves(f, j["per_class"][row.name], "per_class." + row.name, doc, &c))
-        doc.class_curves[row.name] = std::move(c);
-    }
-  }
-  if (j.contains("per_cell")) {
-    for (const auto& [key, cell_json] : f.Object(j, "per_cell", "").items()) {
-      const std::string path = "per_cell." + key;
-      Cell cell;
-      for (const auto& [name, value] : f.Object(cell_json, "factors", path).items()) {
-        if (!value.is_string()) f.Fail(path + ".factors." + name, "must be a string");
-        cell.factors[name] = value.get<std::string>();
-      }
-      cell.overall = ParseRow(f, f.Object(cell_json, "overall", path), "mean", path + ".overall");
-      cell.per_class = ParseClasses(f, f.Object(cell_json, "per_class", path), path + ".per_class");
-      doc.cells.push_back(std::move(cell));
-    }
-  }
-  return doc;
+  const int i = ClassOrder(name);
+  return i < kNumCategories ? kClassColors[i] : "#9ca3af";
 }
 
 // ---------------------------------------------------------------------------
@@ -269,106 +73,15 @@ AxisInfo DescribeAxis(const std::string& name) {
   return {nullptr, nullptr, nullptr};
 }
 
-bool ParseNumber(const std::string& text, double* value) {
-  if (text.empty()) return false;
-  char* end = nullptr;
-  *value = std::strtod(text.c_str(), &end);
-  return end == text.c_str() + text.size() && std::isfinite(*value);
-}
-
-// Fallback order without records: numbers and "lo:hi" ranges by value, words first.
-double SortKey(const std::string& label) {
-  double v;
-  if (ParseNumber(label, &v)) return v;
-  const size_t colon = label.find(':');
-  double lo, hi;
-  if (colon != std::string::npos && ParseNumber(label.substr(0, colon), &lo) &&
-      ParseNumber(label.substr(colon + 1), &hi))
-    return 0.5 * (lo + hi);
-  return -std::numeric_limits<double>::infinity();
-}
-
-std::string PrettyLabel(const std::string& label) {
-  const size_t colon = label.find(':');
-  double lo, hi;
-  if (colon != std::string::npos && ParseNumber(label.substr(0, colon), &lo) &&
-      ParseNumber(label.substr(colon + 1), &hi))
-    return label.substr(0, colon) + "–" + label.substr(colon + 1);
-  return label;
-}
-
-struct AxisPoint {
-  std::string value;
-  std::vector<const Cell*> cells;
-};
-
-struct SweepAxis {
-  std::string name;
-  std::vector<AxisPoint> points;
-};
-
-// A cell belongs to axis `name` when it has the factor and, in `each` sweeps
-// (factor "axis"), when it is that axis's cell.
-bool CellOnAxis(const std::map<std::string, std::string>& factors, const std::string& name) {
-  auto it = factors.find(name);
-  if (it == factors.end()) return false;
-  auto axis = factors.find("axis");
-  return axis == factors.end() || axis->second == name;
-}
-
-std::vector<SweepAxis> FindAxes(const Doc& doc, const std::vector<eval::Record>* records) {
-  // First frame of each (axis) and (axis, value) in the records = the suite's order.
-  std::map<std::string, double> axis_first;
-  std::map<std::pair<std::string, std::string>, double> value_first;
-  if (records) {
-    for (const eval::Record& r : *records) {
-      for (const auto& [name, value] : r.factors) {
-        if (name == "axis" || !CellOnAxis(r.factors, name)) continue;
-        const double frame = r.frame;
-        auto [a, new_axis] = axis_first.emplace(name, frame);
-        if (!new_axis) a->second = std::min(a->second, frame);
-        auto [v, new_value] = value_first.emplace(std::make_pair(name, value), frame);
-        if (!new_value) v->second = std::min(v->second, frame);
-      }
-    }
-  }
-  std::map<std::string, std::map<std::string, std::vector<const Cell*>>> by_axis;
-  for (const Cell& cell : doc.cells)
-    for (const auto& [name, value] : cell.factors)
-      if (name != "axis" && CellOnAxis(cell.factors, name)) by_axis[name][value].push_back(&cell);
-  constexpr double kNever = std::numeric_limits<double>::infinity();
-  auto first = [](const auto& map, const auto& key) {
-    auto it = map.find(key);
-    return it == map.end() ? kNever : it->second;
-  };
-  std::vector<SweepAxis> axes;
-  for (auto& [name, values] : by_axis) {
-    SweepAxis axis{name, {}};
-    for (auto& [value, cells] : values) axis.points.push_back({value, cells});
-    std::stable_sort(axis.points.begin(), axis.points.end(),
-                     [&, n = name](const AxisPoint& a, const AxisPoint& b) {
-                       const double fa = first(value_first, std::make_pair(n, a.value));
-                       const double fb = first(value_first, std::make_pair(n, b.value));
-                       if (fa != fb) return fa < fb;
-                       return SortKey(a.value) < SortKey(b.value);
-                     });
-    axes.push_back(std::move(axis));
-  }
-  std::stable_sort(axes.begin(), axes.end(), [&](const SweepAxis& a, const SweepAxis& b) {
-    return first(axis_first, a.name) < first(axis_first, b.name);
-  });
-  return axes;
-}
-
 // Mean over the point's cells of one value of a row (the overall row when
 // `class_name` is empty); NaN when no cell has that class.
 template <typename Getter>
-double CellMean(const AxisPoint& point, const std::string& class_name, Getter get) {
+double CellMean(const SweepPoint& point, const std::string& class_name, Getter get) {
   double sum = 0;
   int n = 0;
-  for (const Cell* cell : point.cells) {
-    const Row* row = class_name.empty() ? &cell->overall : nullptr;
-    for (const Row& r : cell->per_class)
+  for (const MetricsCell* cell : point.cells) {
+    const MetricsRow* row = class_name.empty() ? &cell->overall : nullptr;
+    for (const MetricsRow& r : cell->per_class)
       if (!class_name.empty() && r.name == class_name) row = &r;
     if (row) sum += get(*row), ++n;
   }
@@ -451,7 +164,7 @@ std::string TimingFact(const std::string& key, double value) {
   return Fact(label, Esc(shown));
 }
 
-std::string HeaderHtml(const Doc& doc, const std::vector<eval::Record>* records) {
+std::string HeaderHtml(const MetricsDoc& doc, const std::vector<eval::Record>* records) {
   std::string o = "<header>\n";
   o += fmt::format("<h1>rbpsim evaluation report: {}</h1>\n", Esc(doc.suite));
   o += fmt::format(
@@ -479,7 +192,7 @@ std::string HeaderHtml(const Doc& doc, const std::vector<eval::Record>* records)
   return o;
 }
 
-std::string ClassCell(const Row& row) {
+std::string ClassCell(const MetricsRow& row) {
   if (row.name == "mean") return "<td class=\"left\">mean over classes</td>";
   return fmt::format(
       "<td class=\"left\"><span class=\"swatch\" style=\"background:{}\"></span>"
@@ -487,7 +200,7 @@ std::string ClassCell(const Row& row) {
       ClassColor(row.name), Esc(row.name));
 }
 
-std::string AccuracyTable(const Doc& doc) {
+std::string AccuracyTable(const MetricsDoc& doc) {
   std::string o =
       "<table class=\"metrics\">\n<thead>\n<tr class=\"group\"><th></th><th colspan=\"2\">"
       "</th><th colspan=\"3\">3D IoU AP, legacy NOCS IoU</th><th colspan=\"3\">3D IoU AP, "
@@ -495,9 +208,9 @@ std::string AccuracyTable(const Doc& doc) {
       "<tr><th class=\"left\">class</th><th>objects</th><th>failures</th>";
   for (const auto& [key, label] : kPercent) o += "<th>" + Esc(label) + "</th>";
   o += "</tr>\n</thead>\n<tbody>\n";
-  std::vector<const Row*> rows = {&doc.overall};
-  for (const Row& r : doc.per_class) rows.push_back(&r);
-  for (const Row* r : rows) {
+  std::vector<const MetricsRow*> rows = {&doc.overall};
+  for (const MetricsRow& r : doc.per_class) rows.push_back(&r);
+  for (const MetricsRow* r : rows) {
     o += fmt::format("<tr{}>", r->name == "mean" ? " class=\"mean\"" : "");
     o += ClassCell(*r);
     o += fmt::format("<td class=\"num\">{}</td><td class=\"num\">{} ({}%)</td>", Count(r->objects),
@@ -509,7 +222,7 @@ std::string AccuracyTable(const Doc& doc) {
   return o;
 }
 
-std::string ErrorTable(const Doc& doc) {
+std::string ErrorTable(const MetricsDoc& doc) {
   std::string o =
       "<table class=\"errors\">\n<thead>\n<tr class=\"group\"><th></th><th></th>"
       "<th colspan=\"3\">rotation error (°)</th><th colspan=\"3\">translation error (cm)</th>"
@@ -517,13 +230,13 @@ std::string ErrorTable(const Doc& doc) {
       "<tr><th class=\"left\">class</th><th>predictions</th>";
   for (int i = 0; i < 3; ++i) o += "<th>mean</th><th>median</th><th>p90</th>";
   o += "</tr>\n</thead>\n<tbody>\n";
-  std::vector<const Row*> rows = {&doc.overall};
-  for (const Row& r : doc.per_class) rows.push_back(&r);
-  for (const Row* r : rows) {
+  std::vector<const MetricsRow*> rows = {&doc.overall};
+  for (const MetricsRow& r : doc.per_class) rows.push_back(&r);
+  for (const MetricsRow* r : rows) {
     o += fmt::format("<tr{}>", r->name == "mean" ? " class=\"mean\"" : "");
     o += r->name == "mean" ? "<td class=\"left\">all classes</td>" : ClassCell(*r);
     o += fmt::format("<td class=\"num\">{}</td>", Count(r->predictions));
-    const std::tuple<Stats, double, int> groups[] = {
+    const std::tuple<MetricsStats, double, int> groups[] = {
         {r->rotation, 1.0, 2}, {r->translation, 1.0, 2}, {r->size, 100.0, 1}};
     for (const auto& [s, scale, decimals] : groups) {
       o +=
@@ -537,7 +250,7 @@ std::string ErrorTable(const Doc& doc) {
   return o;
 }
 
-std::string MetricsSection(const Doc& doc) {
+std::string MetricsSection(const MetricsDoc& doc) {
   std::string o = "<section class=\"card\">\n<h2>Accuracy</h2>\n";
   o += AccuracyTable(doc);
   o += "<p class=\"note\">Average precision in percent, NOCS-style (VOC all-point AP over "
@@ -555,9 +268,9 @@ std::string MetricsSection(const Doc& doc) {
 
 std::vector<std::string> ClassesOnAxis(const SweepAxis& axis) {
   std::set<std::string> names;
-  for (const AxisPoint& p : axis.points)
-    for (const Cell* c : p.cells)
-      for (const Row& r : c->per_class) names.insert(r.name);
+  for (const SweepPoint& p : axis.points)
+    for (const MetricsCell* c : p.cells)
+      for (const MetricsRow& r : c->per_class) names.insert(r.name);
   std::vector<std::string> out(names.begin(), names.end());
   std::stable_sort(out.begin(), out.end(), [](const std::string& a, const std::string& b) {
     return ClassOrder(a) < ClassOrder(b);
@@ -571,9 +284,9 @@ std::string AxisHtml(const SweepAxis& axis, const HtmlReportOptions& options) {
   const std::string x_label = info.x_label ? info.x_label : axis.name;
   std::vector<double> xs;
   bool numeric = true;
-  for (const AxisPoint& p : axis.points) {
+  for (const SweepPoint& p : axis.points) {
     double v;
-    numeric = numeric && ParseNumber(p.value, &v);
+    numeric = numeric && ParseFactorNumber(p.value, &v);
     xs.push_back(v);
   }
   PlotAxis x_axis;
@@ -581,7 +294,7 @@ std::string AxisHtml(const SweepAxis& axis, const HtmlReportOptions& options) {
   if (!numeric) {
     for (size_t i = 0; i < axis.points.size(); ++i) {
       xs[i] = static_cast<double>(i);
-      x_axis.categories.push_back(PrettyLabel(axis.points[i].value));
+      x_axis.categories.push_back(PrettyFactorLabel(axis.points[i].value));
     }
   } else if (axis.points.size() == 1) {
     x_axis.min = xs[0] - 1, x_axis.max = xs[0] + 1;
@@ -594,7 +307,7 @@ std::string AxisHtml(const SweepAxis& axis, const HtmlReportOptions& options) {
     panel.x = x_axis;
     panel.y.label = "AP (%)";
     panel.y.min = 0, panel.y.max = 100;
-    auto get = [&metric](const Row& r) { return r.percent.at(metric); };
+    auto get = [&metric](const MetricsRow& r) { return r.percent.at(metric); };
     for (const std::string& c : classes) {
       PlotSeries s;
       s.name = c;
@@ -602,7 +315,7 @@ std::string AxisHtml(const SweepAxis& axis, const HtmlReportOptions& options) {
       s.width = 1.4;
       s.opacity = 0.6;
       s.x = xs;
-      for (const AxisPoint& p : axis.points) s.y.push_back(CellMean(p, c, get));
+      for (const SweepPoint& p : axis.points) s.y.push_back(CellMean(p, c, get));
       panel.series.push_back(std::move(s));
     }
     PlotSeries mean;
@@ -610,14 +323,14 @@ std::string AxisHtml(const SweepAxis& axis, const HtmlReportOptions& options) {
     mean.color = kMeanColor;
     mean.width = 2.8;
     mean.x = xs;
-    for (const AxisPoint& p : axis.points) mean.y.push_back(CellMean(p, "", get));
+    for (const SweepPoint& p : axis.points) mean.y.push_back(CellMean(p, "", get));
     panel.series.push_back(std::move(mean));
     panels.push_back(std::move(panel));
   }
   PlotLayout layout;
   layout.panel_width = options.sweep_metrics.size() >= 3 ? 400 : 480;
   size_t max_cells = 0;
-  for (const AxisPoint& p : axis.points) max_cells = std::max(max_cells, p.cells.size());
+  for (const SweepPoint& p : axis.points) max_cells = std::max(max_cells, p.cells.size());
 
   std::string o = fmt::format(
       "<div class=\"axis-block\" id=\"axis-{}\">\n<h3>{} <code>{}</code>"
@@ -636,28 +349,30 @@ std::string AxisHtml(const SweepAxis& axis, const HtmlReportOptions& options) {
   for (const std::string& metric : options.sweep_metrics)
     o += "<th>" + Esc(metric.rfind("IoU", 0) == 0 ? metric : PercentTitle(metric)) + "</th>";
   o += "<th>rot. median (°)</th><th>trans. median (cm)</th></tr>\n</thead>\n<tbody>\n";
-  for (const AxisPoint& p : axis.points) {
+  for (const SweepPoint& p : axis.points) {
     double objects = 0, failures = 0;
-    for (const Cell* c : p.cells) objects += c->overall.objects, failures += c->overall.failures;
+    for (const MetricsCell* c : p.cells)
+      objects += c->overall.objects, failures += c->overall.failures;
     o += fmt::format(
         "<tr><td class=\"left\">{}</td><td class=\"num\">{}</td>"
         "<td class=\"num\">{} ({}%)</td>",
-        Esc(PrettyLabel(p.value)), Count(objects), Count(failures),
+        Esc(PrettyFactorLabel(p.value)), Count(objects), Count(failures),
         Pct(objects > 0 ? 100 * failures / objects : 0.0));
     for (const std::string& metric : options.sweep_metrics)
-      o += ApCell(CellMean(p, "", [&metric](const Row& r) { return r.percent.at(metric); }));
-    o += fmt::format("<td class=\"num\">{}</td><td class=\"num\">{}</td></tr>\n",
-                     Num(CellMean(p, "", [](const Row& r) { return r.rotation.median; }), 2),
-                     Num(CellMean(p, "", [](const Row& r) { return r.translation.median; }), 2));
+      o += ApCell(CellMean(p, "", [&metric](const MetricsRow& r) { return r.percent.at(metric); }));
+    o += fmt::format(
+        "<td class=\"num\">{}</td><td class=\"num\">{}</td></tr>\n",
+        Num(CellMean(p, "", [](const MetricsRow& r) { return r.rotation.median; }), 2),
+        Num(CellMean(p, "", [](const MetricsRow& r) { return r.translation.median; }), 2));
   }
   o += "</tbody>\n</table>\n</div>\n";
   return o;
 }
 
-std::string SweepSection(const Doc& doc, const std::vector<eval::Record>* records,
+std::string SweepSection(const MetricsDoc& doc, const std::vector<eval::Record>* records,
                          const HtmlReportOptions& options) {
   std::string o = "<section class=\"card\" id=\"sweeps\">\n<h2>Robustness sweeps</h2>\n";
-  const std::vector<SweepAxis> axes = FindAxes(doc, records);
+  const std::vector<SweepAxis> axes = FindSweepAxes(doc, records);
   if (axes.empty()) {
     o += "<p class=\"note\">This run has no sweep axes (metrics.json has no per-cell "
          "entries).</p>\n</section>\n";
@@ -673,7 +388,7 @@ std::string SweepSection(const Doc& doc, const std::vector<eval::Record>* record
 }
 
 // AP curves of the overall metrics against the threshold grids (the NOCS-paper figure).
-std::string CurvesSection(const Doc& doc) {
+std::string CurvesSection(const MetricsDoc& doc) {
   if (!doc.has_curves) return "";
   auto series = [](const std::string& name, const std::string& color, double width,
                    const std::vector<double>& grid, const std::vector<double>& ap, double x_max,
@@ -694,16 +409,16 @@ std::string CurvesSection(const Doc& doc) {
     const char* title;
     const char* x_label;
     const std::vector<double>* grid;
-    std::vector<double> Curves::*curve;
+    std::vector<double> ApCurves::*curve;
     double x_max, x_scale;
   };
   const Spec specs[] = {
-      {"AP vs 3D IoU threshold (exact IoU)", "IoU threshold (%)", &doc.grid_iou, &Curves::iou_true,
-       100, 100},
+      {"AP vs 3D IoU threshold (exact IoU)", "IoU threshold (%)", &doc.grid_iou,
+       &ApCurves::iou_true, 100, 100},
       {"AP vs rotation threshold", "rotation threshold (degrees)", &doc.grid_degree,
-       &Curves::degree, 60, 1},
-      {"AP vs translation threshold", "translation threshold (cm)", &doc.grid_shift, &Curves::shift,
-       10, 1},
+       &ApCurves::degree, 60, 1},
+      {"AP vs translation threshold", "translation threshold (cm)", &doc.grid_shift,
+       &ApCurves::shift, 10, 1},
   };
   std::vector<PlotPanel> panels;
   for (const Spec& spec : specs) {
@@ -882,7 +597,7 @@ std::string BuildHtmlReport(const json& metrics, const std::string& source,
                             const std::vector<eval::Record>* records,
                             const HtmlReportOptions& options) {
   options.Check();
-  const Doc doc = ParseDoc(metrics, source);
+  const MetricsDoc doc = ParseMetricsDoc(metrics, source);
   if (records && records->empty()) records = nullptr;
   std::string o =
       "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"

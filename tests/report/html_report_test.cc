@@ -222,6 +222,36 @@ TEST(HtmlReport, WellFormedTagsAndNoScriptsOrNetwork) {
   EXPECT_NE(CheckBalanced("<svg><g></svg>"), "");
 }
 
+TEST(HtmlReport, GridSweepAveragesTheCellsOfEachValue) {
+  // A 2 x 2 grid (no "axis" factor): noise_level {0, 2} x family {train, heldout}.
+  auto records = SweepRecords();
+  for (auto& r : records) {
+    const int cell = r.frame / 3;  // 4 cells of 3 frames
+    r.factors = {{"noise_level", cell < 2 ? "0" : "2"}, {"family", cell % 2 ? "heldout" : "train"}};
+  }
+  const json metrics = SweepMetrics(records);
+  ASSERT_EQ(metrics["per_cell"].size(), 4u);
+  const std::string html = BuildHtmlReport(metrics, "metrics.json", &records);
+  EXPECT_EQ(Count(html, "class=\"axis-block\""), 2);
+  EXPECT_THAT(html, HasSubstr("unweighted mean over the 2 sweep cells"));
+  // noise_level = 2: the mean of its two cells' 10deg10cm.
+  const auto& cells = metrics["per_cell"];
+  const double mean =
+      0.5 *
+      (cells["family=train,noise_level=2"]["overall"]["percent"]["10deg10cm"].get<double>() +
+       cells["family=heldout,noise_level=2"]["overall"]["percent"]["10deg10cm"].get<double>());
+  std::string noise_table;
+  for (int i = 0; i < 2; ++i)
+    if (Table(html, "axis", i).find(">noise_level</th>") != std::string::npos)
+      noise_table = Table(html, "axis", i);
+  const size_t row = noise_table.find(">2</td>");
+  ASSERT_NE(row, std::string::npos);
+  EXPECT_THAT(noise_table.substr(row, noise_table.find("</tr>", row) - row), HasSubstr(Cell(mean)));
+  // Objects are summed over the cells: 3 frames x 2 objects x 2 cells.
+  EXPECT_THAT(noise_table.substr(row), HasSubstr(">2</td><td class=\"num\">12</td>"));
+  EXPECT_EQ(CheckBalanced(html), "");
+}
+
 TEST(HtmlReport, NoSweepNoCurves) {
   auto records = SweepRecords();
   for (auto& r : records) r.factors.clear();
