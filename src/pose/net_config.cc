@@ -22,12 +22,12 @@ NetConfig NetConfig::Cpu() {
   // Chosen from the measurements in src/pose/README.md ("cpu preset").
   c.num_points = 256;
   c.prior_points = 256;  // the 1024-point prior subsampled (every 4th point) by the caller
-  c.encoder = {32, 32, 64, 64, 128};
-  c.head = {128, 64, 64};
-  c.face_block = {128, 128, 64};
-  c.face_hidden = 64;
-  c.face_decoder = {128, 64};
-  c.prior_hidden = {128, 64};
+  c.encoder = {24, 24, 48, 48, 96};
+  c.head = {96, 48, 48};
+  c.face_block = {96, 96, 48};
+  c.face_hidden = 48;
+  c.face_decoder = {96, 48};
+  c.prior_hidden = {96, 48};
   return c;
 }
 

@@ -79,11 +79,12 @@ TEST(RbpPoseEstimator, DeterministicForASeedAndIndependentOfBatching) {
       EXPECT_NEAR((ra[i].box.camera_from_object.R - rc[i].box.camera_from_object.R).norm(), 0, 1e-4);
     }
   }
-  // Another pooling seed gives other results.
+  // Another pooling seed gives other results (the rotation: with the official
+  // init, N(0, 0.001), the size residual is ~0 but the unit axes still vary).
   auto o = Options(PoolMode::kRandom, 8);
   o.runner.seed = 6;
   RbpPoseEstimator d(o), e(Options(PoolMode::kRandom, 8));
-  EXPECT_NE(d.Estimate(Samples())[0].box.size, e.Estimate(Samples())[0].box.size);
+  EXPECT_NE(d.Estimate(Samples())[0].box.camera_from_object.R, e.Estimate(Samples())[0].box.camera_from_object.R);
 }
 
 }  // namespace

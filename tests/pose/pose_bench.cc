@@ -10,6 +10,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <cstring>
 #include <string>
 #include <vector>
@@ -24,6 +25,9 @@ using namespace rbpsim::pose;
 using Clock = std::chrono::steady_clock;
 
 double Ms(Clock::time_point a) { return std::chrono::duration<double, std::milli>(Clock::now() - a).count(); }
+// CPU time of the whole process (all threads), ms: robust to other processes
+// competing for the cores, unlike wall time.
+double CpuMs() { return 1000.0 * std::clock() / CLOCKS_PER_SEC; }
 
 PoseNetInputs Inputs(const NetConfig& c, int B, bool prior) {
   PoseNetInputs in;
@@ -50,20 +54,26 @@ void Inference(const NetConfig& c, int B, int iters) {
   for (int i = 0; i < 2; ++i) fast.Infer(in.points, in.obj_id, in.mean_shape, in.obs_subsets);
   StageTimes times;
   auto t = Clock::now();
+  double c0 = CpuMs();
   for (int i = 0; i < iters; ++i) fast.Infer(in.points, in.obj_id, in.mean_shape, in.obs_subsets, &times);
   const double fast_ms = Ms(t) / iters / B;
+  const double fast_cpu = (CpuMs() - c0) / iters / B;
   // Reference modules (unfused, BN unfolded, full 1833-channel head inputs).
   const int ref_iters = std::max(1, iters / 4);
   net->Forward(in, ForwardOptions{});
   t = Clock::now();
+  c0 = CpuMs();
   for (int i = 0; i < ref_iters; ++i) net->Forward(in, ForwardOptions{});
   const double ref_ms = Ms(t) / ref_iters / B;
-  std::printf("| %-6s | %d | %8.2f | %8.2f |", c.preset.c_str(), B, fast_ms, ref_ms);
+  const double ref_cpu = (CpuMs() - c0) / ref_iters / B;
+  std::printf("| %-6s | %d | %8.2f | %8.2f | %8.2f | %8.2f |", c.preset.c_str(), B, fast_ms, fast_cpu, ref_ms, ref_cpu);
   double total = 0;
   for (const auto& [k, v] : times.ms) total += v;
   for (const auto& [k, v] : times.ms) std::printf(" %s %.0f%%;", k.c_str(), 100 * v / total);
   std::printf("\n");
 }
+
+double best_cpu = 0;  // CPU ms of the best training step, set by TrainStep
 
 double TrainStep(const NetConfig& c, int B, bool face, int iters) {
   torch::manual_seed(0);
@@ -75,8 +85,10 @@ double TrainStep(const NetConfig& c, int B, bool face, int iters) {
   o.prior_branch = true;
   o.face_branch = face;
   double best = 1e30;
+  best_cpu = 1e30;
   for (int i = 0; i < iters + 1; ++i) {
     const auto t = Clock::now();
+    const double c0 = CpuMs();
     opt.zero_grad();
     const auto out = net->Forward(in, o);
     // A stand-in loss touching every output a training stage uses.
@@ -87,6 +99,7 @@ double TrainStep(const NetConfig& c, int B, bool face, int iters) {
     loss.backward();
     opt.step();
     if (i > 0) best = std::min(best, Ms(t));  // first step warms up allocations
+    if (i > 0) best_cpu = std::min(best_cpu, CpuMs() - c0);
   }
   return best;
 }
@@ -102,12 +115,13 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--sweep")) sweep = true;
   }
   torch::set_num_threads(threads);
-  std::printf("threads %d\n\n| preset | batch | fast ms/object | reference ms/object | fast-path share |\n"
-              "|---|---|---|---|---|\n", threads);
+  std::printf("threads %d\n\n| preset | batch | fast wall ms/object | fast CPU ms/object | reference wall | "
+              "reference CPU | fast-path share |\n|---|---|---|---|---|---|---|\n",
+              threads);
   for (const auto& c : {NetConfig::Paper(), NetConfig::Cpu()}) {
     for (int B : {1, 8}) Inference(c, B, iters);
   }
-  std::printf("\n| config | N | encoder | head | train step B=32, stage 1 (ms) | + face branch (ms) |\n|---|---|---|---|---|---|\n");
+  std::printf("\n| config | N | M | encoder | head | train step B=32, stage 1: wall / CPU ms | + face branch: wall / CPU ms |\n|---|---|---|---|---|---|---|\n");
   std::vector<NetConfig> configs = {NetConfig::Cpu()};
   if (sweep) {
     auto make = [](int n, std::array<int, 5> e, std::array<int, 3> h) {
@@ -118,17 +132,19 @@ int main(int argc, char** argv) {
       c.head = h;
       return c;
     };
+    configs.push_back(make(256, {16, 16, 32, 32, 64}, {64, 32, 32}));
+    configs.push_back(make(256, {32, 32, 64, 64, 128}, {128, 64, 64}));
     configs.push_back(make(512, {32, 32, 64, 64, 128}, {128, 64, 64}));
     configs.push_back(make(256, {64, 64, 128, 128, 256}, {256, 128, 128}));
-    configs.push_back(make(256, {64, 64, 128, 128, 256}, {128, 64, 64}));
-    configs.push_back(make(384, {32, 32, 64, 64, 128}, {128, 64, 64}));
   }
   for (const auto& c : configs) {
     const double s1 = TrainStep(c, 32, false, 2);
+    const double s1c = best_cpu;
     const double s2 = TrainStep(c, 32, true, 2);
-    std::printf("| %s | %d | %d/%d/%d/%d/%d | %d/%d/%d | %.0f | %.0f |\n", c.preset.c_str(), c.num_points,
+    const double s2c = best_cpu;
+    std::printf("| %s | %d | %d | %d/%d/%d/%d/%d | %d/%d/%d | %.0f / %.0f | %.0f / %.0f |\n", c.preset.c_str(), c.num_points, c.prior_points,
                 c.encoder[0], c.encoder[1], c.encoder[2], c.encoder[3], c.encoder[4], c.head[0], c.head[1],
-                c.head[2], s1, s2);
+                c.head[2], s1, s1c, s2, s2c);
   }
   return 0;
 }

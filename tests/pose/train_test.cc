@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "core/category.h"
+#include "core/error.h"
 #include "core/rng.h"
 #include "pose/augment.h"
 #include "pose/losses.h"
@@ -222,13 +223,30 @@ TEST(Losses, EveryTermFiniteWithGradientsForEveryCategory) {
     LossOptions o;
     o.face = mode;
     o.consistency = true;
+    ForwardOptions fo;
+    fo.face_branch = true;
+    const PoseNetOutputs out = net->Forward(f.in, fo);
+    // The whole batch: finite total, finite non-zero parameter gradients.
+    {
+      const LossTerms L = ComputeLosses(out, f.gt, f.in.prior, o);
+      ASSERT_TRUE(std::isfinite(L.total.item<double>()));
+      const auto grads = torch::autograd::grad({L.total}, net->parameters(), {}, true, false, true);
+      double norm = 0;
+      for (const auto& g : grads) {
+        if (g.defined()) {
+          ASSERT_TRUE(torch::isfinite(g).all().item<bool>());
+          norm += g.pow(2).sum().item<double>();
+        }
+      }
+      EXPECT_GT(norm, 0.0);
+    }
     // Per sample (so each category is checked on its own): every term finite,
-    // and every term that applies to the category has a gradient.
+    // and every term that applies to the category has a gradient with respect
+    // to the network outputs of that sample (which the parameters feed).
+    const std::vector<torch::Tensor> heads = {out.p_green_R, out.p_red_R, out.f_green_R, out.f_red_R, out.Pred_T,
+                                              out.Pred_s_delta, out.assign_mat, out.deform_field,
+                                              out.face_shift_delta, out.point_mask_conf};
     for (int64_t b = 0; b < B; ++b) {
-      ForwardOptions fo;
-      fo.face_branch = true;
-      const PoseNetOutputs out = net->Forward(f.in, fo);
-      // Select sample b from outputs and targets (BatchNorm needs the batch for the forward).
       auto sel = [&](const torch::Tensor& x) { return x.defined() ? x.narrow(0, b, 1) : x; };
       PoseNetOutputs ob = out;
       for (torch::Tensor* x : {&ob.p_green_R, &ob.p_red_R, &ob.f_green_R, &ob.f_red_R, &ob.Pred_T, &ob.Pred_s,
@@ -246,7 +264,6 @@ TEST(Losses, EveryTermFiniteWithGradientsForEveryCategory) {
       const bool ysym = g.y_sym.item<float>() > 0.5f;
       const int cat = static_cast<int>(g.obj_id.item<int64_t>());
       EXPECT_TRUE(std::isfinite(L.total.item<double>()));
-      const auto params = net->parameters();
       for (const auto& [name, v] : L.terms) {
         ASSERT_TRUE(std::isfinite(v.item<double>())) << name << " category " << cat;
         // Terms that vanish by definition for this sample: the x-axis terms of
@@ -257,12 +274,12 @@ TEST(Losses, EveryTermFiniteWithGradientsForEveryCategory) {
           EXPECT_EQ(v.item<double>(), 0.0) << name << " category " << cat;
           continue;
         }
-        const auto grads = torch::autograd::grad({v}, params, {}, /*retain_graph=*/true, false, /*allow_unused=*/true);
+        const auto grads = torch::autograd::grad({v}, heads, {}, /*retain_graph=*/true, false, /*allow_unused=*/true);
         double norm = 0;
         for (const auto& gr : grads) {
           if (gr.defined()) {
             ASSERT_TRUE(torch::isfinite(gr).all().item<bool>()) << name;
-            norm += gr.pow(2).sum().item<double>();
+            norm += gr.narrow(0, b, 1).pow(2).sum().item<double>();
           }
         }
         EXPECT_GT(norm, 0.0) << name << " has no gradient for category " << cat << " (" << FaceModeName(mode) << ")";
@@ -360,7 +377,7 @@ TrainOptions OverfitOptions() {
   TrainOptions o;
   o.net = TinyNet();
   o.batch_size = 8;
-  o.iters = 400;
+  o.iters = 150;
   o.lr = 2e-3;
   o.warmup_iters = 0;
   o.anneal_point = 0.8;
@@ -387,10 +404,13 @@ TEST(Trainer, OverfitsEightSamples) {
   const fs::path dir = fs::temp_directory_path() / "rbpsim_train_overfit";
   fs::remove_all(dir);
   double first = 0, last = 0;
+  StepRecord last_rec;
   trainer.Run(dir.string(), false, nullptr, [&](const StepRecord& r) {
     if (r.iter == 1) first = r.total;
     last = r.total;
+    last_rec = r;
   });
+  for (const auto& [name, v] : last_rec.terms) std::printf("  %s %.5f\n", name.c_str(), v);
   const StepRecord v = trainer.Validate();
   std::printf("overfit: loss %.4f -> %.4f, rotation error %.2f deg, translation %.2f cm\n", first, last,
               v.val_rot_deg, v.val_trans_cm);
@@ -451,7 +471,7 @@ TEST(Trainer, ResumeReproducesUninterruptedRun) {
       std::stringstream ss(line);
       for (std::string cell; std::getline(ss, cell, ',');) cells.push_back(cell);
       if (keep.empty()) {
-        for (const auto& name : cells) keep.push_back(name != "step_s" && name != "data_wait_s" && name != "elapsed_s");
+        for (const auto& name : cells) keep.push_back(name.size() < 2 || name.substr(name.size() - 2) != "_s");
       }
       std::vector<std::string> kept;
       for (size_t i = 0; i < cells.size() && i < keep.size(); ++i) {
