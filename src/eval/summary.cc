@@ -170,6 +170,8 @@ class Summarizer {
                                static_cast<int>(preds.size()),
                                [&](int i) { return records_[preds[i]].score; }, true));
     const int num_pred = static_cast<int>(preds.size());
+    if (num_pred == 0) return;  // nothing to match; the gts count in num_gt only
+    if (num_gt == 1) return AddSingle(records_[preds[0]], acc);
 
     // IoU overlaps [pred][gt], float32 like the official array.
     std::vector<std::vector<float>> legacy(num_pred, std::vector<float>(num_gt));
@@ -207,6 +209,24 @@ class Summarizer {
       }
     }
     AddPose(pose_preds, pose_gts, acc);
+  }
+
+  // The common image with one object of the class and its own prediction: the
+  // greedy matching reduces to "iou > threshold" and "deg <= d and cm <= c".
+  void AddSingle(const Record& r, ClassAccumulator& acc) const {
+    const float legacy = static_cast<float>(r.errors.iou_legacy);
+    const float truth = static_cast<float>(r.errors.iou_true);
+    acc.scores.push_back(r.score);
+    for (size_t s = 0; s < options_.iou_thresholds.size(); ++s) {
+      acc.legacy[s].push_back(legacy > options_.iou_thresholds[s]);
+      acc.truth[s].push_back(truth > options_.iou_thresholds[s]);
+    }
+    if (!(legacy > options_.iou_pose_threshold)) return;
+    acc.pose_num_gt += 1;
+    acc.pose_scores.push_back(r.score);
+    for (size_t q = 0; q < pairs_.size(); ++q)
+      acc.pose[q].push_back(r.errors.rotation_deg <= pairs_[q].deg &&
+                            r.errors.translation_cm <= pairs_[q].cm);
   }
 
   // Pose matching on the pairs matched at IoU 0.1 (use_matches_for_pose=True).
