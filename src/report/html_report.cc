@@ -158,7 +158,8 @@ std::string TimingFact(const std::string& key, double value) {
     shown = FormatValue(value, 1);
   } else if (ends_with("_s")) {
     label = key.substr(0, key.size() - 2) + " time";
-    shown = FormatValue(value, value < 10 ? 3 : 1) + " s";
+    shown = value < 1 ? FormatValue(1000 * value, value < 0.01 ? 2 : 0) + " ms"
+                      : FormatValue(value, value < 10 ? 2 : 1) + " s";
   }
   std::replace(label.begin(), label.end(), '_', ' ');
   return Fact(label, Esc(shown));
