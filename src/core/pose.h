@@ -36,8 +36,10 @@ struct Box9D {
   Pose camera_from_object;
   Vec3d size = Vec3d::Ones();
 
-  /// The 8 corners in the camera frame, {3,8}; corner order follows the NOCS
-  /// get_3d_bbox convention (+x+y+z, +x+y-z, +x-y+z, +x-y-z, -x+y+z, ...).
+  /// The 8 corners in the camera frame, {3,8}, in x-major sign order
+  /// (+x+y+z, +x+y-z, +x-y+z, +x-y-z, -x+y+z, ...). This is not the order of
+  /// NOCS get_3d_bbox; metrics that must match the official code use
+  /// eval::NocsCorners.
   Eigen::Matrix<double, 3, 8> CornersInCamera() const;
   std::string ToString() const;
 };
