@@ -2,9 +2,8 @@
 // raw outputs under the official names plus the final R, t, s as JSON, so a
 // port can be compared with the official PyTorch code on the same weights.
 
-#include <nlohmann/json.hpp>
-
 #include <cstdio>
+#include <nlohmann/json.hpp>
 #include <thread>
 
 #include "app/commands.h"
@@ -42,14 +41,16 @@ void RunPoseNet(const PoseNetCommandOptions& o) {
     } catch (const nlohmann::json::exception& e) {
       ThrowInputError("{}: bad JSON: {}", o.config, e.what());
     }
-    ro.config = pose::NetConfig::FromJson((j.contains("config") ? j["config"] : j).dump(), o.config);
+    ro.config =
+        pose::NetConfig::FromJson((j.contains("config") ? j["config"] : j).dump(), o.config);
   }
   ro.weights = o.weights;
   ro.pool = pose::ParsePoolMode(o.pool);
   ro.seed = o.seed;
   ro.fast = !o.reference;
   const int threads = Globals().threads;
-  ro.threads = threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  ro.threads =
+      threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   const Category category = ParseCategory(o.category);
   Points3f cloud = pose::LoadPointCloud(o.points);
   const int n = ro.config.num_points;
@@ -96,15 +97,20 @@ void AddPoseNetCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--config", o->config,
                   "Network widths as JSON (e.g. a fixture's expected.json); overrides --preset");
-  cmd->add_option("--weights", o->weights, "Official .pth (torch.save state_dict) or rbpsim checkpoint")
+  cmd->add_option("--weights", o->weights,
+                  "Official .pth (torch.save state_dict) or rbpsim checkpoint")
       ->required();
-  cmd->add_option("--points", o->points, "Point cloud: text (x y z per line) or .npy {N,3}; metres, camera frame")
+  cmd->add_option("--points", o->points,
+                  "Point cloud: text (x y z per line) or .npy {N,3}; metres, camera frame")
       ->required();
-  cmd->add_option("--category", o->category, "bottle, bowl, camera, can, laptop, mug or 0-5")->required();
+  cmd->add_option("--category", o->category, "bottle, bowl, camera, can, laptop, mug or 0-5")
+      ->required();
   cmd->add_option("--pool", o->pool, "Pooling subset: strided (deterministic) or random (seeded)")
       ->capture_default_str();
-  cmd->add_option("--seed", o->seed, "Seed for random pooling and point resampling")->capture_default_str();
-  cmd->add_flag("--reference", o->reference, "Use the reference (unfused) modules instead of the fast path");
+  cmd->add_option("--seed", o->seed, "Seed for random pooling and point resampling")
+      ->capture_default_str();
+  cmd->add_flag("--reference", o->reference,
+                "Use the reference (unfused) modules instead of the fast path");
   cmd->callback([o] { RunPoseNet(*o); });
 }
 

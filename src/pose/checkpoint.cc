@@ -3,8 +3,9 @@
 #include <caffe2/serialize/inline_container.h>
 #include <fmt/format.h>
 #include <fmt/ranges.h>
-#include <nlohmann/json.hpp>
 #include <torch/csrc/jit/serialization/pickle.h>
+
+#include <nlohmann/json.hpp>
 
 #include "core/error.h"
 #include "core/fs.h"
@@ -20,7 +21,9 @@ bool StartsWith(const std::string& s, const std::string& prefix) {
   return s.compare(0, prefix.size(), prefix) == 0;
 }
 
-std::string ShapeString(c10::IntArrayRef shape) { return fmt::format("[{}]", fmt::join(shape, ", ")); }
+std::string ShapeString(c10::IntArrayRef shape) {
+  return fmt::format("[{}]", fmt::join(shape, ", "));
+}
 
 torch::ScalarType StorageDtype(const std::string& type, const std::string& where) {
   if (type == "FloatStorage") return torch::kFloat;
@@ -43,7 +46,8 @@ std::string List(const std::vector<std::string>& keys) {
 }  // namespace
 
 std::string LoadReport::Summary() const {
-  std::string s = fmt::format("{} loaded, {} skipped (seman_encoder)", loaded.size(), skipped.size());
+  std::string s =
+      fmt::format("{} loaded, {} skipped (seman_encoder)", loaded.size(), skipped.size());
   if (!missing.empty()) s += fmt::format("; missing: {}", List(missing));
   if (!unexpected.empty()) s += fmt::format("; unexpected: {}", List(unexpected));
   if (!mismatched.empty()) s += fmt::format("; shape mismatch: {}", List(mismatched));
@@ -63,12 +67,14 @@ LoadReport LoadOfficialStateDict(PoseNet9D& net, const std::string& path, bool s
   std::vector<std::pair<std::string, PickledTensor>> entries;
   try {
     reader = std::make_unique<caffe2::serialize::PyTorchStreamReader>(path);
-    if (!reader->hasRecord("data.pkl")) ThrowInputError("{}: not a torch.save archive (no data.pkl)", path);
+    if (!reader->hasRecord("data.pkl"))
+      ThrowInputError("{}: not a torch.save archive (no data.pkl)", path);
     const auto [data, size] = reader->getRecord("data.pkl");
     entries = ParseStateDictPickle({static_cast<const char*>(data.get()), size}, path);
   } catch (const c10::Error& e) {
     ThrowInputError(
-        "{}: cannot read as a torch.save zip archive (truncated, or the legacy pre-1.6 format?): {}",
+        "{}: cannot read as a torch.save zip archive (truncated, or the legacy pre-1.6 format?): "
+        "{}",
         path, e.what_without_backtrace());
   }
 
@@ -90,7 +96,8 @@ LoadReport LoadOfficialStateDict(PoseNet9D& net, const std::string& path, bool s
     }
     seen.insert(key);
     if (it->second.sizes() != c10::IntArrayRef(t.shape)) {
-      report.mismatched.push_back(fmt::format("{}: file {} vs network {}", name, ShapeString(t.shape),
+      report.mismatched.push_back(fmt::format("{}: file {} vs network {}", name,
+                                              ShapeString(t.shape),
                                               ShapeString(it->second.sizes())));
       continue;
     }
@@ -100,7 +107,8 @@ LoadReport LoadOfficialStateDict(PoseNet9D& net, const std::string& path, bool s
   for (const auto& [key, tensor] : state) {
     if (!seen.count(key)) report.missing.push_back("posenet." + key);
   }
-  if (strict && !report.ok()) ThrowInputError("{}: state_dict does not match the network: {}", path, report.Summary());
+  if (strict && !report.ok())
+    ThrowInputError("{}: state_dict does not match the network: {}", path, report.Summary());
 
   torch::NoGradGuard no_grad;
   try {
@@ -110,7 +118,8 @@ LoadReport LoadOfficialStateDict(PoseNet9D& net, const std::string& path, bool s
       const std::string record = "data/" + t->storage_key;
       auto sit = storages.find(t->storage_key);
       if (sit == storages.end()) {  // storages may be shared by several tensors
-        if (!reader->hasRecord(record)) ThrowInputError("{}: missing storage record {}", path, record);
+        if (!reader->hasRecord(record))
+          ThrowInputError("{}: missing storage record {}", path, record);
         auto [data, size] = reader->getRecord(record);
         sit = storages.emplace(t->storage_key, std::make_pair(std::move(data), size)).first;
       }
@@ -119,13 +128,16 @@ LoadReport LoadOfficialStateDict(PoseNet9D& net, const std::string& path, bool s
       int64_t last = t->storage_offset;
       for (size_t d = 0; d < t->shape.size(); ++d) last += (t->shape[d] - 1) * t->stride[d];
       if (dst.numel() > 0 && last >= elements) {
-        ThrowInputError("{}: tensor {} lies outside its storage (truncated file?)", path, t->storage_key);
+        ThrowInputError("{}: tensor {} lies outside its storage (truncated file?)", path,
+                        t->storage_key);
       }
-      const auto storage = torch::from_blob(sit->second.first.get(), {elements}, torch::TensorOptions().dtype(dtype));
+      const auto storage = torch::from_blob(sit->second.first.get(), {elements},
+                                            torch::TensorOptions().dtype(dtype));
       dst.copy_(storage.as_strided(t->shape, t->stride, t->storage_offset).to(dst.scalar_type()));
     }
   } catch (const c10::Error& e) {
-    ThrowInputError("{}: cannot read tensor data (truncated file?): {}", path, e.what_without_backtrace());
+    ThrowInputError("{}: cannot read tensor data (truncated file?): {}", path,
+                    e.what_without_backtrace());
   }
   return report;
 }
@@ -155,7 +167,8 @@ c10::IValue ReadPickle(const std::string& path) {
   try {
     return torch::pickle_load(std::vector<char>(bytes.begin(), bytes.end()));
   } catch (const c10::Error& e) {
-    ThrowInputError("{}: not a readable rbpsim checkpoint (truncated?): {}", path, e.what_without_backtrace());
+    ThrowInputError("{}: not a readable rbpsim checkpoint (truncated?): {}", path,
+                    e.what_without_backtrace());
   }
 }
 
@@ -187,7 +200,8 @@ Checkpoint FromPickle(const c10::IValue& root, const std::string& path) {
                       header.at("version").get<int>(), kFormatVersion);
     }
     config = NetConfig::FromJson(header.at("config").dump(), path);
-    for (const auto& [k, v] : header.at("metadata").items()) ckpt.metadata[k] = v.get<std::string>();
+    for (const auto& [k, v] : header.at("metadata").items())
+      ckpt.metadata[k] = v.get<std::string>();
   } catch (const nlohmann::json::exception& e) {
     ThrowInputError("{}: bad checkpoint header: {}", path, e.what());
   }
@@ -199,14 +213,15 @@ Checkpoint FromPickle(const c10::IValue& root, const std::string& path) {
     if (!tensors.contains(key)) ThrowInputError("{}: checkpoint lacks tensor \"{}\"", path, key);
     const auto src = tensors.at(key).toTensor();
     if (src.sizes() != dst.sizes()) {
-      ThrowInputError("{}: tensor \"{}\" has shape {}, the network ({} preset) expects {}", path, key,
-                      ShapeString(src.sizes()), config.preset, ShapeString(dst.sizes()));
+      ThrowInputError("{}: tensor \"{}\" has shape {}, the network ({} preset) expects {}", path,
+                      key, ShapeString(src.sizes()), config.preset, ShapeString(dst.sizes()));
     }
     dst.copy_(src);
   }
   for (const auto& entry : tensors) {
     if (!state.count(entry.key().toStringRef())) {
-      ThrowInputError("{}: checkpoint has unexpected tensor \"{}\"", path, entry.key().toStringRef());
+      ThrowInputError("{}: checkpoint has unexpected tensor \"{}\"", path,
+                      entry.key().toStringRef());
     }
   }
   ckpt.net->eval();
@@ -232,8 +247,8 @@ PoseNet9D LoadWeights(const std::string& path, const NetConfig& config) {
   }
   Checkpoint ckpt = FromPickle(root, path);
   if (!(ckpt.net->config == config)) {
-    ThrowInputError("{}: checkpoint holds a {} network ({}), expected {}", path, ckpt.net->config.preset,
-                    ckpt.net->config.ToJson(), config.ToJson());
+    ThrowInputError("{}: checkpoint holds a {} network ({}), expected {}", path,
+                    ckpt.net->config.preset, ckpt.net->config.ToJson(), config.ToJson());
   }
   return ckpt.net;
 }

@@ -60,8 +60,12 @@ FastPoseNet::FastPoseNet(PoseNet9D net) : net_(std::move(net)) {
     b1.push_back(f1.b);
     const Folded f2 = FoldConvBn(heads[h]->conv2, heads[h]->bn2);
     const Folded f3 = FoldConvBn(heads[h]->conv3, heads[h]->bn3);
-    tails_[h] = {f2.w.t().contiguous(), f2.b, f3.w.t().contiguous(), f3.b,
-                 heads[h]->conv4->weight.squeeze(2).t().contiguous(), heads[h]->conv4->bias.clone()};
+    tails_[h] = {f2.w.t().contiguous(),
+                 f2.b,
+                 f3.w.t().contiguous(),
+                 f3.b,
+                 heads[h]->conv4->weight.squeeze(2).t().contiguous(),
+                 heads[h]->conv4->bias.clone()};
   }
   // Stacked along output channels: [in_block, 3·H1], for x · W.
   w_level0_ = torch::cat(l0, 0).t().contiguous();
@@ -88,7 +92,7 @@ PoseNetOutputs FastPoseNet::Infer(const torch::Tensor& points, const torch::Tens
   const int64_t H = 3 * h1_;
   auto x = torch::matmul(torch::cat({lv.fm0, lv.fm1, centred}, 2), w_level0_);  // [B, N, 3H1]
   const auto l1 = torch::matmul(torch::cat({lv.fm2, lv.fm3}, 2), w_level1_);    // [B, N/4, 3H1]
-  const auto l2 = torch::matmul(lv.fm4, w_level2_);                            // [B, N/16, 3H1]
+  const auto l2 = torch::matmul(lv.fm4, w_level2_);                             // [B, N/16, 3H1]
   const auto bias = torch::addmm(b1_, lv.global, w_global_) + torch::matmul(lv.one_hot, w_onehot_);
   x.add_(GatherRows(l1, lv.nearest1)).add_(GatherRows(l2, lv.nearest2)).add_(bias.unsqueeze(1));
   x.relu_();
@@ -99,10 +103,10 @@ PoseNetOutputs FastPoseNet::Infer(const torch::Tensor& points, const torch::Tens
   for (int h = 0; h < 3; ++h) {
     const Tail& t = tails_[h];
     const auto xh = flat.slice(1, h * h1_, (h + 1) * h1_);
-    auto y = torch::addmm(t.b2, xh, t.w2).relu_();                  // [B·N, H2]
-    y = std::get<0>(y.view({B, N, -1}).max(1));                     // [B, H2]
+    auto y = torch::addmm(t.b2, xh, t.w2).relu_();  // [B·N, H2]
+    y = std::get<0>(y.view({B, N, -1}).max(1));     // [B, H2]
     y = torch::addmm(t.b3, y, t.w3).relu_();
-    head_out[h] = torch::addmm(t.b4, y, t.w4);                      // [B, out]
+    head_out[h] = torch::addmm(t.b4, y, t.w4);  // [B, out]
   }
   const auto t3 = Clock::now();
 

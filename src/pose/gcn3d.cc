@@ -31,7 +31,9 @@ torch::Tensor IndexPoints(const torch::Tensor& tensor, const torch::Tensor& inde
   const int64_t B = tensor.size(0), V = tensor.size(1), C = tensor.size(2);
   const auto offset = torch::arange(B, index.options()).view({B, 1, 1}) * V;
   const auto flat = (index + offset).reshape({-1});
-  return tensor.reshape({B * V, C}).index_select(0, flat).view({B, index.size(1), index.size(2), C});
+  return tensor.reshape({B * V, C})
+      .index_select(0, flat)
+      .view({B, index.size(1), index.size(2), C});
 }
 
 torch::Tensor GatherRows(const torch::Tensor& tensor, const torch::Tensor& index) {
@@ -69,11 +71,12 @@ int64_t Grain(const GcnShape& s) {
 ConvSurfaceImpl::ConvSurfaceImpl(int kernel_num, int support_num)
     : kernel_num(kernel_num), support_num(support_num) {
   const double stdv = 1.0 / std::sqrt(static_cast<double>(support_num * kernel_num));
-  directions = register_parameter("directions",
-                                  torch::empty({3, support_num * kernel_num}).uniform_(-stdv, stdv));
+  directions = register_parameter(
+      "directions", torch::empty({3, support_num * kernel_num}).uniform_(-stdv, stdv));
 }
 
-torch::Tensor ConvSurfaceImpl::forward(const torch::Tensor& neighbors, const torch::Tensor& vertices) {
+torch::Tensor ConvSurfaceImpl::forward(const torch::Tensor& neighbors,
+                                       const torch::Tensor& vertices) {
   CheckPoints(vertices, neighbors);
   const int64_t B = neighbors.size(0), V = neighbors.size(1), K = neighbors.size(2);
   const auto dir = NeighborDirectionNorm(vertices, neighbors);
@@ -107,7 +110,8 @@ ConvLayerImpl::ConvLayerImpl(int in_channel, int out_channel, int support_num)
   const double stdv = 1.0 / std::sqrt(static_cast<double>(out_channel * (support_num + 1)));
   weights = register_parameter(
       "weights", torch::empty({in_channel, (support_num + 1) * out_channel}).uniform_(-stdv, stdv));
-  bias = register_parameter("bias", torch::empty({(support_num + 1) * out_channel}).uniform_(-stdv, stdv));
+  bias = register_parameter("bias",
+                            torch::empty({(support_num + 1) * out_channel}).uniform_(-stdv, stdv));
   directions = register_parameter(
       "directions", torch::empty({3, support_num * out_channel}).uniform_(-stdv, stdv));
 }

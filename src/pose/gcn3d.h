@@ -22,7 +22,8 @@ namespace rbpsim::pose {
 torch::Tensor NeighborIndex(const torch::Tensor& vertices, int k);
 /// get_nearest_index: for each target point the nearest source point. [B, V1] int64.
 torch::Tensor NearestIndex(const torch::Tensor& target, const torch::Tensor& source);
-/// indexing_neighbor: out[b, v, k, :] = tensor[b, index[b, v, k], :]. index [B, V, K] → [B, V, K, C].
+/// indexing_neighbor: out[b, v, k, :] = tensor[b, index[b, v, k], :]. index [B, V, K] → [B, V, K,
+/// C].
 torch::Tensor IndexPoints(const torch::Tensor& tensor, const torch::Tensor& index);
 /// Rows of a [B, V, C] tensor picked per batch element: index [B, V1] → [B, V1, C].
 torch::Tensor GatherRows(const torch::Tensor& tensor, const torch::Tensor& index);
@@ -71,12 +72,12 @@ Pooled PoolLayer(const torch::Tensor& vertices, const torch::Tensor& features,
 
 /// Everything the encoder computes, before and after the official fusion.
 struct EncoderLevels {
-  torch::Tensor fm0, fm1;          ///< [B, N, e0], [B, N, e1] at the input points
-  torch::Tensor fm2, fm3;          ///< [B, N/4, e2], [B, N/4, e3] at pool-1 points
-  torch::Tensor fm4;               ///< [B, N/16, e4] at pool-2 points
+  torch::Tensor fm0, fm1;            ///< [B, N, e0], [B, N, e1] at the input points
+  torch::Tensor fm2, fm3;            ///< [B, N/4, e2], [B, N/4, e3] at pool-1 points
+  torch::Tensor fm4;                 ///< [B, N/16, e4] at pool-2 points
   torch::Tensor nearest1, nearest2;  ///< [B, N] nearest pool-1 / pool-2 point of each input point
-  torch::Tensor one_hot;           ///< [B, 6]
-  torch::Tensor global;            ///< f_global = max over points of fm4, [B, e4]
+  torch::Tensor one_hot;             ///< [B, 6]
+  torch::Tensor global;              ///< f_global = max over points of fm4, [B, e4]
 };
 
 /// Which points each Pool_layer keeps: [B, N/4] and [B, N/16] int64 row indices.

@@ -27,8 +27,9 @@ void NeighborDirections(const GcnShape& shape, const float* vertices, const int6
 
 // The inner loops run over channels c with every pointer restrict-qualified so
 // the compiler vectorises them (the centre/neighbour rows never alias the output).
-void SupportMax(int K, int C, const float* dirs, const float* __restrict ux, const float* __restrict uy,
-                const float* __restrict uz, const float* const* rows, float* __restrict best) {
+void SupportMax(int K, int C, const float* dirs, const float* __restrict ux,
+                const float* __restrict uy, const float* __restrict uz, const float* const* rows,
+                float* __restrict best) {
   for (int c = 0; c < C; ++c) best[c] = -std::numeric_limits<float>::infinity();
   for (int k = 0; k < K; ++k) {
     const float dx = dirs[3 * k], dy = dirs[3 * k + 1], dz = dirs[3 * k + 2];
@@ -61,16 +62,16 @@ void FusedSurface(const GcnShape& shape, const float* vertices, const int64_t* n
     std::fill(o, o + C, 0.0f);
     for (int s = 0; s < S; ++s) {
       const int64_t off = static_cast<int64_t>(s) * C;
-      SupportMax(K, C, dirs.data(), directions + off, directions + SC + off, directions + 2 * SC + off,
-                 nullptr, best.data());
+      SupportMax(K, C, dirs.data(), directions + off, directions + SC + off,
+                 directions + 2 * SC + off, nullptr, best.data());
       for (int c = 0; c < C; ++c) o[c] += best[c];
     }
   }
 }
 
 void FusedConvSupport(const GcnShape& shape, const float* vertices, const int64_t* neighbors,
-                      const float* directions, const float* features, float* out,
-                      int64_t row_begin, int64_t row_end) {
+                      const float* directions, const float* features, float* out, int64_t row_begin,
+                      int64_t row_end) {
   const int K = shape.neighbors, S = shape.supports, C = shape.channels;
   const int64_t SC = static_cast<int64_t>(S) * C;
   const int64_t stride = SC + C;  // one row of `features`
@@ -88,8 +89,8 @@ void FusedConvSupport(const GcnShape& shape, const float* vertices, const int64_
     for (int s = 0; s < S; ++s) {
       const int64_t off = static_cast<int64_t>(s) * C;
       for (int k = 0; k < K; ++k) rows[k] = batch_features + nbr[k] * stride + C + off;
-      SupportMax(K, C, dirs.data(), directions + off, directions + SC + off, directions + 2 * SC + off,
-                 rows.data(), best.data());
+      SupportMax(K, C, dirs.data(), directions + off, directions + SC + off,
+                 directions + 2 * SC + off, rows.data(), best.data());
       for (int c = 0; c < C; ++c) o[c] += best[c];
     }
   }

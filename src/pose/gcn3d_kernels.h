@@ -33,7 +33,7 @@ void FusedSurface(const GcnShape& shape, const float* vertices, const int64_t* n
 /// first C columns are the centre term. out[b,v,c] = features[b,v,c] +
 /// Σ_s max_k ReLU(<dir(v,k), u_{s,c}>) · features[b, nbr(v,k), C + s·C + c], out [B, V, C].
 void FusedConvSupport(const GcnShape& shape, const float* vertices, const int64_t* neighbors,
-                      const float* directions, const float* features, float* out,
-                      int64_t row_begin, int64_t row_end);
+                      const float* directions, const float* features, float* out, int64_t row_begin,
+                      int64_t row_end);
 
 }  // namespace rbpsim::pose

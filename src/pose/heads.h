@@ -35,10 +35,11 @@ class VoteHeadImpl : public torch::nn::Module {
 TORCH_MODULE(VoteHead);
 
 struct FaceReconOutput {
-  torch::Tensor recon;             ///< [B, N, 3] reconstructed points (centred frame)
-  torch::Tensor face_shift_delta;  ///< [B, N, 18] residual to face_shift_prior, faces y+, x+, z+, x-, z-, y-
-  torch::Tensor face_log_var;      ///< [B, N, 6]
-  torch::Tensor mask;              ///< [B, N] point-validity confidence (sigmoid)
+  torch::Tensor recon;  ///< [B, N, 3] reconstructed points (centred frame)
+  torch::Tensor
+      face_shift_delta;  ///< [B, N, 18] residual to face_shift_prior, faces y+, x+, z+, x-, z-, y-
+  torch::Tensor face_log_var;  ///< [B, N, 6]
+  torch::Tensor mask;          ///< [B, N] point-validity confidence (sigmoid)
 };
 
 class FaceReconImpl : public torch::nn::Module {

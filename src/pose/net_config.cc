@@ -1,8 +1,7 @@
 #include "pose/net_config.h"
 
-#include <nlohmann/json.hpp>
-
 #include <algorithm>
+#include <nlohmann/json.hpp>
 
 #include "core/error.h"
 
@@ -61,8 +60,9 @@ void NetConfig::Check() const {
         num_points, neighbor_num, pool_rate);
   }
   if (std::min(neighbor_num, prior_points / pool_rate / pool_rate / 8) < 1) {
-    ThrowInputError("network config: prior_points {} too small (its second pooled level needs 8 points)",
-                    prior_points);
+    ThrowInputError(
+        "network config: prior_points {} too small (its second pooled level needs 8 points)",
+        prior_points);
   }
   if (Level1Points() <= pool_neighbors) {
     ThrowInputError("network config: pooled level has {} points, need more than pool_neighbors {}",

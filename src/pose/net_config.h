@@ -15,18 +15,18 @@ struct NetConfig {
   int num_points = 1028;         ///< N observed points per object (official: 516 + 512)
   int prior_points = 1024;       ///< M points of the category shape prior
   int support_num = 7;           ///< 3D-GCN support directions per kernel
-  int neighbor_num = 10;         ///< k-NN size; min(k, n/8) after each pooling, as in the official code
-  int pool_rate = 4;             ///< Pool_layer keeps n / pool_rate points
-  int pool_neighbors = 4;        ///< Pool_layer max over this many neighbours (self excluded)
+  int neighbor_num = 10;   ///< k-NN size; min(k, n/8) after each pooling, as in the official code
+  int pool_rate = 4;       ///< Pool_layer keeps n / pool_rate points
+  int pool_neighbors = 4;  ///< Pool_layer max over this many neighbours (self excluded)
   /// Output widths of conv_0 (Conv_surface) and conv_1..conv_4 (Conv_layer).
   std::array<int, 5> encoder = {128, 128, 256, 256, 512};
   int seman_channels = 32;  ///< zero "semantic" channels the official heads still take
   /// RotHead / Pose_Ts conv1..conv3 widths (conv4 is 4 for rotation, 6 for T/s).
   std::array<int, 3> head = {1024, 256, 256};
   std::array<int, 3> face_block = {512, 512, 256};  ///< FaceRecon.conv1d_block widths
-  int face_hidden = 128;                            ///< recon_head, vote_head_i, mask_head hidden width
-  std::array<int, 2> face_decoder = {512, 256};     ///< FaceRecon.face_decoder widths
-  std::array<int, 2> prior_hidden = {512, 256};     ///< assignment / deformation hidden widths
+  int face_hidden = 128;  ///< recon_head, vote_head_i, mask_head hidden width
+  std::array<int, 2> face_decoder = {512, 256};  ///< FaceRecon.face_decoder widths
+  std::array<int, 2> prior_hidden = {512, 256};  ///< assignment / deformation hidden widths
 
   static constexpr int kNumCategories = 6;
 

@@ -15,13 +15,26 @@ using ValuePtr = std::shared_ptr<Value>;
 
 // A pickled object, reduced to what a state_dict needs.
 struct Value {
-  enum Kind { kNone, kMark, kInt, kFloat, kString, kTuple, kList, kDict, kGlobal, kStorage, kTensor, kOpaque };
+  enum Kind {
+    kNone,
+    kMark,
+    kInt,
+    kFloat,
+    kString,
+    kTuple,
+    kList,
+    kDict,
+    kGlobal,
+    kStorage,
+    kTensor,
+    kOpaque
+  };
   Kind kind = kNone;
   int64_t i = 0;
   double f = 0;
-  std::string s;                                     // string, global name, storage type
-  std::vector<ValuePtr> items;                       // tuple / list
-  std::vector<std::pair<ValuePtr, ValuePtr>> dict;   // dict entries in order
+  std::string s;                                    // string, global name, storage type
+  std::vector<ValuePtr> items;                      // tuple / list
+  std::vector<std::pair<ValuePtr, ValuePtr>> dict;  // dict entries in order
   PickledTensor tensor;
   std::string storage_key;
 };
@@ -40,20 +53,36 @@ class Parser {
     while (true) {
       const uint8_t op = U8();
       switch (op) {
-        case 0x80: U8(); break;             // PROTO
-        case 0x95: Take(8); break;          // FRAME
-        case '.': return Pop();             // STOP
-        case '(': stack_.push_back(Make(Value::kMark)); break;
-        case 'N': stack_.push_back(Make(Value::kNone)); break;
-        case 0x88: case 0x89: {             // NEWTRUE / NEWFALSE
+        case 0x80:
+          U8();
+          break;  // PROTO
+        case 0x95:
+          Take(8);
+          break;  // FRAME
+        case '.':
+          return Pop();  // STOP
+        case '(':
+          stack_.push_back(Make(Value::kMark));
+          break;
+        case 'N':
+          stack_.push_back(Make(Value::kNone));
+          break;
+        case 0x88:
+        case 0x89: {  // NEWTRUE / NEWFALSE
           auto v = Make(Value::kInt);
           v->i = op == 0x88;
           stack_.push_back(v);
           break;
         }
-        case 'K': PushInt(U8()); break;
-        case 'M': PushInt(LE(2)); break;
-        case 'J': PushInt(static_cast<int32_t>(LE(4))); break;
+        case 'K':
+          PushInt(U8());
+          break;
+        case 'M':
+          PushInt(LE(2));
+          break;
+        case 'J':
+          PushInt(static_cast<int32_t>(LE(4)));
+          break;
         case 0x8a: {  // LONG1
           const int n = U8();
           std::string_view d = Take(n);
@@ -72,13 +101,27 @@ class Parser {
           stack_.push_back(v);
           break;
         }
-        case 'X': PushString(Take(LE(4))); break;         // BINUNICODE
-        case 0x8c: PushString(Take(U8())); break;         // SHORT_BINUNICODE
-        case 0x8d: PushString(Take(LE(8))); break;        // BINUNICODE8
-        case 'T': PushString(Take(LE(4))); break;         // BINSTRING
-        case 'U': PushString(Take(U8())); break;          // SHORT_BINSTRING
-        case 'C': PushString(Take(U8())); break;          // SHORT_BINBYTES
-        case 'B': PushString(Take(LE(4))); break;         // BINBYTES
+        case 'X':
+          PushString(Take(LE(4)));
+          break;  // BINUNICODE
+        case 0x8c:
+          PushString(Take(U8()));
+          break;  // SHORT_BINUNICODE
+        case 0x8d:
+          PushString(Take(LE(8)));
+          break;  // BINUNICODE8
+        case 'T':
+          PushString(Take(LE(4)));
+          break;  // BINSTRING
+        case 'U':
+          PushString(Take(U8()));
+          break;  // SHORT_BINSTRING
+        case 'C':
+          PushString(Take(U8()));
+          break;  // SHORT_BINBYTES
+        case 'B':
+          PushString(Take(LE(4)));
+          break;     // BINBYTES
         case 'c': {  // GLOBAL "module\nname\n"
           const std::string module = Line();
           const std::string name = Line();
@@ -94,19 +137,33 @@ class Parser {
           stack_.push_back(v);
           break;
         }
-        case 'q': memo_[U8()] = Top(); break;
-        case 'r': memo_[LE(4)] = Top(); break;
-        case 0x94: memo_[static_cast<int64_t>(memo_.size())] = Top(); break;  // MEMOIZE
-        case 'h': stack_.push_back(Memo(U8())); break;
-        case 'j': stack_.push_back(Memo(LE(4))); break;
-        case ')': stack_.push_back(Make(Value::kTuple)); break;
+        case 'q':
+          memo_[U8()] = Top();
+          break;
+        case 'r':
+          memo_[LE(4)] = Top();
+          break;
+        case 0x94:
+          memo_[static_cast<int64_t>(memo_.size())] = Top();
+          break;  // MEMOIZE
+        case 'h':
+          stack_.push_back(Memo(U8()));
+          break;
+        case 'j':
+          stack_.push_back(Memo(LE(4)));
+          break;
+        case ')':
+          stack_.push_back(Make(Value::kTuple));
+          break;
         case 't': {
           auto v = Make(Value::kTuple);
           v->items = PopToMark();
           stack_.push_back(v);
           break;
         }
-        case 0x85: case 0x86: case 0x87: {  // TUPLE1..3
+        case 0x85:
+        case 0x86:
+        case 0x87: {  // TUPLE1..3
           auto v = Make(Value::kTuple);
           const int n = op - 0x84;
           if (static_cast<int>(stack_.size()) < n) Fail("stack underflow");
@@ -115,7 +172,9 @@ class Parser {
           stack_.push_back(v);
           break;
         }
-        case ']': stack_.push_back(Make(Value::kList)); break;
+        case ']':
+          stack_.push_back(Make(Value::kList));
+          break;
         case 'a': {
           auto item = Pop();
           Top()->items.push_back(item);
@@ -127,7 +186,9 @@ class Parser {
           list->items.insert(list->items.end(), items.begin(), items.end());
           break;
         }
-        case '}': stack_.push_back(Make(Value::kDict)); break;
+        case '}':
+          stack_.push_back(Make(Value::kDict));
+          break;
         case 's': {
           auto value = Pop(), key = Pop();
           SetItem(Top(), key, value);
@@ -151,18 +212,31 @@ class Parser {
           stack_.push_back(Make(Value::kOpaque));
           break;
         }
-        case 'b': Pop(); break;  // BUILD: state of an OrderedDict (_metadata) or object, unused
-        case 'Q': {             // BINPERSID
+        case 'b':
+          Pop();
+          break;     // BUILD: state of an OrderedDict (_metadata) or object, unused
+        case 'Q': {  // BINPERSID
           auto pid = Pop();
           stack_.push_back(PersistentLoad(pid));
           break;
         }
-        case '0': Pop(); break;
-        case '1': PopToMark(); break;
-        case '2': stack_.push_back(Top()); break;
-        case 0x8f: stack_.push_back(Make(Value::kList)); break;  // EMPTY_SET
-        case 0x90: PopToMark(); break;                          // ADDITEMS
-        default: Fail(fmt::format("unsupported pickle opcode 0x{:02x}", op));
+        case '0':
+          Pop();
+          break;
+        case '1':
+          PopToMark();
+          break;
+        case '2':
+          stack_.push_back(Top());
+          break;
+        case 0x8f:
+          stack_.push_back(Make(Value::kList));
+          break;  // EMPTY_SET
+        case 0x90:
+          PopToMark();
+          break;  // ADDITEMS
+        default:
+          Fail(fmt::format("unsupported pickle opcode 0x{:02x}", op));
       }
     }
   }
@@ -242,7 +316,8 @@ class Parser {
     if (fn->s == "collections.OrderedDict") return Make(Value::kDict);
     if (fn->s == "torch._utils._rebuild_tensor_v2" || fn->s == "torch._utils._rebuild_tensor") {
       // (storage, storage_offset, size, stride, ...)
-      if (args->items.size() < 4 || args->items[0]->kind != Value::kStorage) Fail("bad tensor record");
+      if (args->items.size() < 4 || args->items[0]->kind != Value::kStorage)
+        Fail("bad tensor record");
       auto t = Make(Value::kTensor);
       t->tensor.storage_key = args->items[0]->storage_key;
       t->tensor.storage_type = args->items[0]->s;

@@ -17,8 +17,8 @@
 namespace rbpsim::pose {
 
 struct PickledTensor {
-  std::string storage_key;    ///< record name under data/ in the zip
-  std::string storage_type;   ///< "FloatStorage", "LongStorage", ...
+  std::string storage_key;     ///< record name under data/ in the zip
+  std::string storage_type;    ///< "FloatStorage", "LongStorage", ...
   int64_t storage_offset = 0;  ///< in elements
   std::vector<int64_t> shape;
   std::vector<int64_t> stride;

@@ -19,7 +19,8 @@ Points3f FromRows(const std::vector<float>& v) {
 
 NpyArray ParseNpy(const std::string& path, const std::string& bytes) {
   // Format 1.0/2.0: magic, version, header length (2 or 4 bytes LE), header dict.
-  if (bytes.size() < 10 || bytes.compare(0, 6, "\x93NUMPY") != 0) ThrowInputError("{}: not a .npy file", path);
+  if (bytes.size() < 10 || bytes.compare(0, 6, "\x93NUMPY") != 0)
+    ThrowInputError("{}: not a .npy file", path);
   const int major = static_cast<uint8_t>(bytes[6]);
   size_t header_len = 0, start = 0;
   if (major == 1) {
@@ -27,7 +28,8 @@ NpyArray ParseNpy(const std::string& path, const std::string& bytes) {
     start = 10;
   } else {
     if (bytes.size() < 12) ThrowInputError("{}: truncated .npy header", path);
-    for (int k = 3; k >= 0; --k) header_len = (header_len << 8) | static_cast<uint8_t>(bytes[8 + k]);
+    for (int k = 3; k >= 0; --k)
+      header_len = (header_len << 8) | static_cast<uint8_t>(bytes[8 + k]);
     start = 12;
   }
   if (start + header_len > bytes.size()) ThrowInputError("{}: truncated .npy header", path);
@@ -53,7 +55,8 @@ NpyArray ParseNpy(const std::string& path, const std::string& bytes) {
   }
   const size_t data = start + header_len;
   const size_t need = n * (f8 ? 8 : 4);
-  if (bytes.size() - data < need) ThrowInputError("{}: truncated .npy data ({} of {} bytes)", path, bytes.size() - data, need);
+  if (bytes.size() - data < need)
+    ThrowInputError("{}: truncated .npy data ({} of {} bytes)", path, bytes.size() - data, need);
   a.data.resize(n);
   for (size_t i = 0; i < n; ++i) {
     if (f8) {
@@ -76,7 +79,8 @@ Points3f LoadPointCloud(const std::string& path) {
   Points3f points;
   if (bytes.compare(0, 6, "\x93NUMPY") == 0) {
     const NpyArray a = ParseNpy(path, bytes);
-    if (a.shape.size() != 2 || a.shape[1] != 3) ThrowInputError("{}: .npy shape must be (N, 3)", path);
+    if (a.shape.size() != 2 || a.shape[1] != 3)
+      ThrowInputError("{}: .npy shape must be (N, 3)", path);
     points = FromRows(a.data);
   } else {
     std::istringstream in(bytes);
@@ -102,7 +106,8 @@ Points3f LoadPointCloud(const std::string& path) {
         }
       }
       if (row.empty()) continue;
-      if (row.size() != 3) ThrowInputError("{}:{}: expected 3 numbers (x y z), got {}", path, line_no, row.size());
+      if (row.size() != 3)
+        ThrowInputError("{}:{}: expected 3 numbers (x y z), got {}", path, line_no, row.size());
       v.insert(v.end(), row.begin(), row.end());
     }
     points = FromRows(v);

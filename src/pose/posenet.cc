@@ -72,8 +72,10 @@ VoteHeadImpl::VoteHeadImpl(int in_channels, int hidden) {
   layer = register_module("layer", ConvBnReluStack({in_channels + 3, hidden}, 4));
 }
 
-torch::Tensor VoteHeadImpl::forward(const torch::Tensor& feat, const torch::Tensor& face_shift_prior) {
-  return layer->forward(torch::cat({feat, face_shift_prior.permute({0, 2, 1})}, 1)).permute({0, 2, 1});
+torch::Tensor VoteHeadImpl::forward(const torch::Tensor& feat,
+                                    const torch::Tensor& face_shift_prior) {
+  return layer->forward(torch::cat({feat, face_shift_prior.permute({0, 2, 1})}, 1))
+      .permute({0, 2, 1});
 }
 
 FaceReconImpl::FaceReconImpl(const NetConfig& c) {
@@ -82,11 +84,11 @@ FaceReconImpl::FaceReconImpl(const NetConfig& c) {
   conv1d_block = register_module(
       "conv1d_block", ConvBnReluStack({c.FeatDim() + c.seman_channels, fb[0], fb[1], fb[2]}, 0));
   recon_head = register_module("recon_head", ConvBnReluStack({fb[2], c.face_hidden}, 3));
-  face_decoder =
-      register_module("face_decoder", ConvBnReluStack({c.GlobalDim() + fb[2] + 3, fd[0], fd[1]}, 0));
+  face_decoder = register_module("face_decoder",
+                                 ConvBnReluStack({c.GlobalDim() + fb[2] + 3, fd[0], fd[1]}, 0));
   for (int i = 0; i < 6; ++i) {
-    vote_heads.push_back(register_module("vote_head_" + std::to_string(i + 1),
-                                         VoteHead(fd[1], c.face_hidden)));
+    vote_heads.push_back(
+        register_module("vote_head_" + std::to_string(i + 1), VoteHead(fd[1], c.face_hidden)));
   }
   mask_head = ConvBnReluStack({fd[1], c.face_hidden}, 1);
   mask_head->push_back(nn::Sigmoid());
@@ -127,8 +129,8 @@ PoseNet9DImpl::PoseNet9DImpl(const NetConfig& c) : config(c) {
   const int prior_in = c.FeatDim() + 2 * c.GlobalDim() + c.seman_channels;
   assignment = register_module(
       "assignment", PriorMlp(prior_in, c.prior_hidden, NetConfig::kNumCategories * c.prior_points));
-  deformation =
-      register_module("deformation", PriorMlp(prior_in, c.prior_hidden, NetConfig::kNumCategories * 3));
+  deformation = register_module("deformation",
+                                PriorMlp(prior_in, c.prior_hidden, NetConfig::kNumCategories * 3));
 }
 
 PoseNetOutputs PoseNet9DImpl::Forward(const PoseNetInputs& in, const ForwardOptions& options) {
@@ -141,10 +143,12 @@ PoseNetOutputs PoseNet9DImpl::Forward(const PoseNetInputs& in, const ForwardOpti
   const auto seman = torch::zeros({B, N, config.seman_channels}, points.options());
 
   PoseNetOutputs out;
-  const EncoderLevels obs = pcl_encoder_obs->Encode(centred, in.obj_id, in.obs_subsets, options.fused);
+  const EncoderLevels obs =
+      pcl_encoder_obs->Encode(centred, in.obj_id, in.obs_subsets, options.fused);
   out.feat_obs = PclEncoderImpl::Fuse(obs);
   out.global_obs = obs.global;
-  const auto fuse = torch::cat({out.feat_obs, RepeatPoints(obs.global, N), seman}, 2);  // [B, N, 1830]
+  const auto fuse =
+      torch::cat({out.feat_obs, RepeatPoints(obs.global, N), seman}, 2);  // [B, N, 1830]
 
   const auto ts_out = ts->forward(torch::cat({fuse, centred}, 2).permute({0, 2, 1}));
   out.Pred_T = ts_out.slice(1, 0, 3) + mean.squeeze(1);
@@ -168,22 +172,23 @@ PoseNetOutputs PoseNet9DImpl::Forward(const PoseNetInputs& in, const ForwardOpti
   const auto& prior = in.prior;
   const int64_t M = prior.size(1);
   RBPSIM_CHECK_EQ(M, config.prior_points);
-  const EncoderLevels pri = pcl_encoder_obs->Encode(prior, in.obj_id, in.prior_subsets, options.fused);
+  const EncoderLevels pri =
+      pcl_encoder_obs->Encode(prior, in.obj_id, in.prior_subsets, options.fused);
   const auto feat_prior = PclEncoderImpl::Fuse(pri);
-  const auto index = in.obj_id.to(torch::kLong) +
-                     torch::arange(B, in.obj_id.options().dtype(torch::kLong)) * NetConfig::kNumCategories;
+  const auto index =
+      in.obj_id.to(torch::kLong) +
+      torch::arange(B, in.obj_id.options().dtype(torch::kLong)) * NetConfig::kNumCategories;
   const auto assign_in = torch::cat({fuse, RepeatPoints(pri.global, N)}, 2).permute({0, 2, 1});
   out.assign_mat = assignment->forward(assign_in)
                        .reshape({-1, M, N})
                        .index_select(0, index)
                        .permute({0, 2, 1})
                        .contiguous();  // [B, N, M]
-  const auto deform_in =
-      torch::cat({feat_prior, RepeatPoints(pri.global, M),
-                  torch::zeros({B, M, config.seman_channels}, prior.options()),
-                  RepeatPoints(obs.global, M)},
-                 2)
-          .permute({0, 2, 1});
+  const auto deform_in = torch::cat({feat_prior, RepeatPoints(pri.global, M),
+                                     torch::zeros({B, M, config.seman_channels}, prior.options()),
+                                     RepeatPoints(obs.global, M)},
+                                    2)
+                             .permute({0, 2, 1});
   out.deform_field = deformation->forward(deform_in)
                          .reshape({-1, 3, M})
                          .index_select(0, index)
@@ -193,8 +198,8 @@ PoseNetOutputs PoseNet9DImpl::Forward(const PoseNetInputs& in, const ForwardOpti
   if (!options.face_branch) return out;
 
   // prior_nocs_size = 'mean'; use_rectify_normal = 0; detach_prior_shift = 0.
-  out.face_shift_prior =
-      FaceShiftFromDistance(FaceDistanceFromNocs(out.nocs_pred, in.mean_shape), out.p_green_R, out.p_red_R);
+  out.face_shift_prior = FaceShiftFromDistance(FaceDistanceFromNocs(out.nocs_pred, in.mean_shape),
+                                               out.p_green_R, out.p_red_R);
   const FaceReconOutput face = face_recon->forward(torch::cat({out.feat_obs, seman}, 2), obs.global,
                                                    centred, out.face_shift_prior);
   out.recon = face.recon + mean;
@@ -223,7 +228,7 @@ PoolSubsets MakePoolSubsets(const NetConfig& config, int n, PoolMode mode, std::
 torch::Tensor FaceDistanceFromNocs(const torch::Tensor& nocs, const torch::Tensor& size) {
   // Same arithmetic as shape_prior_utils.py: (s_norm/2 ∓ c) · |s|.
   const auto diag = torch::norm(size, 2, {1}, /*keepdim=*/true).unsqueeze(1);  // [B, 1, 1]
-  const auto s_norm = (size / diag.squeeze(1)).unsqueeze(1);                  // [B, 1, 3]
+  const auto s_norm = (size / diag.squeeze(1)).unsqueeze(1);                   // [B, 1, 3]
   const auto x = nocs.select(2, 0), y = nocs.select(2, 1), z = nocs.select(2, 2);
   const auto sx = s_norm.select(2, 0), sy = s_norm.select(2, 1), sz = s_norm.select(2, 2);
   const auto d = diag.squeeze(2);

@@ -20,12 +20,12 @@
 namespace rbpsim::pose {
 
 struct PoseNetInputs {
-  torch::Tensor points;      ///< [B, N, 3] observed points, metres, camera frame
-  torch::Tensor obj_id;      ///< [B] int64 category ids 0-5
-  torch::Tensor mean_shape;  ///< [B, 3] category mean size, metres
-  torch::Tensor prior;       ///< [B, M, 3] shape prior (NOCS); needed by the prior / face branches
-  PoolSubsets obs_subsets;   ///< pooling subsets for the observation encoder
-  PoolSubsets prior_subsets; ///< and for the prior encoder
+  torch::Tensor points;       ///< [B, N, 3] observed points, metres, camera frame
+  torch::Tensor obj_id;       ///< [B] int64 category ids 0-5
+  torch::Tensor mean_shape;   ///< [B, 3] category mean size, metres
+  torch::Tensor prior;        ///< [B, M, 3] shape prior (NOCS); needed by the prior / face branches
+  PoolSubsets obs_subsets;    ///< pooling subsets for the observation encoder
+  PoolSubsets prior_subsets;  ///< and for the prior encoder
 };
 
 struct ForwardOptions {

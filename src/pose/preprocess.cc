@@ -10,8 +10,8 @@ namespace rbpsim::pose {
 namespace {
 
 template <typename MaskFn>
-PreprocessResult Run(const DepthImage& depth, const Camera& camera, MaskFn in_mask, Category category,
-                     const PreprocessOptions& options, Rng& rng) {
+PreprocessResult Run(const DepthImage& depth, const Camera& camera, MaskFn in_mask,
+                     Category category, const PreprocessOptions& options, Rng& rng) {
   options.Check();
   PreprocessResult result;
   std::vector<float> xyz;
@@ -20,13 +20,15 @@ PreprocessResult Run(const DepthImage& depth, const Camera& camera, MaskFn in_ma
       const float z = depth.at(u, v);
       if (!in_mask(u, v) || !(z > 0.0f) || !std::isfinite(z)) continue;
       const Vec3d p = camera.Backproject(u, v, z);
-      xyz.insert(xyz.end(), {static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())});
+      xyz.insert(xyz.end(),
+                 {static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())});
     }
   }
   result.valid_pixels = static_cast<int>(xyz.size() / 3);
   result.sample.category = category;
   if (result.valid_pixels < options.min_points) {
-    result.failure = fmt::format("too few points ({} < {})", result.valid_pixels, options.min_points);
+    result.failure =
+        fmt::format("too few points ({} < {})", result.valid_pixels, options.min_points);
     return result;
   }
   const Points3f all = Eigen::Map<const Points3f>(xyz.data(), result.valid_pixels, 3);
@@ -38,21 +40,26 @@ PreprocessResult Run(const DepthImage& depth, const Camera& camera, MaskFn in_ma
 }  // namespace
 
 void PreprocessOptions::Check() const {
-  if (num_points <= 0) ThrowInputError("preprocess: num_points must be positive, got {}", num_points);
-  if (min_points <= 0) ThrowInputError("preprocess: min_points must be positive, got {}", min_points);
+  if (num_points <= 0)
+    ThrowInputError("preprocess: num_points must be positive, got {}", num_points);
+  if (min_points <= 0)
+    ThrowInputError("preprocess: min_points must be positive, got {}", min_points);
 }
 
 PreprocessResult Preprocess(const DepthImage& depth, const Camera& camera, const MaskImage& mask,
                             Category category, const PreprocessOptions& options, Rng& rng) {
   RBPSIM_CHECK(mask.width == depth.width && mask.height == depth.height);
-  return Run(depth, camera, [&](int u, int v) { return mask.at(u, v) != 0; }, category, options, rng);
+  return Run(
+      depth, camera, [&](int u, int v) { return mask.at(u, v) != 0; }, category, options, rng);
 }
 
 PreprocessResult Preprocess(const DepthImage& depth, const Camera& camera, const LabelImage& labels,
-                            int instance, Category category, const PreprocessOptions& options, Rng& rng) {
+                            int instance, Category category, const PreprocessOptions& options,
+                            Rng& rng) {
   RBPSIM_CHECK(labels.width == depth.width && labels.height == depth.height);
-  auto result = Run(depth, camera, [&](int u, int v) { return labels.at(u, v) == instance; }, category,
-                    options, rng);
+  auto result = Run(
+      depth, camera, [&](int u, int v) { return labels.at(u, v) == instance; }, category, options,
+      rng);
   result.sample.instance = instance;
   return result;
 }

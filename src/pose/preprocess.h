@@ -33,7 +33,8 @@ PreprocessResult Preprocess(const DepthImage& depth, const Camera& camera, const
                             Category category, const PreprocessOptions& options, Rng& rng);
 /// Same with an instance-id image: the mask is `labels == instance`.
 PreprocessResult Preprocess(const DepthImage& depth, const Camera& camera, const LabelImage& labels,
-                            int instance, Category category, const PreprocessOptions& options, Rng& rng);
+                            int instance, Category category, const PreprocessOptions& options,
+                            Rng& rng);
 
 /// N rows of `points`: a random subset when there are at least N, else all
 /// rows then draws with replacement. `points` must be non-empty.

@@ -56,7 +56,8 @@ int64_t PoseNetRunner::ParameterCount(bool inference_only) const {
   int64_t n = 0;
   for (const auto& p : impl_->net->named_parameters()) {
     const std::string& k = p.key();
-    const bool inference = k.rfind("rot_", 0) == 0 || k.rfind("ts.", 0) == 0 || k.rfind("pcl_encoder_obs.", 0) == 0;
+    const bool inference =
+        k.rfind("rot_", 0) == 0 || k.rfind("ts.", 0) == 0 || k.rfind("pcl_encoder_obs.", 0) == 0;
     if (!inference_only || inference) n += p.value().numel();
   }
   return n;
@@ -81,14 +82,16 @@ std::vector<RawPoseOutput> PoseNetRunner::Run(const std::vector<Points3f>& cloud
   std::vector<Rng> rngs;
   for (int64_t b = 0; b < B; ++b) {
     if (clouds[b].rows() != N) {
-      ThrowInputError("point cloud {} has {} points, the {} network takes {}", b, clouds[b].rows(), c.preset, N);
+      ThrowInputError("point cloud {} has {} points, the {} network takes {}", b, clouds[b].rows(),
+                      c.preset, N);
     }
     std::memcpy(points[b].data_ptr<float>(), clouds[b].data(), sizeof(float) * N * 3);
     obj_id[b] = CategoryId(categories[b]);
     const Vec3d ms = MeanSizeReal(categories[b]);
     for (int k = 0; k < 3; ++k) mean_shape[b][k] = static_cast<float>(ms[k]);
     const auto key = keys.empty() ? std::pair<int, int>{0, static_cast<int>(b)} : keys[b];
-    rngs.push_back(Rng::Derive(impl_->options.seed, {static_cast<uint64_t>(key.first), static_cast<uint64_t>(key.second)}));
+    rngs.push_back(Rng::Derive(impl_->options.seed, {static_cast<uint64_t>(key.first),
+                                                     static_cast<uint64_t>(key.second)}));
   }
   const PoolSubsets subsets = MakePoolSubsets(c, N, impl_->options.pool, rngs);
 
@@ -133,7 +136,8 @@ std::vector<RawPoseOutput> PoseNetRunner::Run(const std::vector<Points3f>& cloud
     double inside = 0;
     for (const auto& [k, v] : times.ms) inside += v;
     (*stage_ms)["input + pooling subsets"] += total - inside;
-    (*stage_ms)["orthogonalisation + output"] += std::chrono::duration<double, std::milli>(end - post).count();
+    (*stage_ms)["orthogonalisation + output"] +=
+        std::chrono::duration<double, std::milli>(end - post).count();
   }
   return result;
 }
@@ -144,7 +148,8 @@ std::vector<Points3f> RandomClouds(int batch, int n, uint64_t seed) {
   Rng rng(seed);
   std::vector<Points3f> clouds(batch, Points3f(n, 3));
   for (auto& c : clouds) {
-    for (int i = 0; i < n; ++i) c.row(i) << rng.Normal(0, 0.05), rng.Normal(0, 0.05), 0.8 + rng.Normal(0, 0.03);
+    for (int i = 0; i < n; ++i)
+      c.row(i) << rng.Normal(0, 0.05), rng.Normal(0, 0.05), 0.8 + rng.Normal(0, 0.03);
   }
   return clouds;
 }
@@ -162,7 +167,8 @@ LatencyResult MeasureLatency(const RunnerOptions& options, int batch, int repeat
   for (int i = 0; i < repeats; ++i) {
     const auto t = std::chrono::steady_clock::now();
     runner.Run(clouds, cats, {}, &stages);
-    times.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count());
+    times.push_back(
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count());
   }
   std::sort(times.begin(), times.end());
   LatencyResult r;
@@ -179,7 +185,8 @@ double MeasureTrainStepMs(const NetConfig& config, int batch, bool face_branch, 
   net->train();
   torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(1e-4));
   PoseNetInputs in;
-  in.points = torch::randn({batch, config.num_points, 3}) * 0.05 + torch::tensor({0.0f, 0.0f, 0.8f});
+  in.points =
+      torch::randn({batch, config.num_points, 3}) * 0.05 + torch::tensor({0.0f, 0.0f, 0.8f});
   in.obj_id = torch::arange(batch, torch::kLong) % NetConfig::kNumCategories;
   in.mean_shape = torch::full({batch, 3}, 0.1f);
   in.prior = torch::rand({batch, config.prior_points, 3}) - 0.5;
@@ -198,10 +205,13 @@ double MeasureTrainStepMs(const NetConfig& config, int batch, bool face_branch, 
     auto loss = out.p_green_R.abs().sum() + out.p_red_R.abs().sum() + out.f_green_R.sum() +
                 out.f_red_R.sum() + out.Pred_T.abs().sum() + out.Pred_s.abs().sum() +
                 out.nocs_pred.abs().mean() + out.deform_field.abs().mean();
-    if (face_branch) loss = loss + out.face_shift.abs().mean() + out.recon.abs().mean() + out.point_mask_conf.mean();
+    if (face_branch)
+      loss =
+          loss + out.face_shift.abs().mean() + out.recon.abs().mean() + out.point_mask_conf.mean();
     loss.backward();
     opt.step();
-    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
+    const double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
     if (i > 0) best = std::min(best, ms);  // the first step warms up allocations
   }
   return best;

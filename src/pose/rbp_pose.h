@@ -21,9 +21,9 @@ namespace rbpsim::pose {
 struct RawPoseOutput {
   Vec3d p_green_R, p_red_R;  ///< unit y / x axis estimates, camera frame
   double f_green_R = 0, f_red_R = 0;
-  Vec3d Pred_T, Pred_s;      ///< metres
-  Box9D box;                 ///< R from the confidence-weighted orthogonalisation, t = Pred_T, s = Pred_s
-  double score = 0;          ///< f_green for y-symmetric categories, else sqrt(f_green · f_red)
+  Vec3d Pred_T, Pred_s;  ///< metres
+  Box9D box;         ///< R from the confidence-weighted orthogonalisation, t = Pred_T, s = Pred_s
+  double score = 0;  ///< f_green for y-symmetric categories, else sqrt(f_green · f_red)
 };
 
 struct RunnerOptions {
@@ -63,8 +63,8 @@ class PoseNetRunner {
 
 /// Inference latency of a runner on random clouds (for `rbpsim bench`).
 struct LatencyResult {
-  double ms_per_object = 0;                    ///< median over repeats of (batch time / batch)
-  std::map<std::string, double> stage_share;   ///< fraction of the time per stage (fast path)
+  double ms_per_object = 0;                   ///< median over repeats of (batch time / batch)
+  std::map<std::string, double> stage_share;  ///< fraction of the time per stage (fast path)
 };
 LatencyResult MeasureLatency(const RunnerOptions& options, int batch, int repeats);
 
@@ -75,8 +75,8 @@ double MeasureTrainStepMs(const NetConfig& config, int batch, bool face_branch, 
 
 struct EstimatorOptions {
   RunnerOptions runner;
-  int batch_size = 8;  ///< objects per forward pass
-  int min_points = 32; ///< fewer observed points → failure "too few points"
+  int batch_size = 8;   ///< objects per forward pass
+  int min_points = 32;  ///< fewer observed points → failure "too few points"
   void Check() const;
 };
 

@@ -24,7 +24,8 @@ TEST(Blas, LibblasResolvesToOpenblas) {
   const std::string target = std::filesystem::canonical(blas).string();
   EXPECT_NE(target.find("openblas"), std::string::npos)
       << "libblas.so.3 -> " << target
-      << "; install libopenblas0-pthread and `update-alternatives --set libblas.so.3-x86_64-linux-gnu "
+      << "; install libopenblas0-pthread and `update-alternatives --set "
+         "libblas.so.3-x86_64-linux-gnu "
          "/usr/lib/x86_64-linux-gnu/openblas-pthread/libblas.so.3`";
 }
 

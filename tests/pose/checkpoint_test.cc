@@ -90,7 +90,8 @@ TEST(Checkpoint, WrongShapeNamesTheKey) {
     LoadCheckpoint(Tmp("f.ckpt"));
     FAIL();
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("lacks tensor \"ts.conv4.bias\""), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("lacks tensor \"ts.conv4.bias\""), std::string::npos)
+        << e.what();
   }
 }
 

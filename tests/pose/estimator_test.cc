@@ -1,11 +1,10 @@
 // RbpPoseEstimator through the torch-free interface: failures are recorded,
 // results are deterministic for a seed and independent of batching.
 
-#include "pose/rbp_pose.h"
-
 #include <gtest/gtest.h>
 
 #include "core/rng.h"
+#include "pose/rbp_pose.h"
 
 namespace rbpsim::pose {
 namespace {
@@ -75,8 +74,10 @@ TEST(RbpPoseEstimator, DeterministicForASeedAndIndependentOfBatching) {
       EXPECT_EQ(ra[i].box.camera_from_object.R, rb[i].box.camera_from_object.R);
       EXPECT_EQ(ra[i].box.size, rb[i].box.size);
       // One object per pass: same up to float rounding in the matrix products.
-      EXPECT_NEAR((ra[i].box.camera_from_object.t - rc[i].box.camera_from_object.t).norm(), 0, 1e-5);
-      EXPECT_NEAR((ra[i].box.camera_from_object.R - rc[i].box.camera_from_object.R).norm(), 0, 1e-4);
+      EXPECT_NEAR((ra[i].box.camera_from_object.t - rc[i].box.camera_from_object.t).norm(), 0,
+                  1e-5);
+      EXPECT_NEAR((ra[i].box.camera_from_object.R - rc[i].box.camera_from_object.R).norm(), 0,
+                  1e-4);
     }
   }
   // Another pooling seed gives other results (the rotation: with the official
@@ -84,7 +85,8 @@ TEST(RbpPoseEstimator, DeterministicForASeedAndIndependentOfBatching) {
   auto o = Options(PoolMode::kRandom, 8);
   o.runner.seed = 6;
   RbpPoseEstimator d(o), e(Options(PoolMode::kRandom, 8));
-  EXPECT_NE(d.Estimate(Samples())[0].box.camera_from_object.R, e.Estimate(Samples())[0].box.camera_from_object.R);
+  EXPECT_NE(d.Estimate(Samples())[0].box.camera_from_object.R,
+            e.Estimate(Samples())[0].box.camera_from_object.R);
 }
 
 }  // namespace

@@ -1,8 +1,6 @@
 // PoseNet9D: module output shapes, the official key layout, the fast inference
 // path against the reference modules, and determinism of pooling.
 
-#include "pose/posenet.h"
-
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -10,6 +8,7 @@
 
 #include "pose/checkpoint.h"
 #include "pose/fast_inference.h"
+#include "pose/posenet.h"
 
 namespace rbpsim::pose {
 namespace {
@@ -42,7 +41,8 @@ void Randomize(PoseNet9D& net) {
     if (b.key().find("running_var") != std::string::npos) b.value().uniform_(0.5, 1.5);
   }
   for (auto& p : net->named_parameters()) {
-    if (p.value().dim() == 3) p.value().normal_(0, 1.0 / std::sqrt(static_cast<double>(p.value().size(1))));
+    if (p.value().dim() == 3)
+      p.value().normal_(0, 1.0 / std::sqrt(static_cast<double>(p.value().size(1))));
   }
 }
 
@@ -59,7 +59,8 @@ TEST(PoseNet, PaperKeysAndShapesMatchTheOfficialList) {
   torch::NoGradGuard no_grad;
   PoseNet9D net(NetConfig::Paper());
   const auto state = NamedState(net);
-  std::ifstream in(std::string(RBPSIM_SOURCE_DIR) + "/tests/pose/data/rbp_pose_state_dict_keys.txt");
+  std::ifstream in(std::string(RBPSIM_SOURCE_DIR) +
+                   "/tests/pose/data/rbp_pose_state_dict_keys.txt");
   ASSERT_TRUE(in.good());
   std::string line;
   size_t listed = 0;
@@ -125,7 +126,8 @@ TEST(PoseNet, AllBranchesHaveTheDocumentedShapes) {
   // The heads alone, as modules.
   const auto x = torch::randn({B, c.FuseDim(), 17});
   EXPECT_EQ(Sizes(net->rot_green->forward(x)), (std::vector<int64_t>{B, 4}));
-  EXPECT_EQ(Sizes(net->ts->forward(torch::randn({B, c.FuseDim() + 3, 17}))), (std::vector<int64_t>{B, 6}));
+  EXPECT_EQ(Sizes(net->ts->forward(torch::randn({B, c.FuseDim() + 3, 17}))),
+            (std::vector<int64_t>{B, 6}));
   // Inference-only call computes no training branch.
   const auto lean = net->Forward(in, ForwardOptions{});
   EXPECT_FALSE(lean.nocs_pred.defined());
@@ -139,7 +141,7 @@ TEST(PoseNet, FaceShiftPriorFollowsTheFormula) {
   const auto size = torch::tensor({0.3f, 0.4f, 0.5f}).view({1, 3});
   const auto dis = FaceDistanceFromNocs(nocs, size);
   const double d = std::sqrt(0.09 + 0.16 + 0.25);
-  const double expect[6] = {0.2 + 0.2 * d, 0.15 - 0.1 * d, 0.25 - 0.05 * d,
+  const double expect[6] = {0.2 + 0.2 * d,  0.15 - 0.1 * d,  0.25 - 0.05 * d,
                             0.15 + 0.1 * d, 0.25 + 0.05 * d, 0.2 - 0.2 * d};
   for (int i = 0; i < 6; ++i) EXPECT_NEAR(dis[0][0][i].item<double>(), expect[i], 1e-6);
   const auto shift = FaceShiftFromDistance(dis, torch::tensor({0.0f, 1.0f, 0.0f}).view({1, 3}),
@@ -163,7 +165,9 @@ TEST(PoseNet, FastInferenceMatchesReference) {
     const auto ref = net->Forward(in, ForwardOptions{});
     FastPoseNet fast(net);
     const auto out = fast.Infer(in.points, in.obj_id, in.mean_shape, in.obs_subsets);
-    auto diff = [](const torch::Tensor& a, const torch::Tensor& b) { return (a - b).abs().max().item<double>(); };
+    auto diff = [](const torch::Tensor& a, const torch::Tensor& b) {
+      return (a - b).abs().max().item<double>();
+    };
     EXPECT_LT(diff(ref.p_green_R, out.p_green_R), 1e-5);
     EXPECT_LT(diff(ref.p_red_R, out.p_red_R), 1e-5);
     EXPECT_LT(diff(ref.f_green_R, out.f_green_R), 1e-5);

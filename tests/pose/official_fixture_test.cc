@@ -75,7 +75,8 @@ torch::Tensor Expected(const Fixture& f, const std::string& name) {
   return torch::from_blob(const_cast<float*>(a.data.data()), {a.shape[0], a.shape[1]}).clone();
 }
 
-double Compare(const Fixture& f, const std::string& name, const torch::Tensor& got, const char* path) {
+double Compare(const Fixture& f, const std::string& name, const torch::Tensor& got,
+               const char* path) {
   const auto want = Expected(f, name);
   const auto g = got.reshape({got.size(0), -1});
   EXPECT_EQ(g.sizes(), want.sizes()) << name;
@@ -101,8 +102,10 @@ void CheckFixture(const std::string& dir, double tol) {
   ForwardOptions all;
   all.face_branch = true;
   const auto ref = net->Forward(f.inputs, all);
-  const torch::Tensor ref_out[] = {ref.p_green_R, ref.p_red_R, ref.f_green_R, ref.f_red_R, ref.Pred_T, ref.Pred_s};
-  for (int i = 0; i < 6; ++i) EXPECT_LT(Compare(f, kPoseOutputs[i], ref_out[i], "ref"), tol) << kPoseOutputs[i];
+  const torch::Tensor ref_out[] = {ref.p_green_R, ref.p_red_R, ref.f_green_R,
+                                   ref.f_red_R,   ref.Pred_T,  ref.Pred_s};
+  for (int i = 0; i < 6; ++i)
+    EXPECT_LT(Compare(f, kPoseOutputs[i], ref_out[i], "ref"), tol) << kPoseOutputs[i];
   EXPECT_LT(Compare(f, "deform_field", ref.deform_field, "ref"), tol);
   EXPECT_LT(Compare(f, "nocs_pred", ref.nocs_pred, "ref"), tol);
   EXPECT_LT(Compare(f, "recon", ref.recon, "ref"), tol);
@@ -114,9 +117,12 @@ void CheckFixture(const std::string& dir, double tol) {
   fused.fused = true;
   const auto fz = net->Forward(f.inputs, fused);
   FastPoseNet fast(net);
-  const auto fs = fast.Infer(f.inputs.points, f.inputs.obj_id, f.inputs.mean_shape, f.inputs.obs_subsets);
-  const torch::Tensor fz_out[] = {fz.p_green_R, fz.p_red_R, fz.f_green_R, fz.f_red_R, fz.Pred_T, fz.Pred_s};
-  const torch::Tensor fs_out[] = {fs.p_green_R, fs.p_red_R, fs.f_green_R, fs.f_red_R, fs.Pred_T, fs.Pred_s};
+  const auto fs =
+      fast.Infer(f.inputs.points, f.inputs.obj_id, f.inputs.mean_shape, f.inputs.obs_subsets);
+  const torch::Tensor fz_out[] = {fz.p_green_R, fz.p_red_R, fz.f_green_R,
+                                  fz.f_red_R,   fz.Pred_T,  fz.Pred_s};
+  const torch::Tensor fs_out[] = {fs.p_green_R, fs.p_red_R, fs.f_green_R,
+                                  fs.f_red_R,   fs.Pred_T,  fs.Pred_s};
   for (int i = 0; i < 6; ++i) {
     EXPECT_LT(Compare(f, kPoseOutputs[i], fz_out[i], "fused"), tol) << kPoseOutputs[i];
     EXPECT_LT(Compare(f, kPoseOutputs[i], fs_out[i], "fast"), tol) << kPoseOutputs[i];
@@ -150,7 +156,8 @@ TEST(OfficialFixture, SmallOfficialLayoutLoadsAndMatches) {
 
 TEST(OfficialFixture, PaperSizeWhenGenerated) {
   const char* dir = std::getenv("RBPSIM_PAPER_FIXTURE");
-  if (!dir) GTEST_SKIP() << "set RBPSIM_PAPER_FIXTURE (tools/make_official_fixture.py --size paper)";
+  if (!dir)
+    GTEST_SKIP() << "set RBPSIM_PAPER_FIXTURE (tools/make_official_fixture.py --size paper)";
   CheckFixture(dir, 1e-4);
 }
 
@@ -167,7 +174,8 @@ TEST(OfficialFixture, LoaderReportsProblemsByName) {
     const std::string msg = e.what();
     EXPECT_NE(msg.find("weights.pth"), std::string::npos) << msg;
     EXPECT_NE(msg.find("posenet.rot_green.conv1.weight: file [48, 262, 1] vs network [49, 262, 1]"),
-              std::string::npos) << msg;
+              std::string::npos)
+        << msg;
   }
   const LoadReport lax = LoadOfficialStateDict(net, dir + "/weights.pth", /*strict=*/false);
   EXPECT_FALSE(lax.mismatched.empty());
@@ -183,7 +191,8 @@ TEST(OfficialFixture, LoaderReportsProblemsByName) {
 
   // Truncated and foreign files: InputError naming the file.
   const std::string bytes = ReadFile(dir + "/weights.pth");
-  const fs::path tmp = fs::temp_directory_path() / ("rbpsim_trunc_" + std::to_string(::getpid()) + ".pth");
+  const fs::path tmp =
+      fs::temp_directory_path() / ("rbpsim_trunc_" + std::to_string(::getpid()) + ".pth");
   WriteFileAtomic(tmp, bytes.substr(0, bytes.size() / 2));
   PoseNet9D net3(f.config);
   try {

@@ -11,7 +11,8 @@ namespace rbpsim::pose {
 namespace {
 
 fs::path Tmp(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("rbpsim_point_io_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("rbpsim_point_io_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   return dir / name;
 }
@@ -26,7 +27,8 @@ TEST(PointIo, TextAndNpyRoundTrip) {
   const Points3f q = LoadPointCloud(Tmp("a.npy"));
   EXPECT_EQ(p, q);
   // Committed fixture, written by numpy.
-  const Points3f f = LoadPointCloud(std::string(RBPSIM_SOURCE_DIR) + "/tests/pose/data/official_small/points_0.npy");
+  const Points3f f = LoadPointCloud(std::string(RBPSIM_SOURCE_DIR) +
+                                    "/tests/pose/data/official_small/points_0.npy");
   EXPECT_EQ(f.rows(), 256);
 }
 

@@ -10,8 +10,8 @@
 
 #include <chrono>
 #include <cstdio>
-#include <ctime>
 #include <cstring>
+#include <ctime>
 #include <string>
 #include <vector>
 
@@ -24,7 +24,9 @@ using namespace rbpsim;
 using namespace rbpsim::pose;
 using Clock = std::chrono::steady_clock;
 
-double Ms(Clock::time_point a) { return std::chrono::duration<double, std::milli>(Clock::now() - a).count(); }
+double Ms(Clock::time_point a) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - a).count();
+}
 // CPU time of the whole process (all threads), ms: robust to other processes
 // competing for the cores, unlike wall time.
 double CpuMs() { return 1000.0 * std::clock() / CLOCKS_PER_SEC; }
@@ -55,7 +57,8 @@ void Inference(const NetConfig& c, int B, int iters) {
   StageTimes times;
   auto t = Clock::now();
   double c0 = CpuMs();
-  for (int i = 0; i < iters; ++i) fast.Infer(in.points, in.obj_id, in.mean_shape, in.obs_subsets, &times);
+  for (int i = 0; i < iters; ++i)
+    fast.Infer(in.points, in.obj_id, in.mean_shape, in.obs_subsets, &times);
   const double fast_ms = Ms(t) / iters / B;
   const double fast_cpu = (CpuMs() - c0) / iters / B;
   // Reference modules (unfused, BN unfolded, full 1833-channel head inputs).
@@ -66,7 +69,8 @@ void Inference(const NetConfig& c, int B, int iters) {
   for (int i = 0; i < ref_iters; ++i) net->Forward(in, ForwardOptions{});
   const double ref_ms = Ms(t) / ref_iters / B;
   const double ref_cpu = (CpuMs() - c0) / ref_iters / B;
-  std::printf("| %-6s | %d | %8.2f | %8.2f | %8.2f | %8.2f |", c.preset.c_str(), B, fast_ms, fast_cpu, ref_ms, ref_cpu);
+  std::printf("| %-6s | %d | %8.2f | %8.2f | %8.2f | %8.2f |", c.preset.c_str(), B, fast_ms,
+              fast_cpu, ref_ms, ref_cpu);
   double total = 0;
   for (const auto& [k, v] : times.ms) total += v;
   for (const auto& [k, v] : times.ms) std::printf(" %s %.0f%%;", k.c_str(), 100 * v / total);
@@ -95,7 +99,9 @@ double TrainStep(const NetConfig& c, int B, bool face, int iters) {
     auto loss = out.p_green_R.abs().sum() + out.p_red_R.abs().sum() + out.f_green_R.sum() +
                 out.f_red_R.sum() + out.Pred_T.abs().sum() + out.Pred_s.abs().sum() +
                 out.nocs_pred.abs().mean() + out.deform_field.abs().mean();
-    if (face) loss = loss + out.face_shift.abs().mean() + out.recon.abs().mean() + out.point_mask_conf.mean();
+    if (face)
+      loss =
+          loss + out.face_shift.abs().mean() + out.recon.abs().mean() + out.point_mask_conf.mean();
     loss.backward();
     opt.step();
     if (i > 0) best = std::min(best, Ms(t));  // first step warms up allocations
@@ -110,18 +116,25 @@ int main(int argc, char** argv) {
   int threads = 2, iters = 20;
   bool sweep = false;
   for (int i = 1; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--threads") && i + 1 < argc) threads = std::atoi(argv[++i]);
-    else if (!std::strcmp(argv[i], "--iters") && i + 1 < argc) iters = std::atoi(argv[++i]);
-    else if (!std::strcmp(argv[i], "--sweep")) sweep = true;
+    if (!std::strcmp(argv[i], "--threads") && i + 1 < argc)
+      threads = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--iters") && i + 1 < argc)
+      iters = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--sweep"))
+      sweep = true;
   }
   torch::set_num_threads(threads);
-  std::printf("threads %d\n\n| preset | batch | fast wall ms/object | fast CPU ms/object | reference wall | "
-              "reference CPU | fast-path share |\n|---|---|---|---|---|---|---|\n",
-              threads);
+  std::printf(
+      "threads %d\n\n| preset | batch | fast wall ms/object | fast CPU ms/object | reference wall "
+      "| "
+      "reference CPU | fast-path share |\n|---|---|---|---|---|---|---|\n",
+      threads);
   for (const auto& c : {NetConfig::Paper(), NetConfig::Cpu()}) {
     for (int B : {1, 8}) Inference(c, B, iters);
   }
-  std::printf("\n| config | N | M | encoder | head | train step B=32, stage 1: wall / CPU ms | + face branch: wall / CPU ms |\n|---|---|---|---|---|---|---|\n");
+  std::printf(
+      "\n| config | N | M | encoder | head | train step B=32, stage 1: wall / CPU ms | + face "
+      "branch: wall / CPU ms |\n|---|---|---|---|---|---|---|\n");
   std::vector<NetConfig> configs = {NetConfig::Cpu()};
   if (sweep) {
     auto make = [](int n, std::array<int, 5> e, std::array<int, 3> h) {
@@ -142,9 +155,10 @@ int main(int argc, char** argv) {
     const double s1c = best_cpu;
     const double s2 = TrainStep(c, 32, true, 2);
     const double s2c = best_cpu;
-    std::printf("| %s | %d | %d | %d/%d/%d/%d/%d | %d/%d/%d | %.0f / %.0f | %.0f / %.0f |\n", c.preset.c_str(), c.num_points, c.prior_points,
-                c.encoder[0], c.encoder[1], c.encoder[2], c.encoder[3], c.encoder[4], c.head[0], c.head[1],
-                c.head[2], s1, s1c, s2, s2c);
+    std::printf("| %s | %d | %d | %d/%d/%d/%d/%d | %d/%d/%d | %.0f / %.0f | %.0f / %.0f |\n",
+                c.preset.c_str(), c.num_points, c.prior_points, c.encoder[0], c.encoder[1],
+                c.encoder[2], c.encoder[3], c.encoder[4], c.head[0], c.head[1], c.head[2], s1, s1c,
+                s2, s2c);
   }
   return 0;
 }
