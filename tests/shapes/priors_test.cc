@@ -85,6 +85,19 @@ TEST(Priors, CommittedAssetsLoad) {
   }
 }
 
+// The committed priors must be what the generator builds today; when a
+// generator changes, rebuild them with `rbpsim priors --out assets/priors`.
+TEST(Priors, CommittedAssetsMatchTheGenerator) {
+  const ShapePriors committed = LoadPriors(fs::path(RBPSIM_SOURCE_DIR) / "assets/priors");
+  const ShapePriors rebuilt = BuildPriors();
+  for (Category c : kAllCategories) {
+    EXPECT_LT((committed[c].points - rebuilt[c].points).cwiseAbs().maxCoeff(), 1e-6f)
+        << CategoryName(c) << ": assets/priors is stale, run `rbpsim priors --out assets/priors`";
+    EXPECT_LT((committed[c].mean_size - rebuilt[c].mean_size).cwiseAbs().maxCoeff(), 1e-9)
+        << CategoryName(c);
+  }
+}
+
 TEST(Priors, BadFoldersAreInputErrors) {
   const fs::path dir = TempDir("priors_bad");
   EXPECT_THROW(LoadPriors(dir), InputError);
