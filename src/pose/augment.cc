@@ -51,7 +51,8 @@ void ShapeAugment(const AugmentOptions& opt, TrainSample* s, Rng& rng) {
   ObjectSample& o = s->object;
   const bool laptop = o.category == Category::kLaptop;
   if (laptop && opt.shape == shapes::DeformMode::kNonLinear && !s->articulation.valid) return;
-  const shapes::DeformationRecord record = shapes::SampleDeformation(o.category, opt.shape, opt.deform, rng);
+  const shapes::DeformationRecord record =
+      shapes::SampleDeformation(o.category, opt.shape, opt.deform, rng);
   Box9D& box = *o.gt;
   const Mat3d& R = box.camera_from_object.R;
   const Vec3d& t = box.camera_from_object.t;
@@ -60,7 +61,9 @@ void ShapeAugment(const AugmentOptions& opt, TrainSample* s, Rng& rng) {
   // Observed points in the centred object frame, with their NOCS when known.
   Points3f pc(o.points.rows(), 3);
   for (Eigen::Index i = 0; i < pc.rows(); ++i) {
-    pc.row(i) = (R.transpose() * (o.points.row(i).cast<double>().transpose() - t)).cast<float>().transpose();
+    pc.row(i) = (R.transpose() * (o.points.row(i).cast<double>().transpose() - t))
+                    .cast<float>()
+                    .transpose();
   }
   Vec3d size = old_size;
   shapes::DeformPointCloud(record, &pc, &o.nocs, &size, art, nullptr, opt.deform);
@@ -90,8 +93,10 @@ void AugmentOptions::Check() const {
   for (double p : {p_scale, p_rigid, p_box_cage, p_noise, p_shape}) {
     if (!(p >= 0.0 && p <= 1.0)) ThrowInputError("augmentation probability {} outside [0, 1]", p);
   }
-  if (!(scale_lo > 0 && scale_lo <= scale_hi)) ThrowInputError("augmentation scale range [{}, {}] is empty", scale_lo, scale_hi);
-  if (!(cage_lo > 0 && cage_lo <= cage_hi)) ThrowInputError("augmentation cage range [{}, {}] is empty", cage_lo, cage_hi);
+  if (!(scale_lo > 0 && scale_lo <= scale_hi))
+    ThrowInputError("augmentation scale range [{}, {}] is empty", scale_lo, scale_hi);
+  if (!(cage_lo > 0 && cage_lo <= cage_hi))
+    ThrowInputError("augmentation cage range [{}, {}] is empty", cage_lo, cage_hi);
   if (!(rigid_angle_deg >= 0 && rigid_shift_m >= 0 && noise_sigma_m >= 0)) {
     ThrowInputError("augmentation magnitudes must be non-negative");
   }
@@ -109,13 +114,15 @@ void Augment(const AugmentOptions& opt, TrainSample* s, Rng& rng) {
     Vec3d e(rng.Uniform(opt.scale_lo, opt.scale_hi), rng.Uniform(opt.scale_lo, opt.scale_hi),
             rng.Uniform(opt.scale_lo, opt.scale_hi));
     if (YSymmetricSample(o)) e.x() = e.z() = 0.5 * (e.x() + e.z());
-    ApplyCanonicalMap(s, [&](const Vec3d& p) { return Vec3d(p.cwiseProduct(e)); }, box.size.cwiseProduct(e));
+    ApplyCanonicalMap(
+        s, [&](const Vec3d& p) { return Vec3d(p.cwiseProduct(e)); }, box.size.cwiseProduct(e));
   }
 
   if (rng.Bernoulli(opt.p_rigid)) {
     const double a = opt.rigid_angle_deg * kPi / 180.0;
     const double ax = rng.Uniform(-a, a), ay = rng.Uniform(-a, a), az = rng.Uniform(-a, a);
-    const Mat3d Rm = AxisAngle(Vec3d::UnitZ(), az) * AxisAngle(Vec3d::UnitY(), ay) * AxisAngle(Vec3d::UnitX(), ax);
+    const Mat3d Rm = AxisAngle(Vec3d::UnitZ(), az) * AxisAngle(Vec3d::UnitY(), ay) *
+                     AxisAngle(Vec3d::UnitX(), ax);
     const double d = opt.rigid_shift_m;
     const Vec3d dt(rng.Uniform(-d, d), rng.Uniform(-d, d), rng.Uniform(-d, d));
     const Vec3d t = box.camera_from_object.t;
@@ -128,7 +135,8 @@ void Augment(const AugmentOptions& opt, TrainSample* s, Rng& rng) {
 
   const bool cage_category = o.category == Category::kBowl || o.category == Category::kMug;
   if (rng.Bernoulli(opt.p_box_cage) && cage_category) {
-    const double up = rng.Uniform(opt.cage_lo, opt.cage_hi), down = rng.Uniform(opt.cage_lo, opt.cage_hi);
+    const double up = rng.Uniform(opt.cage_lo, opt.cage_hi),
+                 down = rng.Uniform(opt.cage_lo, opt.cage_hi);
     const double sy = box.size.y();
     auto map = [&](const Vec3d& p) {
       const double f = (p.y() + sy / 2) / sy * (up - down) + down;
@@ -144,7 +152,8 @@ void Augment(const AugmentOptions& opt, TrainSample* s, Rng& rng) {
       mx = std::max(mx, std::abs(q.x()));
       mz = std::max(mz, std::abs(q.z()));
     };
-    for (Eigen::Index i = 0; i < s->model.rows(); ++i) extend(s->model.row(i).cast<double>().transpose());
+    for (Eigen::Index i = 0; i < s->model.rows(); ++i)
+      extend(s->model.row(i).cast<double>().transpose());
     for (Eigen::Index i = 0; i < o.nocs.rows(); ++i) {
       const Vec3d c = o.nocs.row(i).cast<double>().transpose() - Vec3d::Constant(0.5);
       if ((c.cwiseAbs().array() <= 0.5 + kNocsInside).all()) extend(c);
@@ -159,7 +168,8 @@ void Augment(const AugmentOptions& opt, TrainSample* s, Rng& rng) {
 
   if (rng.Bernoulli(opt.p_noise)) {
     for (Eigen::Index i = 0; i < o.points.rows(); ++i) {
-      for (int k = 0; k < 3; ++k) o.points(i, k) += static_cast<float>(rng.Normal(0.0, opt.noise_sigma_m));
+      for (int k = 0; k < 3; ++k)
+        o.points(i, k) += static_cast<float>(rng.Normal(0.0, opt.noise_sigma_m));
     }
   }
 }

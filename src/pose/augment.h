@@ -30,7 +30,7 @@ namespace rbpsim::pose {
 struct AugmentOptions {
   double p_scale = 0.3;  ///< per-axis bbox scaling (defor_3D_bb)
   double scale_lo = 0.8, scale_hi = 1.2;
-  double p_rigid = 0.3;  ///< rotation + translation perturbation (defor_3D_rt)
+  double p_rigid = 0.3;           ///< rotation + translation perturbation (defor_3D_rt)
   double rigid_angle_deg = 15.0;  ///< each Euler angle ~ U(-a, a)
   double rigid_shift_m = 0.05;    ///< each translation component ~ U(-d, d)
   double p_box_cage = 0.3;        ///< FS-Net box cage on bowl and mug (defor_3D_bc)

@@ -22,7 +22,8 @@ torch::Tensor WeightedMean(const torch::Tensor& x, const torch::Tensor& w) {
 
 torch::Tensor Dot(const torch::Tensor& a, const torch::Tensor& b) { return (a * b).sum(-1); }
 
-// Official smooth-L1 of the NOCS correspondence (threshold 0.03), summed over xyz: [..., 3] → [...].
+// Official smooth-L1 of the NOCS correspondence (threshold 0.03), summed over xyz: [..., 3] →
+// [...].
 torch::Tensor CorrSmoothL1(const torch::Tensor& diff) {
   const auto d = diff.abs();
   constexpr double thr = 0.03;
@@ -34,7 +35,8 @@ torch::Tensor FaceL1(const torch::Tensor& a, const torch::Tensor& b, const torch
                      const torch::Tensor& log_var) {
   const int64_t B = a.size(0), N = a.size(1);
   auto per_point = (a - b).abs().view({B, N, 6, 3}).sum(3);  // [B, N, 6]
-  if (log_var.defined()) per_point = per_point * torch::exp(-0.5 * log_var) + 0.5 * log_var;  // Eq. 5
+  if (log_var.defined())
+    per_point = per_point * torch::exp(-0.5 * log_var) + 0.5 * log_var;  // Eq. 5
   const auto m = mask.unsqueeze(2);
   return (per_point * m).sum(1) / m.sum(1).clamp_min(1.0);
 }
@@ -42,12 +44,13 @@ torch::Tensor FaceL1(const torch::Tensor& a, const torch::Tensor& b, const torch
 // Reflections of points [B, N, 3] about the object's symmetry: y-symmetric
 // samples rotate by π about the y axis through t ((−x, y, −z) in the object
 // frame), laptops and mugs with a handle mirror z → −z.
-torch::Tensor SymmetricImage(const torch::Tensor& points, const torch::Tensor& t, const torch::Tensor& y_axis,
-                             const torch::Tensor& z_axis, const torch::Tensor& y_sym) {
+torch::Tensor SymmetricImage(const torch::Tensor& points, const torch::Tensor& t,
+                             const torch::Tensor& y_axis, const torch::Tensor& z_axis,
+                             const torch::Tensor& y_sym) {
   const auto d = points - t.unsqueeze(1);
   const auto y = y_axis.unsqueeze(1), z = z_axis.unsqueeze(1);
-  const auto rot_pi = 2 * Dot(d, y).unsqueeze(2) * y - d;     // π about y
-  const auto mirror = d - 2 * Dot(d, z).unsqueeze(2) * z;     // z → −z
+  const auto rot_pi = 2 * Dot(d, y).unsqueeze(2) * y - d;  // π about y
+  const auto mirror = d - 2 * Dot(d, z).unsqueeze(2) * z;  // z → −z
   const auto ys = y_sym.view({-1, 1, 1});
   return t.unsqueeze(1) + ys * rot_pi + (1 - ys) * mirror;
 }
@@ -63,18 +66,22 @@ FaceMode ParseFaceMode(const std::string& text) {
 
 std::string FaceModeName(FaceMode mode) {
   switch (mode) {
-    case FaceMode::kNone: return "none";
-    case FaceMode::kDvpb: return "dvpb";
-    case FaceMode::kSprv: return "sprv";
+    case FaceMode::kNone:
+      return "none";
+    case FaceMode::kDvpb:
+      return "dvpb";
+    case FaceMode::kSprv:
+      return "sprv";
   }
   return "?";
 }
 
 void LossOptions::Check() const {
-  for (double w : {lambda_pose, lambda_shape, lambda_sprv, lambda_con, lambda0, w_rot, w_rot_cos, w_rot_ortho,
-                   w_r_con, w_tran, w_size, w_prop_pm, w_prop_cano, w_prop_sym, w_corr, w_cd, w_entropy,
-                   w_deform, w_mask}) {
-    if (!(w >= 0.0) || !std::isfinite(w)) ThrowInputError("loss weight {} must be finite and >= 0", w);
+  for (double w : {lambda_pose, lambda_shape, lambda_sprv, lambda_con, lambda0, w_rot, w_rot_cos,
+                   w_rot_ortho, w_r_con, w_tran, w_size, w_prop_pm, w_prop_cano, w_prop_sym, w_corr,
+                   w_cd, w_entropy, w_deform, w_mask}) {
+    if (!(w >= 0.0) || !std::isfinite(w))
+      ThrowInputError("loss weight {} must be finite and >= 0", w);
   }
   if (consistency && face == FaceMode::kNone) {
     ThrowInputError("the consistency loss (Eq. 6) needs the face branch (face mode dvpb or sprv)");
@@ -82,15 +89,17 @@ void LossOptions::Check() const {
   if (sym_corr_rotations < 1) ThrowInputError("sym_corr_rotations must be >= 1");
 }
 
-torch::Tensor DvpbFromPose(const torch::Tensor& points, const torch::Tensor& R, const torch::Tensor& t,
-                           const torch::Tensor& size) {
+torch::Tensor DvpbFromPose(const torch::Tensor& points, const torch::Tensor& R,
+                           const torch::Tensor& t, const torch::Tensor& size) {
   const auto d = points - t.unsqueeze(1);  // [B, N, 3]
-  const auto rx = R.select(2, 0).unsqueeze(1), ry = R.select(2, 1).unsqueeze(1), rz = R.select(2, 2).unsqueeze(1);
+  const auto rx = R.select(2, 0).unsqueeze(1), ry = R.select(2, 1).unsqueeze(1),
+             rz = R.select(2, 2).unsqueeze(1);
   const auto half = (size / 2).unsqueeze(1);  // [B, 1, 3]
-  const auto px = Dot(d, rx).unsqueeze(2), py = Dot(d, ry).unsqueeze(2), pz = Dot(d, rz).unsqueeze(2);
+  const auto px = Dot(d, rx).unsqueeze(2), py = Dot(d, ry).unsqueeze(2),
+             pz = Dot(d, rz).unsqueeze(2);
   const auto hx = half.slice(2, 0, 1), hy = half.slice(2, 1, 2), hz = half.slice(2, 2, 3);
-  return torch::cat({(hy - py) * ry, (hx - px) * rx, (hz - pz) * rz, (hx + px) * (-rx), (hz + pz) * (-rz),
-                     (hy + py) * (-ry)},
+  return torch::cat({(hy - py) * ry, (hx - px) * rx, (hz - pz) * rz, (hx + px) * (-rx),
+                     (hz + pz) * (-rz), (hy + py) * (-ry)},
                     2);
 }
 
@@ -115,8 +124,8 @@ torch::Tensor RotationFromGreenRed(const torch::Tensor& green, const torch::Tens
   return torch::stack({x, y, z}, 2);
 }
 
-LossTerms ComputeLosses(const PoseNetOutputs& out, const LossTargets& gt, const torch::Tensor& prior,
-                        const LossOptions& o) {
+LossTerms ComputeLosses(const PoseNetOutputs& out, const LossTargets& gt,
+                        const torch::Tensor& prior, const LossOptions& o) {
   LossTerms L;
   auto add = [&](const std::string& name, double weight, const torch::Tensor& value) {
     if (weight == 0.0) return;
@@ -135,7 +144,8 @@ LossTerms ComputeLosses(const PoseNetOutputs& out, const LossTargets& gt, const 
   {
     const auto tg = torch::exp(-13.7 * (out.p_green_R - g_y).pow(2).sum(1)).detach();
     const auto tr = torch::exp(-13.7 * (out.p_red_R - g_x).pow(2).sum(1)).detach();
-    add("r_con", lp * o.w_r_con, (out.f_green_R - tg).abs().mean() + WeightedMean((out.f_red_R - tr).abs(), ns));
+    add("r_con", lp * o.w_r_con,
+        (out.f_green_R - tg).abs().mean() + WeightedMean((out.f_red_R - tr).abs(), ns));
   }
   add("tran", lp * o.w_tran, (out.Pred_T - gt.t).abs().mean());
   add("size", lp * o.w_size, (out.Pred_s_delta - (gt.size - gt.mean_shape)).abs().mean());
@@ -146,7 +156,8 @@ LossTerms ComputeLosses(const PoseNetOutputs& out, const LossTargets& gt, const 
     const auto Rp = RotationFromGreenRed(out.p_green_R, red);
     const auto cano_pred = torch::bmm(gt.points - out.Pred_T.unsqueeze(1), Rp);  // rows R^T (P − t)
     const auto cano_gt = torch::bmm(gt.points - gt.t.unsqueeze(1), gt.R);
-    add("prop_pm", lp * o.w_prop_pm, MaskedMean((cano_pred - cano_gt).abs().mean(2), gt.mask).mean());
+    add("prop_pm", lp * o.w_prop_pm,
+        MaskedMean((cano_pred - cano_gt).abs().mean(2), gt.mask).mean());
     // Prop_point_cano: the point's height along the predicted y (and x) axis.
     const auto d = gt.points - out.Pred_T.unsqueeze(1);
     const auto hy = (Dot(d, out.p_green_R.unsqueeze(1)) - cano_gt.select(2, 1)).abs();
@@ -160,7 +171,8 @@ LossTerms ComputeLosses(const PoseNetOutputs& out, const LossTargets& gt, const 
     const auto z_pred = torch::cross(out.p_red_R, out.p_green_R, 1);
     const auto img_pred = SymmetricImage(gt.points, out.Pred_T, out.p_green_R, z_pred, ys);
     const auto img_gt = SymmetricImage(gt.points, gt.t, g_y, g_z, ys);
-    add("prop_sym", lp * o.w_prop_sym, WeightedMean(MaskedMean((img_pred - img_gt).abs().sum(2), gt.mask), has_sym));
+    add("prop_sym", lp * o.w_prop_sym,
+        WeightedMean(MaskedMean((img_pred - img_gt).abs().sum(2), gt.mask), has_sym));
   }
 
   // ---- L_shape: SPD terms (shape_prior_loss.py).
@@ -170,11 +182,13 @@ LossTerms ComputeLosses(const PoseNetOutputs& out, const LossTargets& gt, const 
     // Correspondence; y-symmetric samples take the best of K rotations about y.
     const int K = o.sym_corr_rotations;
     const auto ang = torch::arange(K, gt.nocs.options()) * (2 * kPi / K);
-    const auto c = torch::cos(ang), s = torch::sin(ang), zero = torch::zeros_like(ang), one = torch::ones_like(ang);
+    const auto c = torch::cos(ang), s = torch::sin(ang), zero = torch::zeros_like(ang),
+               one = torch::ones_like(ang);
     const auto Ry = torch::stack({c, zero, s, zero, one, zero, -s, zero, c}, 1).view({K, 3, 3});
     const auto rotated = torch::einsum("kij,bnj->bkni", {Ry, gt.nocs});  // [B, K, N, 3]
-    const auto per_rot = (CorrSmoothL1(out.nocs_pred.unsqueeze(1) - rotated) * gt.mask.unsqueeze(1)).sum(2) /
-                         gt.mask.sum(1, true).clamp_min(1.0);  // [B, K]
+    const auto per_rot =
+        (CorrSmoothL1(out.nocs_pred.unsqueeze(1) - rotated) * gt.mask.unsqueeze(1)).sum(2) /
+        gt.mask.sum(1, true).clamp_min(1.0);  // [B, K]
     const auto best = std::get<0>(per_rot.min(1));
     add("corr", ls * o.w_corr, (ys * best + ns * per_rot.select(1, 0)).mean());
     // Chamfer (squared distances, mean both ways) of the deformed prior vs the model.
@@ -199,7 +213,8 @@ LossTerms ComputeLosses(const PoseNetOutputs& out, const LossTargets& gt, const 
     const auto data = FaceL1(d_face, dvpb_gt, gt.mask, out.face_log_var);  // [B, 6]
     add("sprv_data", o.lambda_sprv, kSqrt2 * ((data * fw).sum(1) / 6).mean());
     if (o.face == FaceMode::kSprv) {
-      const auto reg = FaceL1(out.face_shift_delta, torch::zeros_like(out.face_shift_delta), gt.mask, {});
+      const auto reg =
+          FaceL1(out.face_shift_delta, torch::zeros_like(out.face_shift_delta), gt.mask, {});
       add("sprv_reg", o.lambda_sprv * o.lambda0, kSqrt2 * ((reg * fw).sum(1) / 6).mean());
     }
     add("point_mask", o.lambda_sprv * o.w_mask, (out.point_mask_conf - gt.mask).abs().mean());

@@ -35,8 +35,8 @@ std::string FaceModeName(FaceMode mode);
 
 struct LossOptions {
   double lambda_pose = 8.0, lambda_shape = 10.0, lambda_sprv = 3.0, lambda_con = 1.0;  ///< Eq. 9
-  double lambda0 = 0.01;  ///< Eq. 5 weight of the SPRV regulariser (paper Sec. 4)
-  bool shape_losses = true;  ///< correspondence, Chamfer, entropy, deformation (both stages)
+  double lambda0 = 0.01;            ///< Eq. 5 weight of the SPRV regulariser (paper Sec. 4)
+  bool shape_losses = true;         ///< correspondence, Chamfer, entropy, deformation (both stages)
   FaceMode face = FaceMode::kNone;  ///< stage 1: kNone; stage 2: kSprv
   bool consistency = false;         ///< Eq. 6 (needs face != kNone)
   // Relative weights inside L_pose (released weight / 8).
@@ -44,7 +44,7 @@ struct LossOptions {
          w_size = 1.0, w_prop_pm = 0.25, w_prop_cano = 0.125, w_prop_sym = 0.125;
   // Relative weights inside L_shape (released weight / 10).
   double w_corr = 1.0, w_cd = 2.0, w_entropy = 1e-5, w_deform = 0.005;
-  double w_mask = 1.0 / 3.0;  ///< recon_point_mask (released 1), inside L_SPRV
+  double w_mask = 1.0 / 3.0;    ///< recon_point_mask (released 1), inside L_SPRV
   int sym_corr_rotations = 30;  ///< y-symmetric NOCS correspondence: best of this many y rotations
   void Check() const;
 };
@@ -74,14 +74,15 @@ struct LossTerms {
 /// Needs out.nocs_pred / assign_mat / deform_field when shape_losses, and the
 /// face outputs when face != kNone. `prior` [B, M, 3] is the shape prior the
 /// network was given.
-LossTerms ComputeLosses(const PoseNetOutputs& out, const LossTargets& gt, const torch::Tensor& prior,
-                        const LossOptions& options);
+LossTerms ComputeLosses(const PoseNetOutputs& out, const LossTargets& gt,
+                        const torch::Tensor& prior, const LossOptions& options);
 
 /// Eq. 1: displacement vectors from every point to the six box faces,
 /// D_{P,x+} = (s_x/2 − <r_x, P − t>) r_x, D_{P,x−} = (s_x/2 + <r_x, P − t>)(−r_x), ...
-/// points [B, N, 3], R [B, 3, 3], t [B, 3], size [B, 3] → [B, N, 18] (faces y+, x+, z+, x−, z−, y−).
-torch::Tensor DvpbFromPose(const torch::Tensor& points, const torch::Tensor& R, const torch::Tensor& t,
-                           const torch::Tensor& size);
+/// points [B, N, 3], R [B, 3, 3], t [B, 3], size [B, 3] → [B, N, 18] (faces y+, x+, z+, x−, z−,
+/// y−).
+torch::Tensor DvpbFromPose(const torch::Tensor& points, const torch::Tensor& R,
+                           const torch::Tensor& t, const torch::Tensor& size);
 
 /// Eq. 2-3: the prior-guided hypotheses L · D_{P^C} · r from predicted centred
 /// NOCS [B, N, 3], the mean size [B, 3] (L = its diagonal) and the predicted

@@ -8,9 +8,11 @@ namespace rbpsim::pose {
 
 void RangerOptions::Check() const {
   if (!(lr > 0)) ThrowInputError("ranger: lr must be > 0, got {}", lr);
-  if (!(alpha >= 0 && alpha <= 1)) ThrowInputError("ranger: alpha must be in [0, 1], got {}", alpha);
+  if (!(alpha >= 0 && alpha <= 1))
+    ThrowInputError("ranger: alpha must be in [0, 1], got {}", alpha);
   if (k < 1) ThrowInputError("ranger: k must be >= 1, got {}", k);
-  if (!(beta1 >= 0 && beta1 < 1 && beta2 >= 0 && beta2 < 1)) ThrowInputError("ranger: betas must be in [0, 1)");
+  if (!(beta1 >= 0 && beta1 < 1 && beta2 >= 0 && beta2 < 1))
+    ThrowInputError("ranger: betas must be in [0, 1)");
   if (!(eps > 0)) ThrowInputError("ranger: eps must be > 0, got {}", eps);
   if (!(weight_decay >= 0)) ThrowInputError("ranger: weight_decay must be >= 0");
 }
@@ -55,8 +57,8 @@ void Ranger::Step(double lr) {
     torch::Tensor update;
     double step_size;
     if (n_sma > options_.n_sma_threshold) {
-      step_size = std::sqrt((1 - b2t) * (n_sma - 4) / (n_sma_max - 4) * (n_sma - 2) / n_sma * n_sma_max /
-                            (n_sma_max - 2)) /
+      step_size = std::sqrt((1 - b2t) * (n_sma - 4) / (n_sma_max - 4) * (n_sma - 2) / n_sma *
+                            n_sma_max / (n_sma_max - 2)) /
                   (1 - std::pow(b1, step));
       update = s.exp_avg / (s.exp_avg_sq.sqrt() + options_.eps);
     } else {
@@ -100,7 +102,8 @@ void Ranger::Load(torch::serialize::InputArchive& archive, const std::string& wh
     read("exp_avg_sq", state_[i].exp_avg_sq);
     read("slow", state_[i].slow);
     torch::Tensor step;
-    if (!archive.try_read(key + ".step", step)) ThrowInputError("{}: optimizer state lacks \"{}.step\"", where, key);
+    if (!archive.try_read(key + ".step", step))
+      ThrowInputError("{}: optimizer state lacks \"{}.step\"", where, key);
     state_[i].step = step.item<int64_t>();
   }
 }

@@ -12,9 +12,9 @@
 //   g ← g − mean(g over all dims but 0)     (tensors with dim > 1; gc_loc = True)
 //   m ← β1 m + (1−β1) g;  v ← β2 v + (1−β2) g²;  step += 1
 //   ρ∞ = 2/(1−β2) − 1;  ρ = ρ∞ − 2 step β2^step / (1−β2^step)
-//   ρ > 5: p ← p − lr · r/(1−β1^step) · m/(√v + eps), r = √((1−β2^step)(ρ−4)(ρ−2)ρ∞ / ((ρ∞−4)(ρ∞−2)ρ))
-//   else:  p ← p − lr/(1−β1^step) · m
-//   every k steps: slow ← slow + α (p − slow); p ← slow
+//   ρ > 5: p ← p − lr · r/(1−β1^step) · m/(√v + eps), r = √((1−β2^step)(ρ−4)(ρ−2)ρ∞ /
+//   ((ρ∞−4)(ρ∞−2)ρ)) else:  p ← p − lr/(1−β1^step) · m every k steps: slow ← slow + α (p − slow); p
+//   ← slow
 
 #include <torch/torch.h>
 

@@ -6,15 +6,19 @@
 
 namespace rbpsim::pose {
 
-VectorSampleSource::VectorSampleSource(std::vector<TrainSample> samples) : samples_(std::move(samples)) {
+VectorSampleSource::VectorSampleSource(std::vector<TrainSample> samples)
+    : samples_(std::move(samples)) {
   if (samples_.empty()) ThrowInputError("a sample list source needs at least one sample");
 }
 
-std::string VectorSampleSource::Describe() const { return fmt::format("{} fixed samples", samples_.size()); }
+std::string VectorSampleSource::Describe() const {
+  return fmt::format("{} fixed samples", samples_.size());
+}
 
 std::vector<TrainSample> VectorSampleSource::Next(int count) {
   std::vector<TrainSample> out;
-  for (int i = 0; i < count; ++i) out.push_back(samples_[(cursor_++) % static_cast<int64_t>(samples_.size())]);
+  for (int i = 0; i < count; ++i)
+    out.push_back(samples_[(cursor_++) % static_cast<int64_t>(samples_.size())]);
   return out;
 }
 

@@ -1,7 +1,6 @@
 #include "pose/trainer.h"
 
 #include <ATen/Parallel.h>
-#include <nlohmann/json.hpp>
 #include <torch/torch.h>
 #include <unistd.h>
 
@@ -10,6 +9,7 @@
 #include <cstdio>
 #include <fstream>
 #include <future>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "core/error.h"
@@ -25,20 +25,23 @@ namespace rbpsim::pose {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double Seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
+double Seconds(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
 
 constexpr double kPi = 3.14159265358979323846;
 // Rng::Derive streams of step s: Derive(seed, {s, b, kStream...}).
-constexpr uint64_t kAugmentStream = 1, kResampleStream = 2, kPoolStream = 3, kModelStream = 4, kTorchStream = 5;
+constexpr uint64_t kAugmentStream = 1, kResampleStream = 2, kPoolStream = 3, kModelStream = 4,
+                   kTorchStream = 5;
 // log.csv columns after the loss terms (grad_norm ... elapsed_s).
 constexpr size_t kTrailingColumns = 11;
 constexpr float kNocsMargin = 0.02f;  // a point is the object's when its NOCS is in [-m, 1+m]^3
 
 struct Batch {
-  int64_t step = 0;            // 1-based step this batch is for
-  std::string source_state;    // source State() right after this batch was drawn
-  double produce_s = 0;        // seconds spent producing it
-  int produced = 0;            // samples drawn from the source (incl. rejected)
+  int64_t step = 0;          // 1-based step this batch is for
+  std::string source_state;  // source State() right after this batch was drawn
+  double produce_s = 0;      // seconds spent producing it
+  int produced = 0;          // samples drawn from the source (incl. rejected)
   PoseNetInputs in;
   LossTargets gt;
   std::vector<Category> categories;
@@ -52,7 +55,8 @@ int ValidPoints(const ObjectSample& o) {
   if (o.nocs.rows() == 0) return static_cast<int>(o.points.rows());
   int n = 0;
   for (Eigen::Index i = 0; i < o.nocs.rows(); ++i) {
-    n += (o.nocs.row(i).array() >= -kNocsMargin).all() && (o.nocs.row(i).array() <= 1 + kNocsMargin).all();
+    n += (o.nocs.row(i).array() >= -kNocsMargin).all() &&
+         (o.nocs.row(i).array() <= 1 + kNocsMargin).all();
   }
   return n;
 }
@@ -81,11 +85,14 @@ void TrainOptions::Check() const {
   if (stage != 1 && stage != 2) ThrowInputError("--stage must be 1 or 2, got {}", stage);
   if (iters < 1) ThrowInputError("--iters must be >= 1, got {}", iters);
   if (batch_size < 2) ThrowInputError("batch size must be >= 2 (BatchNorm), got {}", batch_size);
-  if (checkpoint_every < 1 || val_every < 1 || log_every < 1) ThrowInputError("checkpoint/val/log periods must be >= 1");
-  if (warmup_iters < 0 || !(warmup_factor > 0 && warmup_factor <= 1)) ThrowInputError("bad warm-up settings");
+  if (checkpoint_every < 1 || val_every < 1 || log_every < 1)
+    ThrowInputError("checkpoint/val/log periods must be >= 1");
+  if (warmup_iters < 0 || !(warmup_factor > 0 && warmup_factor <= 1))
+    ThrowInputError("bad warm-up settings");
   if (!(anneal_point >= 0 && anneal_point <= 1)) ThrowInputError("anneal_point must be in [0, 1]");
   if (!(grad_clip > 0)) ThrowInputError("grad_clip must be > 0");
-  if (model_points < 1 || min_valid_points < 1) ThrowInputError("model_points and min_valid_points must be >= 1");
+  if (model_points < 1 || min_valid_points < 1)
+    ThrowInputError("model_points and min_valid_points must be >= 1");
   if (threads < 0) ThrowInputError("--threads must be >= 0");
   net.Check();
   augment.Check();
@@ -107,12 +114,17 @@ std::string TrainOptions::ToJson() const {
                {"face", loss.face},
                {"consistency", loss.consistency},
                {"shape_losses", loss.shape_losses}};
-  j["augment"] = {{"p", {augment.p_scale, augment.p_rigid, augment.p_box_cage, augment.p_noise, augment.p_shape}},
-                  {"shape", augment.shape == shapes::DeformMode::kNone     ? "none"
-                            : augment.shape == shapes::DeformMode::kLinear ? "linear"
-                                                                           : "nonlinear"}};
-  j["ranger"] = {{"lr", lr}, {"alpha", alpha}, {"k", lookahead_k}, {"betas", {beta1, beta2}}, {"eps", eps}};
-  j["schedule"] = {{"warmup_iters", warmup_iters}, {"warmup_factor", warmup_factor}, {"anneal_point", anneal_point}};
+  j["augment"] = {
+      {"p",
+       {augment.p_scale, augment.p_rigid, augment.p_box_cage, augment.p_noise, augment.p_shape}},
+      {"shape", augment.shape == shapes::DeformMode::kNone     ? "none"
+                : augment.shape == shapes::DeformMode::kLinear ? "linear"
+                                                               : "nonlinear"}};
+  j["ranger"] = {
+      {"lr", lr}, {"alpha", alpha}, {"k", lookahead_k}, {"betas", {beta1, beta2}}, {"eps", eps}};
+  j["schedule"] = {{"warmup_iters", warmup_iters},
+                   {"warmup_factor", warmup_factor},
+                   {"anneal_point", anneal_point}};
   j["grad_clip"] = grad_clip;
   j["min_valid_points"] = min_valid_points;
   j["model_points"] = model_points;
@@ -130,21 +142,23 @@ struct Trainer::Impl {
   PoseNet9D net{nullptr};
   std::unique_ptr<Ranger> ranger;
   std::vector<torch::Tensor> params;
-  int64_t iter = 0;                 // steps done
-  std::string source_state;         // source position after the last consumed batch
+  int64_t iter = 0;          // steps done
+  std::string source_state;  // source position after the last consumed batch
   std::vector<std::string> csv_terms;
   double produce_s = 0;
   int64_t produced = 0;
 
   // Tensors of a list of samples, already augmented and resampled.
-  void Tensorize(std::vector<TrainSample>& samples, int64_t step, PoolMode pool, Batch* batch) const {
+  void Tensorize(std::vector<TrainSample>& samples, int64_t step, PoolMode pool,
+                 Batch* batch) const {
     const NetConfig& c = opt.net;
     const int64_t B = static_cast<int64_t>(samples.size()), N = c.num_points, M = c.prior_points,
                   Mm = opt.model_points;
-    auto points = torch::empty({B, N, 3}), nocs = torch::zeros({B, N, 3}), mask = torch::ones({B, N});
+    auto points = torch::empty({B, N, 3}), nocs = torch::zeros({B, N, 3}),
+         mask = torch::ones({B, N});
     auto R = torch::empty({B, 3, 3}), t = torch::empty({B, 3}), size = torch::empty({B, 3}),
-         mean_shape = torch::empty({B, 3}), prior = torch::empty({B, M, 3}), model = torch::zeros({B, Mm, 3}),
-         has_model = torch::zeros({B}), y_sym = torch::zeros({B});
+         mean_shape = torch::empty({B, 3}), prior = torch::empty({B, M, 3}),
+         model = torch::zeros({B, Mm, 3}), has_model = torch::zeros({B}), y_sym = torch::zeros({B});
     auto obj_id = torch::empty({B}, torch::kLong);
     std::vector<Rng> pool_rngs;
     batch->categories.clear();
@@ -169,16 +183,20 @@ struct Trainer::Impl {
       prior[b].copy_(FromPoints(pr));
       const Points3f& mp = samples[b].model;
       if (mp.rows() > 0) {
-        Rng rng = Rng::Derive(opt.seed, {static_cast<uint64_t>(step), static_cast<uint64_t>(b), kModelStream});
+        Rng rng = Rng::Derive(
+            opt.seed, {static_cast<uint64_t>(step), static_cast<uint64_t>(b), kModelStream});
         Points3f pick(Mm, 3);
-        for (int64_t i = 0; i < Mm; ++i) pick.row(i) = mp.row(mp.rows() >= Mm ? i * mp.rows() / Mm : rng.UniformInt(0, mp.rows() - 1));
+        for (int64_t i = 0; i < Mm; ++i)
+          pick.row(i) =
+              mp.row(mp.rows() >= Mm ? i * mp.rows() / Mm : rng.UniformInt(0, mp.rows() - 1));
         model[b].copy_(FromPoints(pick));
         has_model[b] = 1.0f;
       }
       y_sym[b] = YSym(o) ? 1.0f : 0.0f;
       obj_id[b] = CategoryId(o.category);
       batch->categories.push_back(o.category);
-      pool_rngs.push_back(Rng::Derive(opt.seed, {static_cast<uint64_t>(step), static_cast<uint64_t>(b), kPoolStream}));
+      pool_rngs.push_back(Rng::Derive(
+          opt.seed, {static_cast<uint64_t>(step), static_cast<uint64_t>(b), kPoolStream}));
     }
     batch->in.points = points;
     batch->in.obj_id = obj_id;
@@ -188,7 +206,8 @@ struct Trainer::Impl {
     auto prior_rngs = pool_rngs;
     for (auto& r : prior_rngs) r.NextU64();
     batch->in.prior_subsets = MakePoolSubsets(c, static_cast<int>(M), pool, prior_rngs);
-    batch->gt = LossTargets{points, R, t, size, mean_shape, nocs, mask, model, has_model, y_sym, obj_id};
+    batch->gt =
+        LossTargets{points, R, t, size, mean_shape, nocs, mask, model, has_model, y_sym, obj_id};
   }
 
   // Batch for 1-based step `step`: draws from the source until batch_size
@@ -207,7 +226,9 @@ struct Trainer::Impl {
         if (ValidPoints(s.object) < opt.min_valid_points) continue;
         samples.push_back(std::move(s));
       }
-      if (++guard > 1000) ThrowInputError("{}: no usable training samples (too few object points)", source->Describe());
+      if (++guard > 1000)
+        ThrowInputError("{}: no usable training samples (too few object points)",
+                        source->Describe());
     }
     for (size_t b = 0; b < samples.size(); ++b) {
       Rng aug = Rng::Derive(opt.seed, {static_cast<uint64_t>(step), b, kAugmentStream});
@@ -228,7 +249,8 @@ struct Trainer::Impl {
     rec.iter = batch.step;
     rec.lr = Lr(batch.step - 1);
     const auto start = Clock::now();
-    torch::manual_seed(Rng::Derive(opt.seed, {static_cast<uint64_t>(batch.step), kTorchStream}).NextU64());
+    torch::manual_seed(
+        Rng::Derive(opt.seed, {static_cast<uint64_t>(batch.step), kTorchStream}).NextU64());
     net->train();
     ForwardOptions fo;
     fo.prior_branch = loss.shape_losses;
@@ -270,11 +292,16 @@ struct Trainer::Impl {
     meta["source_state"] = source_state;
     meta["options"] = nlohmann::json::parse(opt.ToJson());
     const std::string m = meta.dump();
-    ar.write("meta", torch::from_blob(const_cast<char*>(m.data()), {static_cast<int64_t>(m.size())}, torch::kUInt8).clone());
+    ar.write("meta", torch::from_blob(const_cast<char*>(m.data()), {static_cast<int64_t>(m.size())},
+                                      torch::kUInt8)
+                         .clone());
     std::ostringstream ss;
     ar.save_to(ss);
     WriteFileAtomic(dir / "checkpoint.pt", ss.str());
-    SaveCheckpoint(net, {{"stage", std::to_string(opt.stage)}, {"iter", std::to_string(iter)}, {"source", source->Describe()}},
+    SaveCheckpoint(net,
+                   {{"stage", std::to_string(opt.stage)},
+                    {"iter", std::to_string(iter)},
+                    {"source", source->Describe()}},
                    (dir / "model.ckpt").string());
   }
 
@@ -288,10 +315,12 @@ struct Trainer::Impl {
       ThrowInputError("{}: not a training checkpoint: {}", where, e.what_without_backtrace());
     }
     torch::Tensor meta_t;
-    if (!ar.try_read("meta", meta_t)) ThrowInputError("{}: training checkpoint lacks its metadata", where);
+    if (!ar.try_read("meta", meta_t))
+      ThrowInputError("{}: training checkpoint lacks its metadata", where);
     nlohmann::json meta;
     try {
-      meta = nlohmann::json::parse(std::string(static_cast<const char*>(meta_t.data_ptr()), meta_t.numel()));
+      meta = nlohmann::json::parse(
+          std::string(static_cast<const char*>(meta_t.data_ptr()), meta_t.numel()));
       const auto want = nlohmann::json::parse(opt.ToJson());
       if (meta.at("options") != want) {
         ThrowInputError("{}: the run was started with other options:\n{}\nvs now:\n{}", where,
@@ -305,19 +334,23 @@ struct Trainer::Impl {
     torch::NoGradGuard no_grad;
     for (auto& [k, v] : NamedState(net)) {
       torch::Tensor t;
-      if (!ar.try_read("net." + k, t)) ThrowInputError("{}: checkpoint lacks tensor \"{}\"", where, k);
-      if (t.sizes() != v.sizes()) ThrowInputError("{}: tensor \"{}\" has the wrong shape", where, k);
+      if (!ar.try_read("net." + k, t))
+        ThrowInputError("{}: checkpoint lacks tensor \"{}\"", where, k);
+      if (t.sizes() != v.sizes())
+        ThrowInputError("{}: tensor \"{}\" has the wrong shape", where, k);
       v.copy_(t);
     }
     torch::serialize::InputArchive optim;
-    if (!ar.try_read("optim", optim)) ThrowInputError("{}: checkpoint lacks the optimizer state", where);
+    if (!ar.try_read("optim", optim))
+      ThrowInputError("{}: checkpoint lacks the optimizer state", where);
     ranger->Load(optim, where);
     source->Restore(source_state);
   }
 
   void InitFrom(const std::string& path) {
     Checkpoint ck = LoadCheckpoint(path);
-    if (!(ck.net->config == opt.net)) ThrowInputError("{}: network config differs from --preset", path);
+    if (!(ck.net->config == opt.net))
+      ThrowInputError("{}: network config differs from --preset", path);
     auto src = NamedState(ck.net);
     torch::NoGradGuard no_grad;
     // As the released stage 2 (resume_prior_only): everything but the face branch.
@@ -343,12 +376,13 @@ double Trainer::LrFactor(const TrainOptions& o, int64_t it) {
   return f;
 }
 
-Trainer::Trainer(const TrainOptions& options, std::vector<CategoryPriorData> priors, SampleSource* source,
-                 std::vector<TrainSample> validation)
+Trainer::Trainer(const TrainOptions& options, std::vector<CategoryPriorData> priors,
+                 SampleSource* source, std::vector<TrainSample> validation)
     : impl_(std::make_unique<Impl>()) {
   options.Check();
   RBPSIM_CHECK(source != nullptr);
-  if (priors.size() != static_cast<size_t>(kNumCategories)) ThrowInputError("need priors for all 6 categories");
+  if (priors.size() != static_cast<size_t>(kNumCategories))
+    ThrowInputError("need priors for all 6 categories");
   // A denser prior is subsampled with a stride (every 4th point of the
   // 1024-point prior for the cpu preset's 256, as NetConfig::Cpu documents).
   const int64_t M = options.net.prior_points;
@@ -373,7 +407,9 @@ Trainer::Trainer(const TrainOptions& options, std::vector<CategoryPriorData> pri
   m.net = PoseNet9D(options.net);
   if (!options.init_weights.empty()) m.InitFrom(options.init_weights);
   m.params = m.net->parameters();
-  RangerOptions r{options.lr, options.alpha, options.lookahead_k, 5.0, options.beta1, options.beta2, options.eps, 0.0, true};
+  RangerOptions r{options.lr,  options.alpha, options.lookahead_k,
+                  5.0,         options.beta1, options.beta2,
+                  options.eps, 0.0,           true};
   m.ranger = std::make_unique<Ranger>(m.params, r);
   m.source_state = source->State();
 }
@@ -413,7 +449,8 @@ StepRecord Trainer::Validate() {
   for (size_t b = 0; b < samples.size(); ++b) {
     const ObjectSample& o = samples[b].object;
     const bool ysym = YSym(o);
-    const Mat3d Rp = RotationFromAxes(Vec3d(g[b][0], g[b][1], g[b][2]), Vec3d(r[b][0], r[b][1], r[b][2]), fg[b], fr[b], ysym);
+    const Mat3d Rp = RotationFromAxes(Vec3d(g[b][0], g[b][1], g[b][2]),
+                                      Vec3d(r[b][0], r[b][1], r[b][2]), fg[b], fr[b], ysym);
     const Mat3d& Rg = o.gt->camera_from_object.R;
     if (ysym) {
       rot += std::acos(std::clamp(Rp.col(1).dot(Rg.col(1)), -1.0, 1.0));
@@ -450,7 +487,8 @@ TrainSummary Trainer::Run(const std::string& out_dir, bool resume, const std::at
           std::string col;
           std::vector<std::string> cols;
           while (std::getline(hs, col, ',')) cols.push_back(col);
-          m.csv_terms.assign(cols.begin() + std::min<size_t>(3, cols.size()), cols.end() - std::min<size_t>(kTrailingColumns, cols.size()));
+          m.csv_terms.assign(cols.begin() + std::min<size_t>(3, cols.size()),
+                             cols.end() - std::min<size_t>(kTrailingColumns, cols.size()));
           continue;
         }
         if (std::stoll(line.substr(0, line.find(','))) <= m.iter) kept += line + "\n";
@@ -458,13 +496,18 @@ TrainSummary Trainer::Run(const std::string& out_dir, bool resume, const std::at
       WriteFileAtomic(csv, kept);
     }
   } else {
-    if (fs::exists(dir) && !fs::is_empty(dir)) {
-      ThrowInputError("{}: output folder exists and is not empty (use --resume to continue it)", out_dir);
+    // Other files (a redirected stdout.log) may be there; a run's own may not.
+    for (const char* name : {"checkpoint.pt", "model.ckpt", "log.csv", "options.json"}) {
+      if (fs::exists(dir / name)) {
+        ThrowInputError("{}: holds a training run ({}); use --resume to continue it, or another --out",
+                        out_dir, name);
+      }
     }
     fs::create_directories(dir);
     WriteFileAtomic(dir / "options.json", m.opt.ToJson() + "\n");
   }
-  if (!fs::exists(dir / "options.json")) WriteFileAtomic(dir / "options.json", m.opt.ToJson() + "\n");
+  if (!fs::exists(dir / "options.json"))
+    WriteFileAtomic(dir / "options.json", m.opt.ToJson() + "\n");
 
   TrainSummary summary;
   summary.first_iter = m.iter + 1;
@@ -508,10 +551,12 @@ TrainSummary Trainer::Run(const std::string& out_dir, bool resume, const std::at
       for (const auto& t : rec.terms) m.csv_terms.push_back(t.first);
       log << "iter,lr,total";
       for (const auto& n : m.csv_terms) log << "," << n;
-      log << ",grad_norm,step_s,forward_s,backward_s,optim_s,data_wait_s,skipped,val_rot_deg,val_trans_cm,"
+      log << ",grad_norm,step_s,forward_s,backward_s,optim_s,data_wait_s,skipped,val_rot_deg,val_"
+             "trans_cm,"
              "val_size_cm,elapsed_s\n";
     }
-    log << rec.iter << "," << fmt::format("{:.6g}", rec.lr) << "," << fmt::format("{:.6g}", rec.total);
+    log << rec.iter << "," << fmt::format("{:.6g}", rec.lr) << ","
+        << fmt::format("{:.6g}", rec.total);
     for (const auto& n : m.csv_terms) {
       double v = 0;
       for (const auto& t : rec.terms) {
@@ -520,10 +565,11 @@ TrainSummary Trainer::Run(const std::string& out_dir, bool resume, const std::at
       log << "," << fmt::format("{:.6g}", v);
     }
     auto opt_val = [](double v) { return v < 0 ? std::string() : fmt::format("{:.4g}", v); };
-    log << "," << fmt::format("{:.4g}", rec.grad_norm) << "," << fmt::format("{:.4f}", rec.step_s) << ","
-        << fmt::format("{:.4f},{:.4f},{:.4f}", rec.forward_s, rec.backward_s, rec.optim_s) << ","
-        << fmt::format("{:.4f}", rec.data_wait_s) << "," << (rec.skipped ? 1 : 0) << "," << opt_val(rec.val_rot_deg)
-        << "," << opt_val(rec.val_trans_cm) << "," << opt_val(rec.val_size_cm) << ","
+    log << "," << fmt::format("{:.4g}", rec.grad_norm) << "," << fmt::format("{:.4f}", rec.step_s)
+        << "," << fmt::format("{:.4f},{:.4f},{:.4f}", rec.forward_s, rec.backward_s, rec.optim_s)
+        << "," << fmt::format("{:.4f}", rec.data_wait_s) << "," << (rec.skipped ? 1 : 0) << ","
+        << opt_val(rec.val_rot_deg) << "," << opt_val(rec.val_trans_cm) << ","
+        << opt_val(rec.val_size_cm) << ","
         << fmt::format("{:.1f}", Seconds(run_start, Clock::now())) << "\n";
     log.flush();
     step_sum += rec.step_s + rec.data_wait_s;
@@ -534,25 +580,31 @@ TrainSummary Trainer::Run(const std::string& out_dir, bool resume, const std::at
     if (tty) {
       const int width = 30;
       const int done = static_cast<int>(width * m.iter / m.opt.iters);
-      std::fprintf(stderr, "\rstage %d [%s%s] %lld/%lld loss %.4f %.2f s/it ETA %02d:%02d:%02d ", m.opt.stage,
-                   std::string(done, '#').c_str(), std::string(width - done, '.').c_str(),
-                   static_cast<long long>(m.iter), static_cast<long long>(m.opt.iters), rec.total, per,
-                   static_cast<int>(eta / 3600), static_cast<int>(eta / 60) % 60, static_cast<int>(eta) % 60);
+      std::fprintf(stderr, "\rstage %d [%s%s] %lld/%lld loss %.4f %.2f s/it ETA %02d:%02d:%02d ",
+                   m.opt.stage, std::string(done, '#').c_str(),
+                   std::string(width - done, '.').c_str(), static_cast<long long>(m.iter),
+                   static_cast<long long>(m.opt.iters), rec.total, per,
+                   static_cast<int>(eta / 3600), static_cast<int>(eta / 60) % 60,
+                   static_cast<int>(eta) % 60);
       std::fflush(stderr);
     } else if (m.iter % m.opt.log_every == 0) {
-      spdlog::info("stage {} iter {}/{} loss {:.4f} lr {:.3g} {:.2f} s/it{}", m.opt.stage, m.iter, m.opt.iters,
-                   rec.total, rec.lr, per,
-                   rec.val_rot_deg >= 0 ? fmt::format(" val rot {:.2f} deg trans {:.2f} cm", rec.val_rot_deg, rec.val_trans_cm) : "");
+      spdlog::info("stage {} iter {}/{} loss {:.4f} lr {:.3g} {:.2f} s/it{}", m.opt.stage, m.iter,
+                   m.opt.iters, rec.total, rec.lr, per,
+                   rec.val_rot_deg >= 0 ? fmt::format(" val rot {:.2f} deg trans {:.2f} cm",
+                                                      rec.val_rot_deg, rec.val_trans_cm)
+                                        : "");
     }
     summary.last = rec;
     if (m.iter % m.opt.checkpoint_every == 0 && m.iter < m.opt.iters) m.SaveState(dir);
   }
-  if (m.opt.prefetch && next.valid()) next.wait();  // the prefetch thread must not outlive this call
+  if (m.opt.prefetch && next.valid())
+    next.wait();  // the prefetch thread must not outlive this call
   if (tty) std::fprintf(stderr, "\n");
   m.SaveState(dir);
   summary.last_iter = m.iter;
   summary.mean_step_s = steps ? step_sum / static_cast<double>(steps) : 0;
-  summary.samples_per_s_source = m.produce_s > 0 ? static_cast<double>(m.produced) / m.produce_s : 0;
+  summary.samples_per_s_source =
+      m.produce_s > 0 ? static_cast<double>(m.produced) / m.produce_s : 0;
   return summary;
 }
 

@@ -37,15 +37,16 @@ namespace rbpsim::pose {
 // Torch-free mirrors of the loss and optimiser settings (losses.h / ranger.h
 // hold the torch side), so src/app can fill them without torch headers.
 struct TrainLossSettings {
-  double lambda_pose = 8.0, lambda_shape = 10.0, lambda_sprv = 3.0, lambda_con = 1.0, lambda0 = 0.01;
+  double lambda_pose = 8.0, lambda_shape = 10.0, lambda_sprv = 3.0, lambda_con = 1.0,
+         lambda0 = 0.01;
   std::string face = "none";  ///< none | dvpb | sprv
   bool consistency = false;
   bool shape_losses = true;
 };
 
 struct TrainOptions {
-  int stage = 1;           ///< 1: pose + shape losses; 2: + SPRV and consistency (Eq. 9)
-  int64_t iters = 1000;    ///< steps of this stage (the schedule spans them)
+  int stage = 1;         ///< 1: pose + shape losses; 2: + SPRV and consistency (Eq. 9)
+  int64_t iters = 1000;  ///< steps of this stage (the schedule spans them)
   int batch_size = 32;
   uint64_t seed = 1;
   NetConfig net = NetConfig::Cpu();
@@ -57,18 +58,19 @@ struct TrainOptions {
   int lookahead_k = 6;
   int64_t warmup_iters = 1000;  ///< linear warm-up from warmup_factor · lr
   double warmup_factor = 0.001;
-  double anneal_point = 0.72;   ///< cosine from this fraction of iters to 0
+  double anneal_point = 0.72;  ///< cosine from this fraction of iters to 0
   double grad_clip = 5.0;
-  int min_valid_points = 16;    ///< a sample with fewer object points is replaced in the batch
-  int model_points = 512;       ///< M' model points per sample for the Chamfer term
+  int min_valid_points = 16;  ///< a sample with fewer object points is replaced in the batch
+  int model_points = 512;     ///< M' model points per sample for the Chamfer term
   // Bookkeeping.
   int64_t checkpoint_every = 500;
   int64_t val_every = 50;
-  int64_t log_every = 10;       ///< non-TTY progress lines
-  bool progress = true;         ///< progress bar on a TTY (stderr)
-  int threads = 0;              ///< LibTorch intra-op threads; 0 = leave as is
-  bool prefetch = true;         ///< produce batch s+1 on a second thread during step s
-  std::string init_weights;     ///< stage 2: stage-1 model.ckpt / checkpoint.pt (face branch re-initialised)
+  int64_t log_every = 10;  ///< non-TTY progress lines
+  bool progress = true;    ///< progress bar on a TTY (stderr)
+  int threads = 0;         ///< LibTorch intra-op threads; 0 = leave as is
+  bool prefetch = true;    ///< produce batch s+1 on a second thread during step s
+  std::string
+      init_weights;  ///< stage 2: stage-1 model.ckpt / checkpoint.pt (face branch re-initialised)
   void Check() const;
   /// The options that must agree between a run and its resume.
   std::string ToJson() const;
@@ -86,7 +88,8 @@ struct StepRecord {
   std::vector<std::pair<std::string, double>> terms;
   double grad_norm = 0;
   double step_s = 0, data_wait_s = 0;
-  double forward_s = 0, backward_s = 0, optim_s = 0;  ///< parts of step_s (forward includes the losses)
+  double forward_s = 0, backward_s = 0,
+         optim_s = 0;    ///< parts of step_s (forward includes the losses)
   bool skipped = false;  ///< non-finite loss: no update
   // Validation (when computed at this step; else NaN).
   double val_rot_deg = -1, val_trans_cm = -1, val_size_cm = -1;
@@ -109,7 +112,7 @@ class Trainer {
           std::vector<TrainSample> validation);
   ~Trainer();
 
-  /// Fresh run into `out_dir` (must be empty or absent) or, with `resume`,
+  /// Fresh run into `out_dir` (must not hold a run's files) or, with `resume`,
   /// continue from out_dir/checkpoint.pt (options must match; InputError
   /// otherwise). Runs until options.iters, or until `*stop` becomes true
   /// (checked between steps), then writes a checkpoint. `on_step` (optional)
