@@ -21,10 +21,14 @@
 #include "baselines/oracle.h"
 #include "core/error.h"
 #include "core/fs.h"
+#include "report/html_report.h"
 #include "report/metrics_json.h"
 #include "report/records_io.h"
 #include "scene/synthesis.h"
 #include "shapes/priors.h"
+#ifdef RBPSIM_HAVE_POSE
+#include "pose/rbp_pose.h"
+#endif
 #ifdef RBPSIM_EVAL_DATA
 #include "dataset/bop_reader.h"
 #include "dataset/nocs_reader.h"
@@ -45,6 +49,7 @@ struct EvalOptions {
   int frames = 0;     ///< 0 = all
   int64_t seed = -1;  ///< -1 = the suite's
   std::string priors = "assets/priors";
+  std::string rbp_preset = "cpu";  ///< network preset of an rbp:PATH checkpoint
   bool gt_masks = false;
   baselines::OracleOptions oracle;
   baselines::IcpOptions icp;
@@ -87,9 +92,21 @@ std::unique_ptr<PoseEstimator> MakeEstimator(const EvalOptions& o) {
       models[CategoryId(c)] = {priors[c].points, priors[c].mean_size};
     return std::make_unique<baselines::IcpEstimator>(models, o.icp);
   }
-  if (o.estimator.rfind("rbp:", 0) == 0)
-    ThrowInputError("--estimator {}: RBP-Pose is not built into this binary yet", o.estimator);
-  ThrowInputError("--estimator {}: unknown (use oracle, icp)", o.estimator);
+  if (o.estimator.rfind("rbp:", 0) == 0) {
+#ifdef RBPSIM_HAVE_POSE
+    pose::EstimatorOptions options;
+    options.runner.config = pose::NetConfig::FromPreset(o.rbp_preset);
+    options.runner.weights = o.estimator.substr(4);
+    options.runner.threads = Globals().threads;
+    if (options.runner.weights.empty())
+      ThrowInputError("--estimator rbp:PATH: PATH (a checkpoint) is missing");
+    return std::make_unique<pose::RbpPoseEstimator>(options);
+#else
+    ThrowInputError("--estimator {}: this binary was built without LibTorch (RBPSIM_WITH_TORCH=OFF)",
+                    o.estimator);
+#endif
+  }
+  ThrowInputError("--estimator {}: unknown (use oracle, icp or rbp:PATH)", o.estimator);
 }
 
 // Records of one frame: one per ground-truth object, in object order.
@@ -297,6 +314,8 @@ void WriteReport(const EvalOptions& o, const std::vector<eval::Record>& records,
   const eval::Summary summary = eval::Summarize(records);
   run.timing["summary_s"] = Seconds(t_report);
   report::WriteMetricsJson(staging.staging() / "metrics.json", records, run);
+  // The page reads the files just written, so it shows exactly what they hold.
+  report::WriteHtmlReport(staging.staging(), staging.staging() / "index.html");
   staging.Commit();
 
   const eval::Metrics& m = summary.mean;
@@ -321,7 +340,11 @@ void AddEvalCommand(CLI::App& app) {
   cmd->add_option("--data", o->data, "Dataset folder (BOP or NOCS layout) instead of --suite");
   cmd->add_option("--format", o->format, "--data layout: auto, bop, nocs")->capture_default_str();
   cmd->add_option("--split", o->split, "--data split folder")->capture_default_str();
-  cmd->add_option("--estimator", o->estimator, "oracle | icp")->capture_default_str();
+  cmd->add_option("--estimator", o->estimator,
+                  "oracle | icp | rbp:PATH (RBP-Pose checkpoint: rbpsim's own or the official .pth)")
+      ->capture_default_str();
+  cmd->add_option("--rbp-preset", o->rbp_preset, "rbp: network preset of the checkpoint (paper | cpu)")
+      ->capture_default_str();
   cmd->add_option("--out", o->out, "Report folder (replaced atomically)")->capture_default_str();
   cmd->add_option("--frames", o->frames, "Evaluate the first N frames (0 = all)")
       ->capture_default_str();

@@ -45,7 +45,7 @@ TEST(EvalCommand, OracleOnSmokeWritesTheReport) {
       "--frames 2 --gt-masks --out " +
       out.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  for (const char* file : {"records.jsonl", "records.csv", "metrics.json"})
+  for (const char* file : {"records.jsonl", "records.csv", "metrics.json", "index.html"})
     EXPECT_TRUE(fs::exists(out / file)) << file;
   const auto doc = nlohmann::json::parse(ReadFile(out / "metrics.json"));
   EXPECT_EQ(doc["run"]["estimator"], "oracle");
@@ -85,6 +85,14 @@ TEST(EvalCommand, BadInputExitsTwoAndWritesNothing) {
   r = RunRbpsim("eval --suite scenes/smoke.yaml --estimator magic --out " + (dir / "run").string());
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find("--estimator magic: unknown"), std::string::npos) << r.output;
+  // rbp: without a path, or with a missing checkpoint (or in a build without LibTorch).
+  for (const char* estimator : {"rbp:", "rbp:/nonexistent/model.pt"}) {
+    r = RunRbpsim(std::string("eval --suite scenes/smoke.yaml --estimator ") + estimator +
+                  " --out " + (dir / "run").string());
+    EXPECT_EQ(r.exit_code, 2) << r.output;
+    EXPECT_NE(r.output.find("error:"), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(dir / "run"));
+  }
   r = RunRbpsim("eval --suite scenes/smoke.yaml --estimator icp --priors " + dir.string() +
                 " --out " + (dir / "run").string());
   EXPECT_EQ(r.exit_code, 2) << r.output;
