@@ -21,5 +21,7 @@ function(rbpsim_add_test)
   add_executable(${target} ${ARG_SRCS})
   target_link_libraries(${target} PRIVATE ${ARG_LINK_LIBS} GTest::gtest GTest::gmock GTest::gtest_main rbpsim_warnings)
   target_compile_definitions(${target} PRIVATE RBPSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  # Shared test helpers: #include "testing/run_rbpsim.h".
+  target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   add_test(NAME ${ARG_NAME} COMMAND ${target} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 endfunction()

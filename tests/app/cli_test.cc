@@ -2,30 +2,15 @@
 // never a crash; help exits 0.
 
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
-#include <array>
-#include <cstdio>
 #include <string>
+
+#include "testing/run_rbpsim.h"
 
 namespace {
 
-struct RunResult {
-  int exit_code;
-  std::string output;  // stdout and stderr together
-};
-
-RunResult RunRbpsim(const std::string& args) {
-  const std::string command = std::string(RBPSIM_BINARY) + " " + args + " 2>&1";
-  FILE* pipe = popen(command.c_str(), "r");
-  EXPECT_NE(pipe, nullptr);
-  std::string output;
-  std::array<char, 4096> buffer;
-  size_t n;
-  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) output.append(buffer.data(), n);
-  const int status = pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
-}
+using ::rbpsim::testing::RunRbpsim;
+using ::rbpsim::testing::RunResult;
 
 TEST(Cli, InfoReportsThreadsAndBlas) {
   const RunResult r = RunRbpsim("--threads 1 info");

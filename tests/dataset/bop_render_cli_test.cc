@@ -3,35 +3,22 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
-#include <array>
 #include <cstdio>
 #include <filesystem>
 #include <string>
+
+#include "testing/run_rbpsim.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 
-struct RunResult {
-  int exit_code;
-  std::string output;
-};
+using ::rbpsim::testing::RunResult;
 
-RunResult Render(const std::string& args) {
-  const std::string command = std::string(RBPSIM_BINARY) + " render " + args + " 2>&1";
-  FILE* pipe = popen(command.c_str(), "r");
-  EXPECT_NE(pipe, nullptr);
-  std::string output;
-  std::array<char, 4096> buffer;
-  size_t n;
-  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) output.append(buffer.data(), n);
-  const int status = pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
-}
+RunResult Render(const std::string& args) { return ::rbpsim::testing::RunRbpsim("render " + args); }
 
 class RenderCli : public ::testing::Test {
  protected:
