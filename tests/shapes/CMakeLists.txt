@@ -7,13 +7,7 @@ if(TARGET rbpsim_renderer)
   rbpsim_add_test(NAME shapes/laptop_hinge_test SRCS laptop_hinge_test.cc LINK_LIBS rbpsim_shapes rbpsim_renderer)
 endif()
 
-# Eyeballing aid, not a test: shapes_preview_tool out.png [none|linear|nonlinear] [seed]
 find_package(OpenCV QUIET COMPONENTS core imgproc imgcodecs)
-if(OpenCV_FOUND)
-  add_executable(shapes_preview_tool preview_tool.cc)
-  target_link_libraries(shapes_preview_tool PRIVATE rbpsim_shapes ${OpenCV_LIBS} rbpsim_warnings)
-  target_include_directories(shapes_preview_tool PRIVATE ${OpenCV_INCLUDE_DIRS})
-endif()
 
 # Runs the rbpsim binary (exit codes, manifest, determinism).
 if(TARGET rbpsim)
