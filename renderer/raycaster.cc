@@ -190,13 +190,30 @@ void TraceTiles(RTCScene scene, const RayGen& gen, const TileGrid& grid, int beg
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  // Embree reads these and writes only tfar and the hit, so the fields that
+  // are the same for every packet are set once.
+  for (int i = 0; i < N; ++i) {
+    rh.ray.org_x[i] = 0.0f;
+    rh.ray.org_y[i] = 0.0f;
+    rh.ray.org_z[i] = 0.0f;
+    rh.ray.dir_z[i] = 1.0f;
+    rh.ray.time[i] = 0.0f;
+    rh.ray.mask[i] = 0xFFFFFFFFu;
+    rh.ray.id[i] = static_cast<unsigned>(i);
+    rh.ray.flags[i] = 0;
+  }
   for (int t = begin; t < end; ++t) {
     const int tx0 = grid.x0 + (t % grid.nx()) * grid.tile;
     const int ty0 = grid.y0 + (t / grid.nx()) * grid.tile;
     const int tx1 = std::min(tx0 + grid.tile, grid.x1);
     const int ty1 = std::min(ty0 + grid.tile, grid.y1);
     for (int py = ty0; py < ty1; py += P::kH) {
+      // One table look-up per row and column of the packet, not per lane.
+      float dys[P::kH];
+      for (int r = 0; r < P::kH; ++r) dys[r] = gen.Dy(py + r);
       for (int px = tx0; px < tx1; px += P::kW) {
+        float dxs[P::kW];
+        for (int c = 0; c < P::kW; ++c) dxs[c] = gen.Dx(px + c);
         bool any = false;
         for (int i = 0; i < N; ++i) {
           const int u = px + i % P::kW, v = py + i / P::kW;
@@ -205,18 +222,10 @@ void TraceTiles(RTCScene scene, const RayGen& gen, const TileGrid& grid, int beg
           const bool ok = tnear >= 0.0f;
           valid[i] = ok ? -1 : 0;
           any |= ok;
-          rh.ray.org_x[i] = 0.0f;
-          rh.ray.org_y[i] = 0.0f;
-          rh.ray.org_z[i] = 0.0f;
-          rh.ray.dir_x[i] = gen.Dx(u);
-          rh.ray.dir_y[i] = gen.Dy(v);
-          rh.ray.dir_z[i] = 1.0f;
+          rh.ray.dir_x[i] = dxs[i % P::kW];
+          rh.ray.dir_y[i] = dys[i / P::kW];
           rh.ray.tnear[i] = ok ? tnear : 0.0f;
           rh.ray.tfar[i] = std::numeric_limits<float>::infinity();
-          rh.ray.time[i] = 0.0f;
-          rh.ray.mask[i] = 0xFFFFFFFFu;
-          rh.ray.id[i] = static_cast<unsigned>(i);
-          rh.ray.flags[i] = 0;
           rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
           rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
         }
@@ -844,11 +853,11 @@ void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const C
     // short of z: BVH nodes in front, i.e. most of an object standing on the
     // table, are culled at once. Negative = known answer, not traced.
     auto want = [&](int u, int v) -> float {
-      if (!hull.Inside(u, v)) return -1.0f;
-      if (!in_image(u, v)) return 0.0f;
+      // The known answers first: they are cheaper than the hull test.
+      if (!in_image(u, v)) return hull.Inside(u, v) ? 0.0f : -1.0f;
       const size_t p = static_cast<size_t>(v) * w + u;
       if (!(depth[p] > 0.0f) || inst_map[p] == id) return -1.0f;
-      return depth[p] * (1.0f - 1e-5f);
+      return hull.Inside(u, v) ? depth[p] * (1.0f - 1e-5f) : -1.0f;
     };
     tbb::parallel_for(tbb::blocked_range<int>(0, grid.count()), [&](const tbb::blocked_range<int>& r) {
       FlushDenormalsScope ftz;
