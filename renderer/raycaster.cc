@@ -350,6 +350,14 @@ struct VisibleStats {
     x1[k] = std::max(x1[k], u);
     y1[k] = std::max(y1[k], v);
   }
+  // n pixels whose bbox is [u0, u1] x [v0, v1] (a packet wholly on object k).
+  void AddBox(int k, int n, int u0, int v0, int u1, int v1) {
+    count[k] += n;
+    x0[k] = std::min(x0[k], u0);
+    y0[k] = std::min(y0[k], v0);
+    x1[k] = std::max(x1[k], u1);
+    y1[k] = std::max(y1[k], v1);
+  }
   void Merge(const VisibleStats& o) {
     for (size_t k = 0; k < count.size(); ++k) {
       count[k] += o.count[k];
@@ -688,41 +696,95 @@ void Raycaster::Impl::RenderN(const RenderScene& scene, const Camera& camera,
         // scatter the packet's rows into the images.
         alignas(64) float z[N], nx[N], ny[N], nz[N], hitf[N], nocs_v[3][N];
         alignas(64) uint16_t inst[N], cat[N], part[N];
-        for (int i = 0; i < N; ++i) {
-          z[i] = nx[i] = ny[i] = nz[i] = hitf[i] = 0.0f;
-          nocs_v[0][i] = nocs_v[1][i] = nocs_v[2][i] = 0.0f;
-          inst[i] = cat[i] = part[i] = 0;
-          if (!in_tile[i] || rh.hit.geomID[i] == RTC_INVALID_GEOMETRY_ID) continue;
-          z[i] = rh.ray.tfar[i];
-          const InstanceInfo& info = info_table[rh.hit.instID[0][i]];
+        // Most packets lie wholly on one object: then the instance, mesh and
+        // statistics are looked up once per packet, not per lane.
+        const unsigned g0 = rh.hit.instID[0][0];
+        bool uniform = g0 != RTC_INVALID_GEOMETRY_ID && info_table[g0].object_index >= 0;
+        for (int i = 0; i < N && uniform; ++i) {
+          uniform = in_tile[i] && rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID &&
+                    rh.hit.instID[0][i] == g0;
+        }
+        if (uniform) {
+          const InstanceInfo& info = info_table[g0];
           const MeshRecord& mesh = *info.mesh;
-          const unsigned prim = rh.hit.primID[i];
-          if (info.object_index >= 0) {
+          const uint16_t* face_parts = mesh.num_parts ? mesh.parts.data() : nullptr;
+          const float* face_normals = mesh.face_normals.data();
+          const float* vertices = mesh.vertices;
+          const uint32_t* indices = mesh.indices;
+          const Mat3f& m = info.normal_from_mesh;
+          for (int i = 0; i < N; ++i) {
+            z[i] = rh.ray.tfar[i];
             inst[i] = info.instance_id;
             cat[i] = info.category_id;
-            if (mesh.num_parts) part[i] = static_cast<uint16_t>(mesh.parts[prim] + 1);
-            if (stats) {
-              local.Add(info.object_index, px + i % kW, py + i / kW);
-              if (part[i]) ++local.parts[part_offset[info.object_index] + part[i] - 1];
-            }
+            const unsigned prim = rh.hit.primID[i];
+            part[i] = face_parts ? static_cast<uint16_t>(face_parts[prim] + 1) : 0;
             if (nocs) {
               // Barycentric interpolation in mesh units: exact on the triangle.
               const float bu = rh.hit.u[i], bv = rh.hit.v[i];
-              const float* a = mesh.vertices + 3 * mesh.indices[3 * prim];
-              const float* b = mesh.vertices + 3 * mesh.indices[3 * prim + 1];
-              const float* c = mesh.vertices + 3 * mesh.indices[3 * prim + 2];
+              const float* a = vertices + 3 * indices[3 * prim];
+              const float* b = vertices + 3 * indices[3 * prim + 1];
+              const float* c = vertices + 3 * indices[3 * prim + 2];
               for (int k = 0; k < 3; ++k) {
                 nocs_v[k][i] = a[k] + bu * (b[k] - a[k]) + bv * (c[k] - a[k]) + 0.5f;
               }
+            } else {
+              nocs_v[0][i] = nocs_v[1][i] = nocs_v[2][i] = 0.0f;
+            }
+            if (normals) {
+              const float* f = face_normals + 3 * prim;
+              nx[i] = m(0, 0) * f[0] + m(0, 1) * f[1] + m(0, 2) * f[2];
+              ny[i] = m(1, 0) * f[0] + m(1, 1) * f[1] + m(1, 2) * f[2];
+              nz[i] = m(2, 0) * f[0] + m(2, 1) * f[1] + m(2, 2) * f[2];
+            } else {
+              nx[i] = ny[i] = nz[i] = 0.0f;
+            }
+            hitf[i] = normals ? 1.0f : 0.0f;
+          }
+          if (stats) {
+            const int k = info.object_index;
+            local.AddBox(k, N, px, py, px + kW - 1, py + N / kW - 1);
+            if (face_parts) {
+              int64_t* counts = &local.parts[part_offset[k]];
+              for (int i = 0; i < N; ++i) ++counts[part[i] - 1];
             }
           }
-          if (normals) {
-            const float* f = &mesh.face_normals[3 * prim];
-            const Mat3f& m = info.normal_from_mesh;
-            nx[i] = m(0, 0) * f[0] + m(0, 1) * f[1] + m(0, 2) * f[2];
-            ny[i] = m(1, 0) * f[0] + m(1, 1) * f[1] + m(1, 2) * f[2];
-            nz[i] = m(2, 0) * f[0] + m(2, 1) * f[1] + m(2, 2) * f[2];
-            hitf[i] = 1.0f;
+        } else {
+          for (int i = 0; i < N; ++i) {
+            z[i] = nx[i] = ny[i] = nz[i] = hitf[i] = 0.0f;
+            nocs_v[0][i] = nocs_v[1][i] = nocs_v[2][i] = 0.0f;
+            inst[i] = cat[i] = part[i] = 0;
+            if (!in_tile[i] || rh.hit.geomID[i] == RTC_INVALID_GEOMETRY_ID) continue;
+            z[i] = rh.ray.tfar[i];
+            const InstanceInfo& info = info_table[rh.hit.instID[0][i]];
+            const MeshRecord& mesh = *info.mesh;
+            const unsigned prim = rh.hit.primID[i];
+            if (info.object_index >= 0) {
+              inst[i] = info.instance_id;
+              cat[i] = info.category_id;
+              if (mesh.num_parts) part[i] = static_cast<uint16_t>(mesh.parts[prim] + 1);
+              if (stats) {
+                local.Add(info.object_index, px + i % kW, py + i / kW);
+                if (part[i]) ++local.parts[part_offset[info.object_index] + part[i] - 1];
+              }
+              if (nocs) {
+                // Barycentric interpolation in mesh units: exact on the triangle.
+                const float bu = rh.hit.u[i], bv = rh.hit.v[i];
+                const float* a = mesh.vertices + 3 * mesh.indices[3 * prim];
+                const float* b = mesh.vertices + 3 * mesh.indices[3 * prim + 1];
+                const float* c = mesh.vertices + 3 * mesh.indices[3 * prim + 2];
+                for (int k = 0; k < 3; ++k) {
+                  nocs_v[k][i] = a[k] + bu * (b[k] - a[k]) + bv * (c[k] - a[k]) + 0.5f;
+                }
+              }
+            }
+            if (normals) {
+              const float* f = &mesh.face_normals[3 * prim];
+              const Mat3f& m = info.normal_from_mesh;
+              nx[i] = m(0, 0) * f[0] + m(0, 1) * f[1] + m(0, 2) * f[2];
+              ny[i] = m(1, 0) * f[0] + m(1, 1) * f[1] + m(1, 2) * f[2];
+              nz[i] = m(2, 0) * f[0] + m(2, 1) * f[1] + m(2, 2) * f[2];
+              hitf[i] = 1.0f;
+            }
           }
         }
         alignas(64) float inc[N];
