@@ -867,7 +867,7 @@ void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const C
     // the camera plane makes the projection unbounded: use the whole limit.
     int bx0 = lim_x0, by0 = lim_y0, bx1 = lim_x1, by1 = lim_y1;
     bool bounded = true;
-    double umin = 1e300, umax = -1e300, vmin = 1e300, vmax = -1e300;
+    double umin = 1e300, umax = -1e300, vmin = 1e300, vmax = -1e300, zmax = -1e300;
     std::vector<Vec2d> corners;
     for (int c = 0; c < 8; ++c) {
       const Vec3f corner((c & 1) ? info.mesh->hi.x() : info.mesh->lo.x(),
@@ -880,6 +880,7 @@ void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const C
       }
       const double u = camera.fx * p.x() / p.z() + camera.cx;
       const double v = camera.fy * p.y() / p.z() + camera.cy;
+      zmax = std::max(zmax, p.z());
       umin = std::min(umin, u);
       umax = std::max(umax, u);
       vmin = std::min(vmin, v);
@@ -890,6 +891,11 @@ void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const C
     // the convex hull of the 8 projected corners: pixels of the screen box
     // outside the hull are known misses and are not traced.
     const HullTest hull(bounded ? ConvexHull(corners) : std::vector<Vec2d>());
+    // Every point of the object has depth <= zmax, so a ray starting beyond
+    // it cannot hit (a wide margin covers the float rounding of the instance
+    // transform and of Embree's hit distance; closer rays are traced).
+    const float z_beyond = bounded ? static_cast<float>(zmax * (1.0 + 1e-3) + 1e-4)
+                                   : std::numeric_limits<float>::infinity();
     if (bounded) {
       // Pixel centres inside [umin, umax], plus one pixel for float rounding.
       auto clamp = [](double x, int lo, int hi) {
@@ -919,7 +925,9 @@ void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const C
       if (!in_image(u, v)) return hull.Inside(u, v) ? 0.0f : -1.0f;
       const size_t p = static_cast<size_t>(v) * w + u;
       if (!(depth[p] > 0.0f) || inst_map[p] == id) return -1.0f;
-      return hull.Inside(u, v) ? depth[p] * (1.0f - 1e-5f) : -1.0f;
+      const float tnear = depth[p] * (1.0f - 1e-5f);
+      if (tnear > z_beyond) return -1.0f;  // the frame saw something behind the object
+      return hull.Inside(u, v) ? tnear : -1.0f;
     };
     tbb::parallel_for(tbb::blocked_range<int>(0, grid.count()), [&](const tbb::blocked_range<int>& r) {
       FlushDenormalsScope ftz;
