@@ -16,6 +16,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <mutex>
 
@@ -278,6 +279,20 @@ void NormalizeAndIncidence(const float* dir_x, const float* dir_y, const float* 
     _mm_store_ps(ny + i, y);
     _mm_store_ps(nz + i, z);
   }
+}
+
+// Stores 4 pixels' (x, y, z) given as SoA lanes interleaved, as the {H, W, 3}
+// images hold them: x0 y0 z0 x1 | y1 z1 x2 y2 | z2 x3 y3 z3. Three vector
+// stores instead of twelve scalar ones (the frame's stores are the cost).
+inline void StoreXyz4(float* dst, __m128 x, __m128 y, __m128 z) {
+  const __m128 xy_lo = _mm_unpacklo_ps(x, y);                         // x0 y0 x1 y1
+  const __m128 xy_hi = _mm_unpackhi_ps(x, y);                         // x2 y2 x3 y3
+  const __m128 a = _mm_shuffle_ps(z, x, _MM_SHUFFLE(1, 1, 0, 0));     // z0 z0 x1 x1
+  const __m128 b = _mm_shuffle_ps(y, z, _MM_SHUFFLE(1, 1, 1, 1));     // y1 y1 z1 z1
+  const __m128 c = _mm_shuffle_ps(z, xy_hi, _MM_SHUFFLE(3, 2, 3, 2)); // z2 z3 x3 y3
+  _mm_storeu_ps(dst, _mm_shuffle_ps(xy_lo, a, _MM_SHUFFLE(2, 0, 1, 0)));
+  _mm_storeu_ps(dst + 4, _mm_shuffle_ps(b, xy_hi, _MM_SHUFFLE(1, 0, 2, 0)));
+  _mm_storeu_ps(dst + 8, _mm_shuffle_ps(c, c, _MM_SHUFFLE(1, 3, 2, 0)));
 }
 
 // Convex hull (counter-clockwise in image coordinates, Andrew's monotone
@@ -668,25 +683,21 @@ void Raycaster::Impl::RenderN(const RenderScene& scene, const Camera& camera,
               one[i] = 1.0f;
             }
             NormalizeAndIncidence<N>(rh.ray.dir_x, rh.ray.dir_y, one, fx, fy, fz, inc);
+            static_assert(kW == 4, "rows of 4 lanes");
+            const __m128 zero = _mm_setzero_ps();
             for (int row = 0; row < N / kW; ++row) {
-              const size_t p0 = static_cast<size_t>(py + row) * w + px;
-              for (int c = 0; c < kW; ++c) {
-                const int i = row * kW + c;
-                const size_t p = p0 + c;
-                depth[p] = rh.ray.tfar[i];
-                if (inst_map) {
-                  inst_map[p] = 0;
-                  cat_map[p] = 0;
-                  if (part_map) part_map[p] = 0;
-                }
-                if (nocs) {
-                  nocs[3 * p] = nocs[3 * p + 1] = nocs[3 * p + 2] = 0.0f;
-                }
-                normals[3 * p] = fx[i];
-                normals[3 * p + 1] = fy[i];
-                normals[3 * p + 2] = fz[i];
-                incidence[p] = inc[i];
+              const size_t p = static_cast<size_t>(py + row) * w + px;
+              const int i = row * kW;
+              _mm_storeu_ps(depth + p, _mm_load_ps(rh.ray.tfar + i));
+              if (inst_map) {
+                std::memset(inst_map + p, 0, kW * sizeof(uint16_t));
+                std::memset(cat_map + p, 0, kW * sizeof(uint16_t));
+                if (part_map) std::memset(part_map + p, 0, kW * sizeof(uint16_t));
               }
+              if (nocs) StoreXyz4(nocs + 3 * p, zero, zero, zero);
+              StoreXyz4(normals + 3 * p, _mm_load_ps(fx + i), _mm_load_ps(fy + i),
+                        _mm_load_ps(fz + i));
+              _mm_storeu_ps(incidence + p, _mm_load_ps(inc + i));
             }
             return;
           }
@@ -789,8 +800,30 @@ void Raycaster::Impl::RenderN(const RenderScene& scene, const Camera& camera,
         }
         alignas(64) float inc[N];
         if (normals) NormalizeAndIncidence<N>(rh.ray.dir_x, rh.ray.dir_y, hitf, nx, ny, nz, inc);
+        // Whole rows of 4 in-tile lanes (every row but at a ragged image
+        // edge) are stored with vector stores.
+        for (int row = 0; row < N / kW; ++row) {
+          const int i = row * kW;
+          if (!(in_tile[i] && in_tile[i + kW - 1])) continue;
+          const size_t p = static_cast<size_t>(py + row) * w + px;
+          _mm_storeu_ps(depth + p, _mm_load_ps(z + i));
+          if (inst_map) {
+            std::memcpy(inst_map + p, inst + i, kW * sizeof(uint16_t));
+            std::memcpy(cat_map + p, cat + i, kW * sizeof(uint16_t));
+            if (part_map) std::memcpy(part_map + p, part + i, kW * sizeof(uint16_t));
+          }
+          if (nocs) {
+            StoreXyz4(nocs + 3 * p, _mm_load_ps(nocs_v[0] + i), _mm_load_ps(nocs_v[1] + i),
+                      _mm_load_ps(nocs_v[2] + i));
+          }
+          if (normals) {
+            StoreXyz4(normals + 3 * p, _mm_load_ps(nx + i), _mm_load_ps(ny + i),
+                      _mm_load_ps(nz + i));
+            _mm_storeu_ps(incidence + p, _mm_load_ps(inc + i));
+          }
+        }
         for (int i = 0; i < N; ++i) {
-          if (!in_tile[i]) continue;
+          if (!in_tile[i] || (in_tile[i - i % kW] && in_tile[i - i % kW + kW - 1])) continue;
           const size_t p = static_cast<size_t>(py + i / kW) * w + px + i % kW;
           depth[p] = z[i];
           if (inst_map) {
