@@ -181,6 +181,8 @@ struct TileGrid {
 // then the ray's tnear (a negative value skips the pixel); then
 // on_packet(px, py, in_tile, valid, rayhit) sees the whole packet (lanes not
 // traced keep geomID = RTC_INVALID_GEOMETRY_ID), so it can write misses too.
+// A packet with no traced lane is skipped (on_packet is not called): the
+// caller must already know the answer for its pixels.
 template <int N, typename Want, typename OnPacket>
 void TraceTiles(RTCScene scene, const RayGen& gen, const TileGrid& grid, int begin, int end,
                 Want&& want, OnPacket&& on_packet) {
@@ -213,24 +215,28 @@ void TraceTiles(RTCScene scene, const RayGen& gen, const TileGrid& grid, int beg
       float dys[P::kH];
       for (int r = 0; r < P::kH; ++r) dys[r] = gen.Dy(py + r);
       for (int px = tx0; px < tx1; px += P::kW) {
-        float dxs[P::kW];
-        for (int c = 0; c < P::kW; ++c) dxs[c] = gen.Dx(px + c);
+        alignas(64) float tnear[N];
         bool any = false;
         for (int i = 0; i < N; ++i) {
           const int u = px + i % P::kW, v = py + i / P::kW;
           in_tile[i] = u < tx1 && v < ty1;
-          const float tnear = in_tile[i] ? want(u, v) : -1.0f;
-          const bool ok = tnear >= 0.0f;
+          tnear[i] = in_tile[i] ? want(u, v) : -1.0f;
+          const bool ok = tnear[i] >= 0.0f;
           valid[i] = ok ? -1 : 0;
           any |= ok;
+        }
+        if (!any) continue;  // nothing to trace: the caller knows these pixels
+        float dxs[P::kW];
+        for (int c = 0; c < P::kW; ++c) dxs[c] = gen.Dx(px + c);
+        for (int i = 0; i < N; ++i) {
           rh.ray.dir_x[i] = dxs[i % P::kW];
           rh.ray.dir_y[i] = dys[i / P::kW];
-          rh.ray.tnear[i] = ok ? tnear : 0.0f;
+          rh.ray.tnear[i] = valid[i] ? tnear[i] : 0.0f;
           rh.ray.tfar[i] = std::numeric_limits<float>::infinity();
           rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
           rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
         }
-        if (any) P::Intersect(valid, scene, &context, &rh);
+        P::Intersect(valid, scene, &context, &rh);
         on_packet(px, py, in_tile, valid, rh);
       }
     }
@@ -967,21 +973,32 @@ void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const C
       TraceTiles<N>(alone.scene, gen, grid, r.begin(), r.end(), want,
                     [&](int px, int py, const int* in_tile, const int* valid, const RayHit& rh) {
                       for (int i = 0; i < N; ++i) {
-                        if (!in_tile[i]) continue;
+                        if (!valid[i]) continue;  // known answer, filled in below
                         const int u = px + i % kW, v = py + i / kW;
                         uint16_t label = 0;
-                        if (valid[i]) {
-                          if (rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID) {
-                            label = mesh.num_parts ? mesh.parts[rh.hit.primID[i]] + 1 : 1;
-                          }
-                        } else if (in_image(u, v)) {
-                          const size_t p = static_cast<size_t>(v) * w + u;
-                          if (inst_map[p] == id) label = mesh.num_parts ? part_map[p] : 1;
+                        if (rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID) {
+                          label = mesh.num_parts ? mesh.parts[rh.hit.primID[i]] + 1 : 1;
                         }
                         hits[static_cast<size_t>(v - by0) * bw + (u - bx0)] = label;
                       }
                     });
     });
+    // The known hits: where the full frame sees the object (inside its
+    // visible bbox); every other known pixel is a miss, as `hits` starts.
+    if (!stats.bbox_visib.empty()) {
+      const int vx0 = std::max(stats.bbox_visib.x, bx0);
+      const int vx1 = std::min(stats.bbox_visib.x + stats.bbox_visib.w, bx1);
+      const int vy0 = std::max(stats.bbox_visib.y, by0);
+      const int vy1 = std::min(stats.bbox_visib.y + stats.bbox_visib.h, by1);
+      for (int v = vy0; v < vy1; ++v) {
+        const uint16_t* inst_row = inst_map + static_cast<size_t>(v) * w;
+        const uint16_t* part_row = part_map ? part_map + static_cast<size_t>(v) * w : nullptr;
+        uint16_t* hit_row = hits.data() + static_cast<size_t>(v - by0) * bw - bx0;
+        for (int u = vx0; u < vx1; ++u) {
+          if (inst_row[u] == id) hit_row[u] = mesh.num_parts ? part_row[u] : 1;
+        }
+      }
+    }
     // Counts over the box: local accumulators, one row at a time.
     int x0 = bw, y0 = bh, x1 = -1, y1 = -1;
     int64_t count = 0;
