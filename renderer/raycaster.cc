@@ -347,6 +347,28 @@ struct HullTest {
     }
     return true;
   }
+  // The pixels u in [u_begin, u_end) of row v that pass Inside, as [*lo, *hi]
+  // (empty when *lo > *hi). Each edge test is monotone in u (rounding is
+  // monotone), so they form one interval: the edges give it up to rounding,
+  // widened by a pixel, and Inside trims it to the exact one. Same set as
+  // calling Inside per pixel, at a few calls per row.
+  void RowSpan(int v, int u_begin, int u_end, int* lo, int* hi) const {
+    double a = u_begin - 1.0, b = u_end;
+    for (const Vec3d& e : edges) {
+      const double rest = -1.0 - (e.y() * v + e.z());  // inside: e.x * u >= rest
+      if (e.x() > 0.0) {
+        a = std::max(a, std::ceil(rest / e.x()) - 1.0);
+      } else if (e.x() < 0.0) {
+        b = std::min(b, std::floor(rest / e.x()) + 1.0);
+      } else if (rest > 0.0) {
+        a = b;  // this edge rejects the whole row
+      }
+    }
+    *lo = static_cast<int>(std::max<double>(a, u_begin));
+    *hi = static_cast<int>(std::min<double>(b, u_end - 1));
+    while (*lo <= *hi && !Inside(*lo, v)) ++*lo;
+    while (*hi >= *lo && !Inside(*hi, v)) --*hi;
+  }
 };
 
 // Per-task visible-pixel statistics, merged under a lock at the end of each
@@ -955,18 +977,22 @@ void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const C
     const SceneHandle alone = MakeScene(infos, static_cast<int>(k));
     const TileGrid grid{bx0, by0, bx1, by1, options.tile_size};
     auto in_image = [w, h](int u, int v) { return u >= 0 && v >= 0 && u < w && v < h; };
+    // hull.Inside per box row as a span, [span_lo, span_hi].
+    std::vector<int> span_lo(bh), span_hi(bh);
+    for (int j = 0; j < bh; ++j) hull.RowSpan(by0 + j, bx0, bx1, &span_lo[j], &span_hi[j]);
+    auto in_hull = [&](int u, int v) { return u >= span_lo[v - by0] && u <= span_hi[v - by0]; };
     // Where the full frame saw other geometry at depth z, the object cannot
     // be hit before z (the frame would have seen it), so the ray starts just
     // short of z: BVH nodes in front, i.e. most of an object standing on the
     // table, are culled at once. Negative = known answer, not traced.
     auto want = [&](int u, int v) -> float {
       // The known answers first: they are cheaper than the hull test.
-      if (!in_image(u, v)) return hull.Inside(u, v) ? 0.0f : -1.0f;
+      if (!in_image(u, v)) return in_hull(u, v) ? 0.0f : -1.0f;
       const size_t p = static_cast<size_t>(v) * w + u;
       if (!(depth[p] > 0.0f) || inst_map[p] == id) return -1.0f;
       const float tnear = depth[p] * (1.0f - 1e-5f);
       if (tnear > z_beyond) return -1.0f;  // the frame saw something behind the object
-      return hull.Inside(u, v) ? tnear : -1.0f;
+      return in_hull(u, v) ? tnear : -1.0f;
     };
     tbb::parallel_for(tbb::blocked_range<int>(0, grid.count()), [&](const tbb::blocked_range<int>& r) {
       FlushDenormalsScope ftz;
