@@ -226,15 +226,22 @@ void TraceTiles(RTCScene scene, const RayGen& gen, const TileGrid& grid, int beg
           any |= ok;
         }
         if (!any) continue;  // nothing to trace: the caller knows these pixels
-        float dxs[P::kW];
-        for (int c = 0; c < P::kW; ++c) dxs[c] = gen.Dx(px + c);
-        for (int i = 0; i < N; ++i) {
-          rh.ray.dir_x[i] = dxs[i % P::kW];
-          rh.ray.dir_y[i] = dys[i / P::kW];
-          rh.ray.tnear[i] = valid[i] ? tnear[i] : 0.0f;
-          rh.ray.tfar[i] = std::numeric_limits<float>::infinity();
-          rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
-          rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
+        // One packet row (4 lanes) per SSE store: the scalar stores of the
+        // ray set-up cost as much as the shading of a packet.
+        static_assert(P::kW == 4, "rows of 4 lanes");
+        const __m128 dx4 =
+            _mm_setr_ps(gen.Dx(px), gen.Dx(px + 1), gen.Dx(px + 2), gen.Dx(px + 3));
+        const __m128 inf4 = _mm_set1_ps(std::numeric_limits<float>::infinity());
+        const __m128i invalid4 = _mm_set1_epi32(static_cast<int>(RTC_INVALID_GEOMETRY_ID));
+        for (int i = 0; i < N; i += 4) {
+          const __m128 lane_valid =
+              _mm_castsi128_ps(_mm_load_si128(reinterpret_cast<const __m128i*>(valid + i)));
+          _mm_store_ps(rh.ray.dir_x + i, dx4);
+          _mm_store_ps(rh.ray.dir_y + i, _mm_set1_ps(dys[i / P::kW]));
+          _mm_store_ps(rh.ray.tnear + i, _mm_and_ps(lane_valid, _mm_load_ps(tnear + i)));
+          _mm_store_ps(rh.ray.tfar + i, inf4);
+          _mm_store_si128(reinterpret_cast<__m128i*>(rh.hit.geomID + i), invalid4);
+          _mm_store_si128(reinterpret_cast<__m128i*>(rh.hit.instID[0] + i), invalid4);
         }
         P::Intersect(valid, scene, &context, &rh);
         on_packet(px, py, in_tile, valid, rh);
