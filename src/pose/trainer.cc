@@ -148,6 +148,15 @@ struct Trainer::Impl {
   double produce_s = 0;
   int64_t produced = 0;
 
+  // The shape priors the network sees, {6, M, 3}: stored in checkpoint.pt so
+  // that a resume with other priors (assets/priors rebuilt since the run
+  // started) is refused instead of silently continuing on other inputs.
+  torch::Tensor PriorTensor() const {
+    std::vector<torch::Tensor> rows;
+    for (const auto& p : priors) rows.push_back(FromPoints(p.points));
+    return torch::stack(rows);
+  }
+
   // Tensors of a list of samples, already augmented and resampled.
   void Tensorize(std::vector<TrainSample>& samples, int64_t step, PoolMode pool,
                  Batch* batch) const {
@@ -287,6 +296,7 @@ struct Trainer::Impl {
     torch::serialize::OutputArchive optim;
     ranger->Save(optim);
     ar.write("optim", optim);
+    ar.write("priors", PriorTensor());
     nlohmann::ordered_json meta;
     meta["iter"] = iter;
     meta["source_state"] = source_state;
@@ -330,6 +340,25 @@ struct Trainer::Impl {
       source_state = meta.at("source_state").get<std::string>();
     } catch (const nlohmann::json::exception& e) {
       ThrowInputError("{}: bad checkpoint metadata: {}", where, e.what());
+    }
+    // The priors are an input of every step but no option: a run resumed
+    // with other priors cannot continue bit-exactly.
+    torch::Tensor saved_priors;
+    if (ar.try_read("priors", saved_priors)) {
+      const torch::Tensor now = PriorTensor();
+      if (saved_priors.sizes() != now.sizes() || !torch::equal(saved_priors, now)) {
+        ThrowInputError(
+            "{}: the shape priors differ from those the run was started with (max |diff| {:.3g}; "
+            "assets/priors rebuilt since?): pass the original --priors, or start a new run",
+            where,
+            saved_priors.sizes() == now.sizes() ? (saved_priors - now).abs().max().item<double>()
+                                                : std::nan(""));
+      }
+    } else {
+      spdlog::warn(
+          "{}: checkpoint predates stored shape priors; cannot check that --priors "
+          "matches the run's (a mismatch breaks bit-exact resume)",
+          where);
     }
     torch::NoGradGuard no_grad;
     for (auto& [k, v] : NamedState(net)) {

@@ -13,7 +13,8 @@
 // LibTorch depend on it).
 //
 // Output folder:
-//   checkpoint.pt  training state (weights, buffers, Ranger state, JSON meta), atomic
+//   checkpoint.pt  training state (weights, buffers, Ranger state, shape priors, JSON
+//                  meta), atomic; a resume refuses other priors than the run's
 //   model.ckpt     the network alone (pose::SaveCheckpoint; LoadWeights reads it)
 //   log.csv        one row per step: lr, total and every loss term, grad norm,
 //                  step and data-wait seconds; validation errors every val_every steps

@@ -14,6 +14,7 @@
 
 #include "core/category.h"
 #include "core/error.h"
+#include "core/fs.h"
 #include "core/rng.h"
 #include "pose/augment.h"
 #include "pose/losses.h"
@@ -445,6 +446,28 @@ TEST(Trainer, OverfitsEightSamples) {
   fs::remove_all(dir);
 }
 
+// log.csv without its timing columns (names ending in "_s"), row by row.
+std::vector<std::vector<std::string>> LossColumns(const fs::path& csv) {
+  std::ifstream in(csv);
+  std::vector<std::vector<std::string>> rows;
+  std::vector<bool> keep;
+  for (std::string line; std::getline(in, line);) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    for (std::string cell; std::getline(ss, cell, ',');) cells.push_back(cell);
+    if (keep.empty()) {
+      for (const auto& name : cells)
+        keep.push_back(name.size() < 2 || name.substr(name.size() - 2) != "_s");
+    }
+    std::vector<std::string> kept;
+    for (size_t i = 0; i < cells.size() && i < keep.size(); ++i) {
+      if (keep[i]) kept.push_back(cells[i]);
+    }
+    rows.push_back(kept);
+  }
+  return rows;
+}
+
 TEST(Trainer, ResumeReproducesUninterruptedRun) {
   TrainOptions o = OverfitOptions();
   o.iters = 8;
@@ -489,26 +512,7 @@ TEST(Trainer, ResumeReproducesUninterruptedRun) {
     EXPECT_TRUE(resumed == straight) << "resumed weights differ from the uninterrupted run";
   }
   // The logs agree on every loss column (timings differ).
-  auto losses = [](const fs::path& csv) {
-    std::ifstream in(csv);
-    std::vector<std::vector<std::string>> rows;
-    std::vector<bool> keep;
-    for (std::string line; std::getline(in, line);) {
-      std::vector<std::string> cells;
-      std::stringstream ss(line);
-      for (std::string cell; std::getline(ss, cell, ',');) cells.push_back(cell);
-      if (keep.empty()) {
-        for (const auto& name : cells)
-          keep.push_back(name.size() < 2 || name.substr(name.size() - 2) != "_s");
-      }
-      std::vector<std::string> kept;
-      for (size_t i = 0; i < cells.size() && i < keep.size(); ++i) {
-        if (keep[i]) kept.push_back(cells[i]);
-      }
-      rows.push_back(kept);
-    }
-    return rows;
-  };
+  const auto losses = LossColumns;
   EXPECT_EQ(losses(base / "a" / "log.csv").size(), 9u);
   EXPECT_EQ(losses(base / "a" / "log.csv"), losses(base / "b" / "log.csv"));
   // Options that differ refuse to resume.
@@ -521,6 +525,94 @@ TEST(Trainer, ResumeReproducesUninterruptedRun) {
     EXPECT_THROW(t.Run((base / "a").string(), false), InputError);  // not empty, no --resume
   }
   fs::remove_all(base);
+}
+
+// A run killed (no exit checkpoint) after a PERIODIC checkpoint, written while
+// the prefetch thread was already producing the next batch, with validation
+// passes before it and a checkpoint step that is not a multiple of the
+// Lookahead period k = 6: the resume must still match the uninterrupted run.
+TEST(Trainer, ResumeFromPeriodicCheckpointReproducesUninterruptedRun) {
+  TrainOptions o = OverfitOptions();
+  o.iters = 14;
+  o.batch_size = 4;
+  o.warmup_iters = 4;
+  o.pool = PoolMode::kRandom;
+  o.augment = AugmentOptions();
+  o.augment.p_shape = o.augment.p_noise = o.augment.p_rigid = 0.5;
+  o.augment.shape = shapes::DeformMode::kLinear;
+  o.loss.shape_losses = true;
+  o.checkpoint_every = 5;
+  o.val_every = 3;
+  o.prefetch = true;
+  ASSERT_NE(o.checkpoint_every % o.lookahead_k, 0);
+  const fs::path base = fs::temp_directory_path() / "rbpsim_train_resume_periodic";
+  fs::remove_all(base);
+  std::vector<float> straight;
+  {
+    VectorSampleSource source(EightSamples());
+    Trainer t(o, BoxPriors(o.net.prior_points), &source, EightSamples());
+    t.Run((base / "a").string(), false);
+    straight = t.FlatState();
+  }
+  {
+    // Snapshot the folder at step 7 (checkpoint of step 5, log rows to 7): what
+    // SIGKILL at that moment leaves behind.
+    VectorSampleSource source(EightSamples());
+    Trainer t(o, BoxPriors(o.net.prior_points), &source, EightSamples());
+    std::atomic<bool> stop{false};
+    t.Run((base / "b").string(), false, &stop, [&](const StepRecord& r) {
+      if (r.iter != 7) return;
+      fs::copy(base / "b", base / "c", fs::copy_options::recursive);
+      stop = true;
+    });
+  }
+  {
+    VectorSampleSource source(EightSamples());
+    Trainer t(o, BoxPriors(o.net.prior_points), &source, EightSamples());
+    const TrainSummary s = t.Run((base / "c").string(), true);
+    EXPECT_EQ(s.first_iter, 6);
+    EXPECT_EQ(s.last_iter, 14);
+    const std::vector<float> resumed = t.FlatState();
+    ASSERT_EQ(resumed.size(), straight.size());
+    EXPECT_TRUE(resumed == straight) << "resumed weights differ from the uninterrupted run";
+  }
+  EXPECT_EQ(LossColumns(base / "a" / "log.csv").size(), 15u);
+  EXPECT_EQ(LossColumns(base / "a" / "log.csv"), LossColumns(base / "c" / "log.csv"));
+  fs::remove_all(base);
+}
+
+// The shape priors are an input of every step but not an option: a run
+// resumed after assets/priors was rebuilt continued on other inputs and lost
+// bit-exactness silently (a stage-1 run resumed at iter 200 drifted from the
+// original by 0.1-1% in loss). The checkpoint stores them; other ones are refused.
+TEST(Trainer, ResumeRefusesOtherShapePriors) {
+  TrainOptions o = OverfitOptions();
+  o.iters = 4;
+  o.batch_size = 4;
+  o.loss.shape_losses = true;
+  const fs::path dir = fs::temp_directory_path() / "rbpsim_train_resume_priors";
+  fs::remove_all(dir);
+  {
+    VectorSampleSource source(EightSamples());
+    Trainer t(o, BoxPriors(o.net.prior_points), &source, {});
+    std::atomic<bool> stop{false};
+    t.Run(dir.string(), false, &stop, [&](const StepRecord& r) { stop = r.iter == 2; });
+  }
+  const std::string log_before = ReadFile(dir / "log.csv");
+  {
+    auto other = BoxPriors(o.net.prior_points);
+    other[3].points.row(7) *= 1.001f;  // one point of one category, slightly moved
+    VectorSampleSource source(EightSamples());
+    Trainer t(o, std::move(other), &source, {});
+    EXPECT_THROW(t.Run(dir.string(), true), InputError);
+  }
+  EXPECT_EQ(ReadFile(dir / "log.csv"), log_before);  // a refused resume leaves the run as it was
+  {
+    VectorSampleSource source(EightSamples());
+    Trainer t(o, BoxPriors(o.net.prior_points), &source, {});
+    EXPECT_EQ(t.Run(dir.string(), true).last_iter, 4);
+  }
+  fs::remove_all(dir);
 }
 
 }  // namespace
