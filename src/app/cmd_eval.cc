@@ -71,15 +71,6 @@ std::string Commit() {
   return out.empty() ? "unknown" : out;
 }
 
-// Replace --out only when it is an earlier report or empty (never unrelated files).
-void CheckReplaceable(const std::string& out) {
-  std::error_code ec;
-  if (!fs::exists(out, ec)) return;
-  if (!fs::is_directory(out, ec)) ThrowInputError("{}: exists and is not a folder", out);
-  if (fs::exists(fs::path(out) / "metrics.json", ec) || fs::is_empty(out, ec)) return;
-  ThrowInputError("{}: exists and holds no metrics.json; refusing to replace it", out);
-}
-
 std::unique_ptr<PoseEstimator> MakeEstimator(const EvalOptions& o) {
   if (o.estimator == "oracle") {
     baselines::OracleOptions oracle = o.oracle;
@@ -175,7 +166,7 @@ void RunEvalData(const EvalOptions& o) {
   const auto t_start = Clock::now();
   const auto [layout, dir] = DataLayout(o);
   std::unique_ptr<PoseEstimator> estimator = MakeEstimator(o);
-  CheckReplaceable(o.out);
+  CheckReplaceableOutput(o.out, "metrics.json");
   std::function<dataset::DatasetFrame(size_t)> read;
   std::vector<std::pair<std::string, int>> images;
   std::unique_ptr<dataset::BopReader> bop;
@@ -254,7 +245,7 @@ void RunEval(const EvalOptions& o) {
   o.icp.Check();
   scene::Suite suite = scene::LoadSuite(o.suite);
   if (o.seed >= 0) suite.seed = static_cast<uint64_t>(o.seed);
-  CheckReplaceable(o.out);
+  CheckReplaceableOutput(o.out, "metrics.json");
   std::unique_ptr<PoseEstimator> estimator = MakeEstimator(o);
   const scene::FrameSynthesizer synthesizer(suite);
   const int num_frames =

@@ -18,24 +18,13 @@ struct PriorsOptions {
   shapes::PriorBuildOptions build;
 };
 
-// An existing output folder is replaced only when it is an earlier output of
-// this command (it holds `marker`) or empty, so a mistyped --out never wipes
-// unrelated files.
-void CheckReplaceable(const std::string& out, const char* marker) {
-  std::error_code ec;
-  if (!fs::exists(out, ec)) return;
-  if (!fs::is_directory(out, ec)) ThrowInputError("{}: exists and is not a folder", out);
-  if (fs::exists(fs::path(out) / marker, ec) || fs::is_empty(out, ec)) return;
-  ThrowInputError("{}: exists and holds no {}; refusing to replace it", out, marker);
-}
-
 void RunPriors(const PriorsOptions& o) {
   o.build.Check();
   const auto t0 = std::chrono::steady_clock::now();
   const shapes::ShapePriors priors = shapes::BuildPriors(o.build);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  CheckReplaceable(o.out, "mean_sizes.json");
+  CheckReplaceableOutput(o.out, "mean_sizes.json");
   StagingDir staging(o.out);
   shapes::SavePriors(priors, staging.staging());
   staging.Commit();

@@ -146,17 +146,6 @@ void WriteContactSheet(const fs::path& path, const std::vector<SheetTile>& tiles
 #endif
 }
 
-// An existing output folder is replaced only when it is an earlier output of
-// this command (it holds `marker`) or empty, so a mistyped --out never wipes
-// unrelated files.
-void CheckReplaceable(const std::string& out, const char* marker) {
-  std::error_code ec;
-  if (!fs::exists(out, ec)) return;
-  if (!fs::is_directory(out, ec)) ThrowInputError("{}: exists and is not a folder", out);
-  if (fs::exists(fs::path(out) / marker, ec) || fs::is_empty(out, ec)) return;
-  ThrowInputError("{}: exists and holds no {}; refusing to replace it", out, marker);
-}
-
 void RunShapes(const ShapesOptions& o) {
   using namespace shapes;
   std::vector<Category> categories;
@@ -191,7 +180,7 @@ void RunShapes(const ShapesOptions& o) {
       one_category ? static_cast<int>(std::ceil(std::sqrt(static_cast<double>(sheet_count)))) : 0;
   std::vector<SheetTile> tiles;
 
-  CheckReplaceable(o.out, "manifest.json");
+  CheckReplaceableOutput(o.out, "manifest.json");
   StagingDir staging(o.out);
   nlohmann::json instances = nlohmann::json::array();
   int row = -1;  // contact-sheet row of the category

@@ -40,6 +40,14 @@ std::string ReadFile(const fs::path& path) {
   return buffer.str();
 }
 
+void CheckReplaceableOutput(const fs::path& out, std::string_view marker) {
+  std::error_code ec;
+  if (!fs::exists(out, ec)) return;
+  if (!fs::is_directory(out, ec)) ThrowInputError("{}: exists and is not a folder", out.string());
+  if (fs::exists(out / marker, ec) || fs::is_empty(out, ec)) return;
+  ThrowInputError("{}: exists and holds no {}; refusing to replace it", out.string(), marker);
+}
+
 StagingDir::StagingDir(fs::path final_path, bool replace_existing)
     : final_(std::move(final_path)), replace_existing_(replace_existing) {
   if (final_.empty()) ThrowInputError("output folder must not be empty");

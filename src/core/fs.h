@@ -19,6 +19,11 @@ void WriteFileAtomic(const fs::path& path, std::string_view bytes);
 /// Reads a whole file; throws InputError naming the path when it is missing or unreadable.
 std::string ReadFile(const fs::path& path);
 
+/// Throws InputError unless `out` is absent, an empty folder, or an earlier output
+/// of the same command (a folder holding `marker`, e.g. "metrics.json"), so a
+/// mistyped --out never wipes unrelated files.
+void CheckReplaceableOutput(const fs::path& out, std::string_view marker);
+
 /// A folder under construction. Files go into staging(); Commit() moves it to
 /// the final path (replacing an existing folder of that name only if
 /// `replace_existing`). Destroyed uncommitted, it removes the staging folder.
