@@ -45,6 +45,7 @@ struct TrainCliOptions {
   std::string face;      ///< override: none | dvpb | sprv
   std::string shape_aug;  ///< empty: the ablation row's, else nonlinear
   bool no_consistency = false;
+  bool predict_uncertainty = false;
   std::string priors = "assets/priors";
   bool no_prefetch = false;
   int64_t warmup = 1000;
@@ -95,6 +96,7 @@ void RunTrain(TrainCliOptions o) {
   if (!o.ablation.empty()) ApplyAblation(o.ablation, o.stage, &aug, &t);
   if (!o.face.empty()) t.loss.face = o.face;
   if (o.no_consistency) t.loss.consistency = false;
+  t.loss.predict_uncertainty = o.predict_uncertainty;
   if (!o.shape_aug.empty()) aug = o.shape_aug;
   t.augment.shape = shapes::ParseDeformMode(aug);
   if (o.stage == 2 && o.init.empty() && !o.resume) {
@@ -194,6 +196,8 @@ void AddTrainCommand(CLI::App& app) {
   cmd->add_option("--face", o->face, "Override the face branch: none, dvpb, sprv");
   cmd->add_option("--shape-aug", o->shape_aug, "Shape augmentation: none, linear, nonlinear (default: nonlinear, or the --ablation row's)");
   cmd->add_flag("--no-consistency", o->no_consistency, "Stage 2 without the consistency loss (Eq. 6)");
+  cmd->add_flag("--predict-uncertainty", o->predict_uncertainty,
+                "Eq. 5 with the vote heads' log-variance (the released code zeroes it)");
   cmd->add_option("--priors", o->priors, "Shape priors folder")->capture_default_str();
   cmd->add_flag("--no-prefetch", o->no_prefetch, "Produce each batch on the training thread");
   cmd->callback([o] { RunTrain(*o); });

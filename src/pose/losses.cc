@@ -31,12 +31,22 @@ torch::Tensor CorrSmoothL1(const torch::Tensor& diff) {
 }
 
 // Per-face sum over xyz of |a − b|, averaged over valid points: [B, N, 18] → [B, 6].
-torch::Tensor FaceL1(const torch::Tensor& a, const torch::Tensor& b, const torch::Tensor& mask,
-                     const torch::Tensor& log_var) {
+torch::Tensor FaceL1(const torch::Tensor& a, const torch::Tensor& b, const torch::Tensor& mask) {
   const int64_t B = a.size(0), N = a.size(1);
-  auto per_point = (a - b).abs().view({B, N, 6, 3}).sum(3);  // [B, N, 6]
-  if (log_var.defined())
-    per_point = per_point * torch::exp(-0.5 * log_var) + 0.5 * log_var;  // Eq. 5
+  const auto per_point = (a - b).abs().view({B, N, 6, 3}).sum(3);  // [B, N, 6]
+  const auto m = mask.unsqueeze(2);
+  return (per_point * m).sum(1) / m.sum(1).clamp_min(1.0);
+}
+
+// Eq. 5 data term as released (uncertainty_loss.py, laplacian_aleatoric_uncertainty_loss):
+// √2 e^{−lv/2} Σ_xyz |a − b| + balance · lv/2 per point and face, lv = log σ², averaged over
+// valid points: [B, N, 18] × [B, N, 6] → [B, 6]. With lv = 0 this is √2 · FaceL1.
+torch::Tensor FaceLaplacian(const torch::Tensor& a, const torch::Tensor& b,
+                            const torch::Tensor& mask, const torch::Tensor& log_var,
+                            double balance) {
+  const int64_t B = a.size(0), N = a.size(1);
+  const auto l1 = (a - b).abs().view({B, N, 6, 3}).sum(3);  // [B, N, 6]
+  const auto per_point = kSqrt2 * torch::exp(-0.5 * log_var) * l1 + balance * 0.5 * log_var;
   const auto m = mask.unsqueeze(2);
   return (per_point * m).sum(1) / m.sum(1).clamp_min(1.0);
 }
@@ -86,6 +96,8 @@ void LossOptions::Check() const {
   if (consistency && face == FaceMode::kNone) {
     ThrowInputError("the consistency loss (Eq. 6) needs the face branch (face mode dvpb or sprv)");
   }
+  if (!(uncertainty_balance >= 0.0) || !std::isfinite(uncertainty_balance))
+    ThrowInputError("uncertainty_balance {} must be finite and >= 0", uncertainty_balance);
   if (sym_corr_rotations < 1) ThrowInputError("sym_corr_rotations must be >= 1");
 }
 
@@ -164,15 +176,32 @@ LossTerms ComputeLosses(const PoseNetOutputs& out, const LossTargets& gt,
     const auto hx = (Dot(d, out.p_red_R.unsqueeze(1)) - cano_gt.select(2, 0)).abs();
     add("prop_cano", lp * o.w_prop_cano,
         MaskedMean(hy, gt.mask).mean() + WeightedMean(MaskedMean(hx, gt.mask), ns));
-    // Prop_sym (the released "_rt" part): the symmetric image of the points
-    // under the predicted pose vs under the true one. Cameras have no
-    // symmetry and are left out (the released "_recon" part is not used).
-    const auto has_sym = (gt.obj_id != 2).to(ys.dtype());
+    // Prop_sym (prop_loss.py, prop_sym_matching_loss; L1 = mean over points and xyz, summed
+    // over the samples that have a reflection symmetry and divided by B):
+    //   _recon: the face branch's Recon vs the true symmetric image of the points (a camera
+    //           has none: Recon vs the points themselves);
+    //   _rt:    the symmetric image under the predicted pose vs Recon.
+    // Without the face branch (stage 1 here, which skips it) Recon is not available and _rt
+    // compares the predicted image with the true one. A mug without a visible handle is
+    // skipped, as released.
+    const auto is_camera = (gt.obj_id == 2).to(ys.dtype());
+    const auto is_mug = (gt.obj_id == 5).to(ys.dtype());
+    const auto has_sym = (1 - is_camera) * (1 - is_mug * ys);
     const auto z_pred = torch::cross(out.p_red_R, out.p_green_R, 1);
     const auto img_pred = SymmetricImage(gt.points, out.Pred_T, out.p_green_R, z_pred, ys);
     const auto img_gt = SymmetricImage(gt.points, gt.t, g_y, g_z, ys);
-    add("prop_sym", lp * o.w_prop_sym,
-        WeightedMean(MaskedMean((img_pred - img_gt).abs().sum(2), gt.mask), has_sym));
+    const auto per_sample = [&](const torch::Tensor& a, const torch::Tensor& b) {
+      return MaskedMean((a - b).abs().mean(2), gt.mask);  // [B]
+    };
+    const double B = static_cast<double>(gt.points.size(0));
+    if (out.recon.defined()) {
+      const auto cam = (out.recon - gt.points).abs().mean({1, 2});  // all points, as released
+      add("prop_sym_recon", lp * o.w_prop_sym,
+          ((per_sample(out.recon, img_gt) * has_sym).sum() + (cam * is_camera).sum()) / B);
+      add("prop_sym", lp * o.w_prop_sym, (per_sample(img_pred, out.recon) * has_sym).sum() / B);
+    } else {
+      add("prop_sym", lp * o.w_prop_sym, (per_sample(img_pred, img_gt) * has_sym).sum() / B);
+    }
   }
 
   // ---- L_shape: SPD terms (shape_prior_loss.py).
@@ -210,18 +239,20 @@ LossTerms ComputeLosses(const PoseNetOutputs& out, const LossTargets& gt,
     const auto dvpb_gt = DvpbFromPose(gt.points, gt.R, gt.t, gt.size);
     // SPRV: face_shift = hypotheses + predicted residual, so |R − R_gt| = |face_shift − D_gt|.
     const auto d_face = o.face == FaceMode::kSprv ? out.face_shift : out.face_shift_delta;
-    const auto data = FaceL1(d_face, dvpb_gt, gt.mask, out.face_log_var);  // [B, 6]
-    add("sprv_data", o.lambda_sprv, kSqrt2 * ((data * fw).sum(1) / 6).mean());
+    const auto& lv = out.face_log_var;
+    const auto data = FaceLaplacian(d_face, dvpb_gt, gt.mask, lv, o.uncertainty_balance);
+    add("sprv_data", o.lambda_sprv, ((data * fw).sum(1) / 6).mean());
     if (o.face == FaceMode::kSprv) {
-      const auto reg =
-          FaceL1(out.face_shift_delta, torch::zeros_like(out.face_shift_delta), gt.mask, {});
+      // Eq. 5's regulariser keeps the residuals small; released as a plain L1 (no σ').
+      const auto reg = FaceL1(out.face_shift_delta, torch::zeros_like(out.face_shift_delta), gt.mask);
       add("sprv_reg", o.lambda_sprv * o.lambda0, kSqrt2 * ((reg * fw).sum(1) / 6).mean());
     }
     add("point_mask", o.lambda_sprv * o.w_mask, (out.point_mask_conf - gt.mask).abs().mean());
     if (o.consistency) {
       const auto Rp = RotationFromGreenRed(out.p_green_R, out.p_red_R);
       const auto d_pose = DvpbFromPose(gt.points, Rp, out.Pred_T, out.Pred_s);
-      const auto con = FaceL1(d_pose, d_face, gt.mask, {});
+      // Eq. 6 as written: a plain L1 (the released 'Consistency' term is in no released stage).
+      const auto con = FaceL1(d_pose, d_face, gt.mask);
       add("con", o.lambda_con, ((con * fw).sum(1) / 6).mean());
     }
   }

@@ -27,7 +27,7 @@ namespace rbpsim::pose {
 /// paper's Tab. 3 ablation.
 enum class FaceMode {
   kNone,  ///< E1: no DVPB-related branch
-  kDvpb,  ///< E2 / E4: the decoder's residual output is read as DVPB directly
+  kDvpb,  ///< E2 / E4: the decoder gets no hypotheses and regresses DVPB directly
   kSprv,  ///< E3 / E5-E7: SPRV (residual to the prior-guided hypotheses, Eq. 2-4)
 };
 FaceMode ParseFaceMode(const std::string& text);  ///< none | dvpb | sprv
@@ -36,6 +36,9 @@ std::string FaceModeName(FaceMode mode);
 struct LossOptions {
   double lambda_pose = 8.0, lambda_shape = 10.0, lambda_sprv = 3.0, lambda_con = 1.0;  ///< Eq. 9
   double lambda0 = 0.01;            ///< Eq. 5 weight of the SPRV regulariser (paper Sec. 4)
+  /// Weight of the log σ term of Eq. 5's data term (released balance_weight_uncertainty_shift;
+  /// matters only when the network predicts the log-variance).
+  double uncertainty_balance = 0.01;
   bool shape_losses = true;         ///< correspondence, Chamfer, entropy, deformation (both stages)
   FaceMode face = FaceMode::kNone;  ///< stage 1: kNone; stage 2: kSprv
   bool consistency = false;         ///< Eq. 6 (needs face != kNone)

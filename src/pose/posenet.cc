@@ -198,14 +198,18 @@ PoseNetOutputs PoseNet9DImpl::Forward(const PoseNetInputs& in, const ForwardOpti
   if (!options.face_branch) return out;
 
   // prior_nocs_size = 'mean'; use_rectify_normal = 0; detach_prior_shift = 0.
-  out.face_shift_prior = FaceShiftFromDistance(FaceDistanceFromNocs(out.nocs_pred, in.mean_shape),
-                                               out.p_green_R, out.p_red_R);
+  out.face_shift_prior =
+      options.face_hypotheses
+          ? FaceShiftFromDistance(FaceDistanceFromNocs(out.nocs_pred, in.mean_shape),
+                                  out.p_green_R, out.p_red_R)
+          : torch::zeros({B, N, 18}, points.options());
   const FaceReconOutput face = face_recon->forward(torch::cat({out.feat_obs, seman}, 2), obs.global,
                                                    centred, out.face_shift_prior);
   out.recon = face.recon + mean;
   out.face_shift_delta = face.face_shift_delta;
   out.face_shift = face.face_shift_delta + out.face_shift_prior;
-  out.face_log_var = torch::zeros_like(face.face_log_var);  // predict_uncertainty = 0
+  out.face_log_var =
+      options.predict_uncertainty ? face.face_log_var : torch::zeros_like(face.face_log_var);
   out.point_mask_conf = face.mask;
   return out;
 }

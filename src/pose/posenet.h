@@ -31,6 +31,13 @@ struct PoseNetInputs {
 struct ForwardOptions {
   bool prior_branch = false;  ///< assignment / deformation / nocs_pred (training, or NOCS output)
   bool face_branch = false;   ///< SPRV face reconstruction (training); implies prior_branch
+  /// Feed the prior-guided DVPB hypotheses (Eq. 2-3) to the vote heads, which then
+  /// regress SPRV (face_shift = hypotheses + residual). false: the paper's Tab. 3 "DVPB"
+  /// rows (E2, E4): the vote heads get zeros instead and their output is DVPB itself.
+  bool face_hypotheses = true;
+  /// Keep the vote heads' 4th channel as the Laplacian log-variance of Eq. 5; the
+  /// released code zeroes it (predict_uncertainty = 0).
+  bool predict_uncertainty = false;
   bool fused = false;         ///< fused 3D-GCN kernels (no autograd through the encoder)
 };
 
@@ -51,8 +58,8 @@ struct PoseNetOutputs {
   torch::Tensor recon;             ///< [B, N, 3] + point mean
   torch::Tensor face_shift;        ///< [B, N, 18] = delta + prior
   torch::Tensor face_shift_delta;  ///< [B, N, 18]
-  torch::Tensor face_shift_prior;  ///< [B, N, 18]
-  torch::Tensor face_log_var;      ///< [B, N, 6], zero (predict_uncertainty = 0)
+  torch::Tensor face_shift_prior;  ///< [B, N, 18], zero unless face_hypotheses
+  torch::Tensor face_log_var;      ///< [B, N, 6], zero unless predict_uncertainty
   torch::Tensor point_mask_conf;   ///< [B, N]
 };
 

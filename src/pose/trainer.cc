@@ -94,6 +94,8 @@ void TrainOptions::Check() const {
   if (model_points < 1 || min_valid_points < 1)
     ThrowInputError("model_points and min_valid_points must be >= 1");
   if (threads < 0) ThrowInputError("--threads must be >= 0");
+  if (loss.predict_uncertainty && loss.face == "none")
+    ThrowInputError("--predict-uncertainty needs the face branch (stage 2 or --face dvpb|sprv)");
   net.Check();
   augment.Check();
   MakeLossOptions(*this);
@@ -113,7 +115,8 @@ std::string TrainOptions::ToJson() const {
                {"lambda0", loss.lambda0},
                {"face", loss.face},
                {"consistency", loss.consistency},
-               {"shape_losses", loss.shape_losses}};
+               {"shape_losses", loss.shape_losses},
+               {"predict_uncertainty", loss.predict_uncertainty}};
   j["augment"] = {
       {"p",
        {augment.p_scale, augment.p_rigid, augment.p_box_cage, augment.p_noise, augment.p_shape}},
@@ -264,6 +267,8 @@ struct Trainer::Impl {
     ForwardOptions fo;
     fo.prior_branch = loss.shape_losses;
     fo.face_branch = loss.face != FaceMode::kNone;
+    fo.face_hypotheses = loss.face == FaceMode::kSprv;
+    fo.predict_uncertainty = opt.loss.predict_uncertainty;
     const PoseNetOutputs out = net->Forward(batch.in, fo);
     const LossTerms terms = ComputeLosses(out, batch.gt, batch.in.prior, loss);
     ranger->ZeroGrad();

@@ -43,6 +43,7 @@ struct TrainLossSettings {
   std::string face = "none";  ///< none | dvpb | sprv
   bool consistency = false;
   bool shape_losses = true;
+  bool predict_uncertainty = false;  ///< Eq. 5 log-variance from the vote heads (released: off)
 };
 
 struct TrainOptions {

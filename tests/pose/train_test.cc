@@ -10,6 +10,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 
 #include "core/category.h"
@@ -233,13 +234,26 @@ TEST(Losses, EveryTermFiniteWithGradientsForEveryCategory) {
   net->train();
   LossFixture f = MakeLossBatch(c, 7);
   const int64_t B = f.in.points.size(0);
-  for (FaceMode mode : {FaceMode::kSprv, FaceMode::kDvpb}) {
+  struct Setting {
+    FaceMode mode;
+    bool uncertainty;
+  };
+  for (const Setting setting : {Setting{FaceMode::kSprv, false}, Setting{FaceMode::kSprv, true},
+                                Setting{FaceMode::kDvpb, false}}) {
+    const FaceMode mode = setting.mode;
     LossOptions o;
     o.face = mode;
     o.consistency = true;
     ForwardOptions fo;
     fo.face_branch = true;
+    fo.face_hypotheses = mode == FaceMode::kSprv;
+    fo.predict_uncertainty = setting.uncertainty;
     const PoseNetOutputs out = net->Forward(f.in, fo);
+    if (mode == FaceMode::kDvpb) {  // "DVPB directly": no hypotheses reach the decoder
+      EXPECT_EQ(out.face_shift_prior.abs().max().item<float>(), 0.0f);
+      EXPECT_TRUE(torch::equal(out.face_shift, out.face_shift_delta));
+    }
+    EXPECT_EQ(out.face_log_var.abs().max().item<float>() > 0.0f, setting.uncertainty);
     // The whole batch: finite total, finite non-zero parameter gradients.
     {
       const LossTerms L = ComputeLosses(out, f.gt, f.in.prior, o);
@@ -257,10 +271,11 @@ TEST(Losses, EveryTermFiniteWithGradientsForEveryCategory) {
     // Per sample (so each category is checked on its own): every term finite,
     // and every term that applies to the category has a gradient with respect
     // to the network outputs of that sample (which the parameters feed).
-    const std::vector<torch::Tensor> heads = {
+    std::vector<torch::Tensor> heads = {
         out.p_green_R,        out.p_red_R,        out.f_green_R,  out.f_red_R,
         out.Pred_T,           out.Pred_s_delta,   out.assign_mat, out.deform_field,
-        out.face_shift_delta, out.point_mask_conf};
+        out.face_shift_delta, out.point_mask_conf, out.recon};
+    if (setting.uncertainty) heads.push_back(out.face_log_var);
     for (int64_t b = 0; b < B; ++b) {
       auto sel = [&](const torch::Tensor& x) { return x.defined() ? x.narrow(0, b, 1) : x; };
       PoseNetOutputs ob = out;
@@ -282,10 +297,12 @@ TEST(Losses, EveryTermFiniteWithGradientsForEveryCategory) {
       for (const auto& [name, v] : L.terms) {
         ASSERT_TRUE(std::isfinite(v.item<double>())) << name << " category " << cat;
         // Terms that vanish by definition for this sample: the x-axis terms of
-        // y-symmetric samples, and Prop_sym of cameras (no symmetry).
+        // y-symmetric samples, Prop_sym of cameras (no symmetry), and both Prop_sym
+        // terms of a mug without a visible handle (skipped, as released).
+        const bool is_sym = name == "prop_sym" || name == "prop_sym_recon";
         const bool defined_zero =
             (ysym && (name == "rot2" || name == "rot2_cos" || name == "rot_ortho")) ||
-            (cat == 2 && name == "prop_sym");
+            (cat == 2 && name == "prop_sym") || (cat == 5 && ysym && is_sym);
         if (defined_zero) {
           EXPECT_EQ(v.item<double>(), 0.0) << name << " category " << cat;
           continue;
@@ -300,7 +317,7 @@ TEST(Losses, EveryTermFiniteWithGradientsForEveryCategory) {
           }
         }
         EXPECT_GT(norm, 0.0) << name << " has no gradient for category " << cat << " ("
-                             << FaceModeName(mode) << ")";
+                             << FaceModeName(mode) << (setting.uncertainty ? ", σ" : "") << ")";
       }
     }
   }
@@ -312,6 +329,90 @@ TEST(Losses, ConsistencyNeedsFaceBranch) {
   o.face = FaceMode::kNone;
   EXPECT_THROW(o.Check(), InputError);
   EXPECT_THROW(ParseFaceMode("sprf"), InputError);
+}
+
+// Outputs of a perfect network for the batch: true axes, pose and size, NOCS and
+// Recon = the true symmetric image of the points (the camera's Recon = the points).
+PoseNetOutputs PerfectOutputs(const LossFixture& f) {
+  const auto& g = f.gt;
+  PoseNetOutputs out;
+  out.p_green_R = g.R.select(2, 1);
+  out.p_red_R = g.R.select(2, 0);
+  out.f_green_R = out.f_red_R = torch::ones({g.points.size(0)});
+  out.Pred_T = g.t;
+  out.Pred_s = g.size;
+  out.Pred_s_delta = g.size - g.mean_shape;
+  const auto cano = torch::bmm(g.points - g.t.unsqueeze(1), g.R);  // rows Rᵀ(P − t)
+  const auto x = cano.select(2, 0), y = cano.select(2, 1), z = cano.select(2, 2);
+  const auto ys = g.y_sym.view({-1, 1});
+  const auto image = torch::stack({(1 - 2 * ys) * x, y, -z}, 2);  // (−x, y, −z) or (x, y, −z)
+  const auto recon = torch::bmm(image, g.R.transpose(1, 2)) + g.t.unsqueeze(1);
+  const auto is_camera = (g.obj_id == 2).to(torch::kFloat).view({-1, 1, 1});
+  out.recon = is_camera * g.points + (1 - is_camera) * recon;
+  return out;
+}
+
+TEST(Losses, PropSymVanishesForThePerfectPoseAndRecon) {
+  const NetConfig c = TinyNet();
+  const LossFixture f = MakeLossBatch(c, 11);
+  LossOptions o;
+  o.shape_losses = false;
+  PoseNetOutputs out = PerfectOutputs(f);
+  auto term = [&](const PoseNetOutputs& x, const std::string& name) {
+    for (const auto& [n, v] : ComputeLosses(x, f.gt, f.in.prior, o).terms) {
+      if (n == name) return v.item<double>();
+    }
+    ADD_FAILURE() << "no term " << name;
+    return -1.0;
+  };
+  EXPECT_LT(term(out, "prop_sym_recon"), 1e-6);
+  EXPECT_LT(term(out, "prop_sym"), 1e-6);
+  EXPECT_LT(term(out, "prop_pm"), 1e-6);
+  // Stage 1 (no Recon): the predicted image against the true one, also zero.
+  PoseNetOutputs no_recon = out;
+  no_recon.recon = torch::Tensor();
+  EXPECT_LT(term(no_recon, "prop_sym"), 1e-6);
+  // Recon shifted by 1 cm along x: _recon = w · (mean over points and xyz) = w · 1/3 cm over
+  // the samples with a symmetry (the mug without handle is skipped), / B.
+  PoseNetOutputs shifted = out;
+  shifted.recon = out.recon + torch::tensor({0.01f, 0.0f, 0.0f});
+  const double B = static_cast<double>(f.gt.points.size(0));
+  const double counted = B - 1;  // all samples but the handle-less mug (the camera: Recon vs P)
+  EXPECT_NEAR(term(shifted, "prop_sym_recon"), o.lambda_pose * o.w_prop_sym * counted / B * 0.01 / 3,
+              1e-6);
+  // _rt compares the predicted image with Recon: the same shift, minus the camera.
+  EXPECT_NEAR(term(shifted, "prop_sym"), o.lambda_pose * o.w_prop_sym * (counted - 1) / B * 0.01 / 3,
+              1e-6);
+}
+
+TEST(Losses, LaplacianDataTermIsTheReleasedUncertaintyLoss) {
+  // Eq. 5 as released: √2 e^{−lv/2} Σ|Δ| + balance · lv / 2, averaged over points and faces.
+  const NetConfig c = TinyNet();
+  const LossFixture f = MakeLossBatch(c, 12);
+  const int64_t B = f.gt.points.size(0), N = f.gt.points.size(1);
+  PoseNetOutputs out = PerfectOutputs(f);
+  const auto dvpb = DvpbFromPose(f.gt.points, f.gt.R, f.gt.t, f.gt.size);
+  out.face_shift_delta = torch::zeros({B, N, 18});
+  out.face_shift_prior = dvpb;
+  out.point_mask_conf = torch::ones({B, N});
+  LossOptions o;
+  o.shape_losses = false;
+  o.face = FaceMode::kSprv;
+  auto data_term = [&](double lv, double error) {
+    out.face_shift = dvpb + error;  // every coordinate off by `error`
+    out.face_log_var = torch::full({B, N, 6}, lv);
+    for (const auto& [n, v] : ComputeLosses(out, f.gt, f.in.prior, o).terms) {
+      if (n == "sprv_data") return v.item<double>();
+    }
+    return -1.0;
+  };
+  // Face weights: y± for y-symmetric samples (4 of 7), +z± for the mug, all 6 otherwise.
+  const double faces = (4 * 2 + 1 * 4 + 2 * 6) / 6.0 / B;
+  for (double lv : {0.0, -2.0, 1.5}) {
+    const double expected =
+        o.lambda_sprv * faces * (std::sqrt(2.0) * std::exp(-lv / 2) * 3 * 0.004 + 0.01 * lv / 2);
+    EXPECT_NEAR(data_term(lv, 0.004), expected, 1e-6) << lv;
+  }
 }
 
 TEST(Ranger, FirstStepIsMomentumSgdAndLookaheadInterpolates) {
@@ -442,6 +543,47 @@ TEST(Trainer, OverfitsEightSamples) {
   std::printf("overfit: loss %.4f -> %.4f, rotation error %.2f deg, translation %.2f cm\n", first,
               last, v.val_rot_deg, v.val_trans_cm);
   EXPECT_LT(last, first / 10);
+  EXPECT_LT(v.val_rot_deg, 5.0);
+  fs::remove_all(dir);
+}
+
+TEST(Trainer, OverfitsEightSamplesWithEveryLoss) {
+  // Stage 2's loss set: pose, shape prior, SPRV (Eq. 4-5, with the log-variance) and the
+  // consistency term (Eq. 6).
+  TrainOptions o = OverfitOptions();
+  o.stage = 2;
+  o.loss.shape_losses = true;
+  o.loss.face = "sprv";
+  o.loss.consistency = true;
+  o.loss.predict_uncertainty = true;
+  o.iters = 120;
+  VectorSampleSource source(EightSamples());
+  Trainer trainer(o, BoxPriors(o.net.prior_points), &source, EightSamples());
+  const fs::path dir = fs::temp_directory_path() / "rbpsim_train_overfit_all";
+  fs::remove_all(dir);
+  StepRecord first, last;
+  trainer.Run(dir.string(), false, nullptr, [&](const StepRecord& r) {
+    if (r.iter == 1) first = r;
+    last = r;
+  });
+  for (size_t i = 0; i < last.terms.size(); ++i)
+    std::printf("  %s %.5f -> %.5f\n", last.terms[i].first.c_str(), first.terms[i].second,
+                last.terms[i].second);
+  const StepRecord v = trainer.Validate();
+  std::printf("overfit (all losses): loss %.4f -> %.4f, rotation error %.2f deg, translation %.2f cm\n",
+              first.total, last.total, v.val_rot_deg, v.val_trans_cm);
+  // The NOCS correspondence (soft assignment over the prior), the mask and the
+  // rotation confidences converge far more slowly than a CI test can wait: the
+  // total must fall 3x, the pose, SPRV and consistency terms together 10x.
+  const std::set<std::string> slow = {"corr", "entropy", "point_mask", "r_con"};
+  double fast_first = 0, fast_last = 0;
+  for (size_t i = 0; i < last.terms.size(); ++i) {
+    if (slow.count(last.terms[i].first)) continue;
+    fast_first += first.terms[i].second;
+    fast_last += last.terms[i].second;
+  }
+  EXPECT_LT(last.total, first.total / 3);
+  EXPECT_LT(fast_last, fast_first / 10);
   EXPECT_LT(v.val_rot_deg, 5.0);
   fs::remove_all(dir);
 }
