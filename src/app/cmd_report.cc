@@ -1,5 +1,6 @@
-// `rbpsim report`: the self-contained HTML page (report/html_report.h) of an
-// eval run folder. Reads DIR/metrics.json (+ DIR/records.jsonl when present) and
+// `rbpsim report`: the self-contained HTML page of an eval run folder
+// (report/html_report.h) or of a train run folder (report/train_report.h, which
+// also prints the summary table). Reads DIR/metrics.json (+ DIR/records.jsonl when present) and
 // writes DIR/index.html, or --out, atomically; bad input is an InputError (exit 2)
 // that names the file, and leaves no output behind.
 
@@ -10,6 +11,7 @@
 #include "app/commands.h"
 #include "core/error.h"
 #include "report/html_report.h"
+#include "report/train_report.h"
 
 namespace rbpsim::app {
 namespace {
@@ -18,6 +20,7 @@ struct ReportOptions {
   std::string run;
   std::string out;  ///< empty = <run>/index.html
   report::HtmlReportOptions html;
+  int64_t window = 250;  ///< train runs: steps per summary row
 };
 
 void RunReport(const ReportOptions& o) {
@@ -25,6 +28,13 @@ void RunReport(const ReportOptions& o) {
   std::error_code ec;
   if (!fs::is_directory(o.run, ec)) ThrowInputError("--run {}: not a folder", o.run);
   const fs::path out = o.out.empty() ? fs::path(o.run) / "index.html" : fs::path(o.out);
+  const fs::path run(o.run);
+  // A train run folder has log.csv and no metrics.json.
+  if (!fs::exists(run / "metrics.json", ec) && fs::exists(run / "log.csv", ec)) {
+    const auto windows = report::WriteTrainReport(run, out, o.window);
+    fmt::print("{}wrote {}\n", report::TrainSummaryMarkdown(windows), out.string());
+    return;
+  }
   report::WriteHtmlReport(o.run, out, o.html);
   fmt::print("wrote {}\n", out.string());
 }
@@ -34,9 +44,13 @@ void RunReport(const ReportOptions& o) {
 void AddReportCommand(CLI::App& app) {
   auto o = std::make_shared<ReportOptions>();
   CLI::App* cmd = app.add_subcommand(
-      "report", "Write the self-contained HTML report (index.html) of an eval run folder");
-  cmd->add_option("--run", o->run, "Run folder written by `rbpsim eval` (holds metrics.json)")
+      "report", "Write the self-contained HTML report (index.html) of an eval or train run folder");
+  cmd->add_option("--run", o->run,
+                  "Run folder of `rbpsim eval` (metrics.json) or `rbpsim train` (log.csv)")
       ->required();
+  cmd->add_option("--window", o->window, "Train runs: steps per row of the summary table")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--out", o->out, "Output HTML file (default: <run>/index.html)");
   cmd->add_option("--sweep-metrics", o->html.sweep_metrics,
                   "metrics.json percent keys plotted against each sweep axis")

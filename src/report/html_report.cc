@@ -619,6 +619,8 @@ std::string BuildHtmlReport(const json& metrics, const std::string& source,
   return o;
 }
 
+std::string_view ReportCss() { return kCss; }
+
 void WriteHtmlReport(const fs::path& run_dir, const fs::path& out,
                      const HtmlReportOptions& options) {
   options.Check();

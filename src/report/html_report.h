@@ -14,6 +14,7 @@
 
 #include <nlohmann/json.hpp>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "core/fs.h"
@@ -39,6 +40,9 @@ struct HtmlReportOptions {
 std::string BuildHtmlReport(const nlohmann::json& metrics, const std::string& source,
                             const std::vector<eval::Record>* records,
                             const HtmlReportOptions& options = {});
+
+/// The pages' shared style sheet (also used by train_report.h).
+std::string_view ReportCss();
 
 /// Reads run_dir/metrics.json (required) and run_dir/records.jsonl (optional:
 /// when absent the page says so and has no distributions) and writes the page to
