@@ -61,7 +61,63 @@ struct Samples {
   }
 };
 
+// FNV-1a over raw bytes (Fowler, Noll, Vo).
+struct Fnv1a {
+  uint64_t h = 14695981039346656037ull;
+  void Bytes(const void* data, size_t n) {
+    const auto* p = static_cast<const unsigned char*>(data);
+    for (size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ull;
+  }
+  template <typename T>
+  void Value(const T& v) {
+    Bytes(&v, sizeof(v));
+  }
+  template <typename T>
+  void Vector(const std::vector<T>& v) {
+    Value(v.size());
+    Bytes(v.data(), v.size() * sizeof(T));
+  }
+  template <typename T>
+  void Img(const Image<T>& im) {
+    Value(im.width);
+    Value(im.height);
+    Value(im.channels);
+    Vector(im.data);
+  }
+  void Box(const PixelBox& b) {
+    Value(b.x);
+    Value(b.y);
+    Value(b.w);
+    Value(b.h);
+  }
+};
+
 }  // namespace
+
+uint64_t FrameDigest(const Frame& frame) {
+  Fnv1a f;
+  f.Img(frame.depth);
+  f.Img(frame.instance_ids);
+  f.Img(frame.category_ids);
+  f.Img(frame.part_ids);
+  f.Img(frame.nocs);
+  f.Img(frame.normals);
+  f.Img(frame.incidence);
+  f.Value(frame.objects.size());
+  for (const ObjectStats& s : frame.objects) {
+    f.Value(s.instance_id);
+    f.Value(s.px_count_all);
+    f.Value(s.px_count_visib);
+    f.Value(s.visib_fract);
+    f.Box(s.bbox_obj);
+    f.Box(s.bbox_visib);
+    f.Img(s.amodal_mask);
+    f.Box(s.amodal_box);
+    f.Vector(s.part_px_all);
+    f.Vector(s.part_px_visib);
+  }
+  return f.h;
+}
 
 BenchmarkScene MakeTableScene(Raycaster* raycaster, const std::vector<MeshId>& meshes,
                               const std::vector<double>& scales) {
@@ -149,6 +205,8 @@ RaycasterBenchmarkResult RunRaycasterBenchmark(
   r.bare = s_bare.Result();
   r.depth = s_depth.Result();
   r.all = s_all.Result();
+  r.depth_digest = FrameDigest(depth_frame);
+  r.all_digest = FrameDigest(all_frame);
   for (const ObjectStats& s : all_frame.objects) {
     r.amodal_box_pixels += static_cast<int64_t>(s.amodal_box.w) * s.amodal_box.h;
   }

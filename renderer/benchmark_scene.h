@@ -53,11 +53,19 @@ struct RaycasterBenchmarkResult {
   Timing depth;  ///< RenderInto(DepthOnly)
   Timing all;    ///< RenderInto(all outputs, incl. amodal masks and stats of 6 objects)
   int64_t amodal_box_pixels = 0;  ///< pixels of the 6 amodal boxes (upper bound of extra rays)
+  /// FrameDigest of the last depth-only and all-outputs frames: a change in
+  /// the renderer that should not change frames must keep both.
+  uint64_t depth_digest = 0;
+  uint64_t all_digest = 0;
   Timing rebuild;           ///< UpdateMeshVertices of one ~10k-triangle mesh
   size_t rebuild_triangles = 0;
 
   double Mrays(double ms) const { return ms > 0 ? rays / (ms * 1e3) : 0.0; }
 };
+
+/// 64-bit FNV-1a hash of every output of `frame` (image sizes and bytes,
+/// per-object stats, amodal masks and boxes): equal frames, equal digests.
+uint64_t FrameDigest(const Frame& frame);
 
 /// Times the frame built by `make_scene` (default MakeBenchmarkScene) in the
 /// calling thread's TBB arena (set the thread count with core ThreadLimit).

@@ -125,12 +125,13 @@ void RendererSection(const BenchContext& context, BenchTable* table) {
     };
     rows("bare rtcIntersect loop", r.bare, scene);
     rows("depth only", r.depth,
-         fmt::format("{:.2f} x bare throughput (cpu {:.2f} x)", r.bare.wall_ms / r.depth.wall_ms,
-                     r.bare.cpu_ms / r.depth.cpu_ms));
+         fmt::format("{:.2f} x bare throughput (cpu {:.2f} x); frame digest {:016x}",
+                     r.bare.wall_ms / r.depth.wall_ms, r.bare.cpu_ms / r.depth.cpu_ms,
+                     r.depth_digest));
     rows("all outputs", r.all,
-         fmt::format("{:.2f} x bare throughput (cpu {:.2f} x); amodal boxes {} px",
+         fmt::format("{:.2f} x bare throughput (cpu {:.2f} x); amodal boxes {} px; frame digest {:016x}",
                      r.bare.wall_ms / r.all.wall_ms, r.bare.cpu_ms / r.all.cpu_ms,
-                     r.amodal_box_pixels));
+                     r.amodal_box_pixels, r.all_digest));
     table->Add("renderer", "mesh vertex update", n, r.rebuild.wall_ms, "ms",
                fmt::format("rebuild BVH of {} tris ({:.2f} cpu-ms)", r.rebuild_triangles,
                            r.rebuild.cpu_ms));
