@@ -5,6 +5,14 @@
 
 #include "renderer/raycaster.h"
 
+// GCC 12's AVX-512 intrinsics start from _mm512_undefined_ps() and warn about
+// it when inlined (a known false positive in its headers).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#include <immintrin.h>
+#pragma GCC diagnostic pop
+
 #include <embree3/rtcore.h>
 #include <fmt/format.h>
 #include <pmmintrin.h>
@@ -19,6 +27,7 @@
 #include <cstring>
 #include <limits>
 #include <mutex>
+#include <type_traits>
 
 #include "core/error.h"
 #include "renderer/primitive_meshes.h"
@@ -90,6 +99,7 @@ struct MeshRecord {
   size_t num_faces = 0;
   std::vector<float> face_normals;  // 3 per face, unit; 0 for degenerate faces
   std::vector<uint16_t> parts;      // per face, or empty
+  std::vector<int32_t> part_plus1;  // parts + 1 as 32-bit lanes for AVX-512 gathers
   int num_parts = 0;
   Vec3f lo = Vec3f::Zero(), hi = Vec3f::Zero();
 
@@ -183,9 +193,117 @@ struct TileGrid {
 // traced keep geomID = RTC_INVALID_GEOMETRY_ID), so it can write misses too.
 // A packet with no traced lane is skipped (on_packet is not called): the
 // caller must already know the answer for its pixels.
+// Defined with the AVX-512 code below (target attribute, run-time dispatch).
+__attribute__((target("avx512f,avx512bw,avx512dq,avx512vl"))) void SetupRays16AndInTile(
+    RTCRayHit16* rh, int* valid_out, int* in_tile_out, __mmask16 valid, __mmask16 in_tile,
+    __m128 dx4, float dy0, float dy1, float dy2, float dy3, const float* tnear);
+
+// Packets traced before they are shaded (TraceTiles16).
+#ifndef RBPSIM_TRACE_BATCH16
+#define RBPSIM_TRACE_BATCH16 32
+#endif
+constexpr int kTraceBatch16 = RBPSIM_TRACE_BATCH16;
+
+// want() for passes that trace every pixel of the grid from tnear 0.
+struct AllPixels {
+  float operator()(int, int) const { return 0.0f; }
+};
+
+// TraceTiles for 16-wide packets with AVX-512 ray set-up, in batches: the
+// packets of a batch are traced one after another and only then shaded
+// (on_packet), in trace order. Why: Embree writes the hits with masked
+// stores, which cannot be forwarded to the shading's loads; read right after
+// the trace, each such load waited until every older store, including the
+// previous packet's cache-missing image stores, had reached the cache. A
+// batch later those stores have long drained.
+template <typename Want, typename OnPacket>
+void TraceTiles16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int begin, int end,
+                  Want&& want, OnPacket&& on_packet) {
+  constexpr int kBatch = kTraceBatch16;
+  struct alignas(64) Slot {
+    RTCRayHit16 rh;
+    int valid[16];
+    int in_tile[16];
+    int px, py;
+  };
+  std::vector<Slot> slots(kBatch);  // ~1.6 kB each: on the heap, not the TBB task's stack
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  // Embree reads these and writes only tfar and the hit, so the fields that
+  // are the same for every packet are set once.
+  for (Slot& slot : slots) {
+    for (int i = 0; i < 16; ++i) {
+      slot.rh.ray.org_x[i] = 0.0f;
+      slot.rh.ray.org_y[i] = 0.0f;
+      slot.rh.ray.org_z[i] = 0.0f;
+      slot.rh.ray.dir_z[i] = 1.0f;
+      slot.rh.ray.time[i] = 0.0f;
+      slot.rh.ray.mask[i] = 0xFFFFFFFFu;
+      slot.rh.ray.id[i] = static_cast<unsigned>(i);
+      slot.rh.ray.flags[i] = 0;
+    }
+  }
+  int queued = 0;
+  auto flush = [&] {
+    for (int j = 0; j < queued; ++j) {
+      const Slot& slot = slots[j];
+      on_packet(slot.px, slot.py, slot.in_tile, slot.valid, slot.rh);
+    }
+    queued = 0;
+  };
+  for (int t = begin; t < end; ++t) {
+    const int tx0 = grid.x0 + (t % grid.nx()) * grid.tile;
+    const int ty0 = grid.y0 + (t / grid.nx()) * grid.tile;
+    const int tx1 = std::min(tx0 + grid.tile, grid.x1);
+    const int ty1 = std::min(ty0 + grid.tile, grid.y1);
+    for (int py = ty0; py < ty1; py += 4) {
+      const float dy0 = gen.Dy(py), dy1 = gen.Dy(py + 1), dy2 = gen.Dy(py + 2),
+                  dy3 = gen.Dy(py + 3);
+      const int rows = std::min(ty1 - py, 4);
+      for (int px = tx0; px < tx1; px += 4) {
+        // Lane i is pixel (px + i % 4, py + i / 4).
+        const int cols = std::min(tx1 - px, 4);
+        unsigned in_mask = 0;
+        for (int r = 0; r < rows; ++r) in_mask |= ((1u << cols) - 1) << (4 * r);
+        __mmask16 valid_mask = static_cast<__mmask16>(in_mask);
+        alignas(64) float tnear[16];
+        const float* tnear_ptr = nullptr;
+        if constexpr (!std::is_same_v<std::decay_t<Want>, AllPixels>) {
+          valid_mask = 0;
+          for (int i = 0; i < 16; ++i) {
+            tnear[i] = -1.0f;
+            if (!((in_mask >> i) & 1)) continue;
+            tnear[i] = want(px + i % 4, py + i / 4);
+            if (tnear[i] >= 0.0f) valid_mask |= static_cast<__mmask16>(1u << i);
+          }
+          if (!valid_mask) continue;  // nothing to trace: the caller knows these pixels
+          tnear_ptr = tnear;
+        }
+        Slot& slot = slots[queued++];
+        slot.px = px;
+        slot.py = py;
+        SetupRays16AndInTile(&slot.rh, slot.valid, slot.in_tile, valid_mask,
+                             static_cast<__mmask16>(in_mask),
+                             _mm_setr_ps(gen.Dx(px), gen.Dx(px + 1), gen.Dx(px + 2), gen.Dx(px + 3)),
+                             dy0, dy1, dy2, dy3, tnear_ptr);
+        rtcIntersect16(slot.valid, scene, &context, &slot.rh);
+        if (queued == kBatch) flush();
+      }
+    }
+  }
+  flush();
+}
+
 template <int N, typename Want, typename OnPacket>
 void TraceTiles(RTCScene scene, const RayGen& gen, const TileGrid& grid, int begin, int end,
-                Want&& want, OnPacket&& on_packet) {
+                bool avx512, Want&& want, OnPacket&& on_packet) {
+  if constexpr (N == 16) {
+    if (avx512) {
+      TraceTiles16(scene, gen, grid, begin, end, want, on_packet);
+      return;
+    }
+  }
   using P = Packet<N>;
   alignas(64) typename P::RayHit rh;
   alignas(64) int valid[N];
@@ -420,6 +538,324 @@ struct VisibleStats {
   }
 };
 
+// ---- 16-wide packets in AVX-512 registers -------------------------------
+// Used only where the CPU has AVX-512 F/BW/DQ/VL (checked at run time), so the
+// rest of the file keeps the baseline ISA. Why registers: the packet arrays
+// used to be written lane by lane and read back as vectors (by this code and
+// by Embree's 64-byte loads); such a load cannot be forwarded from the
+// smaller stores and waits until every older store has reached the cache,
+// including the frame's cache-missing image stores, so the frame stores ended
+// up serialised with the ray set-up (~4 ms of a 640x480 frame). The
+// arithmetic per lane is the same IEEE operations in the same order as the
+// SSE code (no FMA: -ffp-contract=off), so the frames are bit-identical.
+#pragma GCC push_options
+#pragma GCC target("avx512f,avx512bw,avx512dq,avx512vl")
+
+// The ray fields of a 16-wide packet, one 64-byte store each (Embree reads
+// them with 64-byte loads), and the in-tile flags. Lanes in `valid` are
+// traced from tnear (null = 0).
+void SetupRays16AndInTile(RTCRayHit16* rh, int* valid_out, int* in_tile_out, __mmask16 valid,
+                          __mmask16 in_tile, __m128 dx4, float dy0, float dy1, float dy2,
+                          float dy3, const float* tnear) {
+  const __m512 dx = _mm512_broadcast_f32x4(dx4);
+  const __m512 dy = _mm512_permutexvar_ps(
+      _mm512_setr_epi32(0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 3, 3, 3, 3),
+      _mm512_castps128_ps512(_mm_setr_ps(dy0, dy1, dy2, dy3)));
+  const __m512i invalid = _mm512_set1_epi32(static_cast<int>(RTC_INVALID_GEOMETRY_ID));
+  _mm512_store_si512(valid_out, _mm512_movm_epi32(valid));
+  _mm512_store_si512(in_tile_out, _mm512_movm_epi32(in_tile));
+  _mm512_store_ps(rh->ray.dir_x, dx);
+  _mm512_store_ps(rh->ray.dir_y, dy);
+  _mm512_store_ps(rh->ray.tnear,
+                  tnear ? _mm512_maskz_loadu_ps(valid, tnear) : _mm512_setzero_ps());
+  _mm512_store_ps(rh->ray.tfar, _mm512_set1_ps(std::numeric_limits<float>::infinity()));
+  _mm512_store_si512(rh->hit.geomID, invalid);
+  _mm512_store_si512(rh->hit.instID[0], invalid);
+}
+
+// The lanes whose in_tile flag (written by SetupRays16AndInTile) is set.
+__mmask16 InTileMask16(const int* in_tile) {
+  return _mm512_test_epi32_mask(_mm512_load_si512(in_tile), _mm512_load_si512(in_tile));
+}
+
+// NormalizeAndIncidence on 16 lanes: the same operations as the SSE version.
+void NormalizeAndIncidence16(__m512 dx, __m512 dy, __m512* nx, __m512* ny, __m512* nz,
+                             __m512* inc) {
+  const __m512 one = _mm512_set1_ps(1.0f), zero = _mm512_setzero_ps();
+  const __m512 tiny = _mm512_set1_ps(1e-30f);
+  __m512 x = *nx, y = *ny, z = *nz;
+  const __m512 len2 =
+      _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(x, x), _mm512_mul_ps(y, y)), _mm512_mul_ps(z, z));
+  const __m512 inv = _mm512_div_ps(one, _mm512_sqrt_ps(_mm512_max_ps(len2, tiny)));
+  const __m512 dlen2 =
+      _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy)), one);
+  const __m512 dinv = _mm512_div_ps(one, _mm512_sqrt_ps(dlen2));
+  const __m512 dot = _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(x, dx), _mm512_mul_ps(y, dy)), z);
+  const __m512 c = _mm512_mul_ps(_mm512_mul_ps(dot, inv), dinv);
+  const __mmask16 facing_away = _mm512_cmp_ps_mask(c, zero, _CMP_GT_OQ);
+  const __m512 flip = _mm512_mask_sub_ps(inv, facing_away, zero, inv);  // -inv exactly
+  *nx = _mm512_mul_ps(x, flip);
+  *ny = _mm512_mul_ps(y, flip);
+  *nz = _mm512_mul_ps(z, flip);
+  const __m512 a = _mm512_min_ps(_mm512_abs_ps(c), one);
+  __m512 p = _mm512_set1_ps(-0.0012624911f);
+  p = _mm512_add_ps(_mm512_mul_ps(p, a), _mm512_set1_ps(0.0066700901f));
+  p = _mm512_add_ps(_mm512_mul_ps(p, a), _mm512_set1_ps(-0.0170881256f));
+  p = _mm512_add_ps(_mm512_mul_ps(p, a), _mm512_set1_ps(0.0308918810f));
+  p = _mm512_add_ps(_mm512_mul_ps(p, a), _mm512_set1_ps(-0.0501743046f));
+  p = _mm512_add_ps(_mm512_mul_ps(p, a), _mm512_set1_ps(0.0889789874f));
+  p = _mm512_add_ps(_mm512_mul_ps(p, a), _mm512_set1_ps(-0.2145988016f));
+  p = _mm512_add_ps(_mm512_mul_ps(p, a), _mm512_set1_ps(1.5707963050f));
+  *inc = _mm512_mul_ps(_mm512_sqrt_ps(_mm512_max_ps(_mm512_sub_ps(one, a), zero)), p);
+}
+
+// Row r (lanes 4r..4r+3) of a 16-lane register.
+template <int R>
+__m128 Row(__m512 v) {
+  return _mm512_extractf32x4_ps(v, R);
+}
+
+// Where a packet's outputs go ({H, W} / {H, W, 3} images, null = not wanted).
+struct PacketTargets {
+  int width = 0;
+  float* depth = nullptr;
+  uint16_t* inst_map = nullptr;
+  uint16_t* cat_map = nullptr;
+  uint16_t* part_map = nullptr;
+  float* nocs = nullptr;
+  float* normals = nullptr;
+  float* incidence = nullptr;
+};
+
+// Stores one packet (4x4 pixels at px, py) from registers; labels as 16
+// uint16 lanes. Lanes outside the tile (a ragged image edge) are skipped.
+void StorePacket16(const PacketTargets& t, int px, int py, __mmask16 in_tile, __m512 z,
+                   __m256i inst, __m256i cat, __m256i part, const __m512* nocs, __m512 nx,
+                   __m512 ny, __m512 nz, __m512 inc) {
+  if (in_tile == 0xFFFF) {
+    const size_t p0 = static_cast<size_t>(py) * t.width + px;
+    const size_t w = t.width;
+    _mm_storeu_ps(t.depth + p0, Row<0>(z));
+    _mm_storeu_ps(t.depth + p0 + w, Row<1>(z));
+    _mm_storeu_ps(t.depth + p0 + 2 * w, Row<2>(z));
+    _mm_storeu_ps(t.depth + p0 + 3 * w, Row<3>(z));
+    if (t.inst_map) {
+      auto rows16 = [&](uint16_t* map, __m256i v) {
+        const __m128i lo = _mm256_castsi256_si128(v), hi = _mm256_extracti128_si256(v, 1);
+        _mm_storel_epi64(reinterpret_cast<__m128i*>(map + p0), lo);
+        _mm_storel_epi64(reinterpret_cast<__m128i*>(map + p0 + w), _mm_unpackhi_epi64(lo, lo));
+        _mm_storel_epi64(reinterpret_cast<__m128i*>(map + p0 + 2 * w), hi);
+        _mm_storel_epi64(reinterpret_cast<__m128i*>(map + p0 + 3 * w), _mm_unpackhi_epi64(hi, hi));
+      };
+      rows16(t.inst_map, inst);
+      rows16(t.cat_map, cat);
+      if (t.part_map) rows16(t.part_map, part);
+    }
+    if (t.nocs) {
+      StoreXyz4(t.nocs + 3 * p0, Row<0>(nocs[0]), Row<0>(nocs[1]), Row<0>(nocs[2]));
+      StoreXyz4(t.nocs + 3 * (p0 + w), Row<1>(nocs[0]), Row<1>(nocs[1]), Row<1>(nocs[2]));
+      StoreXyz4(t.nocs + 3 * (p0 + 2 * w), Row<2>(nocs[0]), Row<2>(nocs[1]), Row<2>(nocs[2]));
+      StoreXyz4(t.nocs + 3 * (p0 + 3 * w), Row<3>(nocs[0]), Row<3>(nocs[1]), Row<3>(nocs[2]));
+    }
+    if (t.normals) {
+      StoreXyz4(t.normals + 3 * p0, Row<0>(nx), Row<0>(ny), Row<0>(nz));
+      StoreXyz4(t.normals + 3 * (p0 + w), Row<1>(nx), Row<1>(ny), Row<1>(nz));
+      StoreXyz4(t.normals + 3 * (p0 + 2 * w), Row<2>(nx), Row<2>(ny), Row<2>(nz));
+      StoreXyz4(t.normals + 3 * (p0 + 3 * w), Row<3>(nx), Row<3>(ny), Row<3>(nz));
+      _mm_storeu_ps(t.incidence + p0, Row<0>(inc));
+      _mm_storeu_ps(t.incidence + p0 + w, Row<1>(inc));
+      _mm_storeu_ps(t.incidence + p0 + 2 * w, Row<2>(inc));
+      _mm_storeu_ps(t.incidence + p0 + 3 * w, Row<3>(inc));
+    }
+    return;
+  }
+  // Ragged edge: through packet-local arrays (one 64-byte store each, read
+  // back lane by lane, which store forwarding serves).
+  alignas(64) float za[16], n0[16], n1[16], n2[16], xa[16], ya[16], wa[16], ia[16];
+  alignas(64) uint16_t insta[16], cata[16], parta[16];
+  _mm512_store_ps(za, z);
+  _mm512_store_ps(n0, nocs[0]);
+  _mm512_store_ps(n1, nocs[1]);
+  _mm512_store_ps(n2, nocs[2]);
+  _mm512_store_ps(xa, nx);
+  _mm512_store_ps(ya, ny);
+  _mm512_store_ps(wa, nz);
+  _mm512_store_ps(ia, inc);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(insta), inst);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(cata), cat);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(parta), part);
+  for (int i = 0; i < 16; ++i) {
+    if (!((in_tile >> i) & 1)) continue;
+    const size_t p = static_cast<size_t>(py + i / 4) * t.width + px + i % 4;
+    t.depth[p] = za[i];
+    if (t.inst_map) {
+      t.inst_map[p] = insta[i];
+      t.cat_map[p] = cata[i];
+      if (t.part_map) t.part_map[p] = parta[i];
+    }
+    if (t.nocs) {
+      t.nocs[3 * p] = n0[i];
+      t.nocs[3 * p + 1] = n1[i];
+      t.nocs[3 * p + 2] = n2[i];
+    }
+    if (t.normals) {
+      t.normals[3 * p] = xa[i];
+      t.normals[3 * p + 1] = ya[i];
+      t.normals[3 * p + 2] = wa[i];
+      t.incidence[p] = ia[i];
+    }
+  }
+}
+
+// Depth only: z where hit, else 0.
+void StoreDepth16(float* depth, int width, int px, int py, __mmask16 in_tile,
+                  const RTCRayHit16& rh) {
+  const __mmask16 hit =
+      in_tile & _mm512_cmpneq_epi32_mask(_mm512_load_si512(rh.hit.geomID),
+                                         _mm512_set1_epi32(static_cast<int>(RTC_INVALID_GEOMETRY_ID)));
+  const __m512 z = _mm512_maskz_mov_ps(hit, _mm512_load_ps(rh.ray.tfar));
+  if (in_tile == 0xFFFF) {
+    const size_t p0 = static_cast<size_t>(py) * width + px;
+    _mm_storeu_ps(depth + p0, Row<0>(z));
+    _mm_storeu_ps(depth + p0 + width, Row<1>(z));
+    _mm_storeu_ps(depth + p0 + 2 * width, Row<2>(z));
+    _mm_storeu_ps(depth + p0 + 3 * width, Row<3>(z));
+    return;
+  }
+  alignas(64) float za[16];
+  _mm512_store_ps(za, z);
+  for (int i = 0; i < 16; ++i) {
+    if ((in_tile >> i) & 1) depth[static_cast<size_t>(py + i / 4) * width + px + i % 4] = za[i];
+  }
+}
+
+// Shades one traced 16-lane packet and stores it: per instance present in
+// the packet (usually one, at silhouettes two or three) one masked pass of
+// gathers (face normal, the triangle's 3 vertex indices and 9 coordinates,
+// part label) and the arithmetic of the SSE path on 16 lanes. Visible-pixel
+// statistics go to `local` (null = not wanted).
+void ShadePacket16(const PacketTargets& t, int px, int py, __mmask16 in_tile,
+                   const RTCRayHit16& rh, const InstanceInfo* table, VisibleStats* local,
+                   const size_t* part_offset) {
+  const __m512i invalid = _mm512_set1_epi32(static_cast<int>(RTC_INVALID_GEOMETRY_ID));
+  const __m512i inst_v = _mm512_load_si512(rh.hit.instID[0]);
+  const __mmask16 hit =
+      in_tile & _mm512_cmpneq_epi32_mask(_mm512_load_si512(rh.hit.geomID), invalid);
+  const __m512 z = _mm512_maskz_mov_ps(hit, _mm512_load_ps(rh.ray.tfar));
+  const __m512 dx = _mm512_load_ps(rh.ray.dir_x), dy = _mm512_load_ps(rh.ray.dir_y);
+  const __m512 zero = _mm512_setzero_ps();
+  const __m256i zero16 = _mm256_setzero_si256();
+  const bool normals = t.normals != nullptr;
+  // A whole packet on one support plane (most of a table scene): one normal.
+  if (normals && hit == 0xFFFF) {
+    const unsigned first = rh.hit.instID[0][0];
+    if (table[first].flat &&
+        _mm512_cmpeq_epi32_mask(inst_v, _mm512_set1_epi32(static_cast<int>(first))) == 0xFFFF) {
+      const Vec3f& n = table[first].flat_normal;
+      __m512 nx = _mm512_set1_ps(n.x()), ny = _mm512_set1_ps(n.y()), nz = _mm512_set1_ps(n.z());
+      __m512 inc;
+      NormalizeAndIncidence16(dx, dy, &nx, &ny, &nz, &inc);
+      const __m512 nocs[3] = {zero, zero, zero};
+      StorePacket16(t, px, py, in_tile, z, zero16, zero16, zero16, nocs, nx, ny, nz, inc);
+      return;
+    }
+  }
+  __m512 nx = zero, ny = zero, nz = zero;
+  __m512 nocs[3] = {zero, zero, zero};
+  __m512i inst = _mm512_setzero_si512(), cat = inst, part = inst;
+  const __m512i prim = _mm512_load_si512(rh.hit.primID);
+  const __m512i prim3 = _mm512_mullo_epi32(prim, _mm512_set1_epi32(3));
+  const __m512i one_i = _mm512_set1_epi32(1), two_i = _mm512_set1_epi32(2);
+  __mmask16 remaining = hit;
+  while (remaining) {
+    const unsigned g = rh.hit.instID[0][__builtin_ctz(remaining)];
+    const __mmask16 m =
+        remaining & _mm512_cmpeq_epi32_mask(inst_v, _mm512_set1_epi32(static_cast<int>(g)));
+    remaining &= static_cast<__mmask16>(~m);
+    const InstanceInfo& info = table[g];
+    const MeshRecord& mesh = *info.mesh;
+    if (normals) {
+      const float* f = mesh.face_normals.data();
+      const __m512 fx = _mm512_mask_i32gather_ps(zero, m, prim3, f, 4);
+      const __m512 fy = _mm512_mask_i32gather_ps(zero, m, _mm512_add_epi32(prim3, one_i), f, 4);
+      const __m512 fz = _mm512_mask_i32gather_ps(zero, m, _mm512_add_epi32(prim3, two_i), f, 4);
+      const Mat3f& r = info.normal_from_mesh;
+      auto rot = [&](int row) {
+        return _mm512_add_ps(
+            _mm512_add_ps(_mm512_mul_ps(_mm512_set1_ps(r(row, 0)), fx),
+                          _mm512_mul_ps(_mm512_set1_ps(r(row, 1)), fy)),
+            _mm512_mul_ps(_mm512_set1_ps(r(row, 2)), fz));
+      };
+      nx = _mm512_mask_mov_ps(nx, m, rot(0));
+      ny = _mm512_mask_mov_ps(ny, m, rot(1));
+      nz = _mm512_mask_mov_ps(nz, m, rot(2));
+    }
+    if (info.object_index < 0) continue;  // support geometry: no labels
+    inst = _mm512_mask_mov_epi32(inst, m, _mm512_set1_epi32(info.instance_id));
+    cat = _mm512_mask_mov_epi32(cat, m, _mm512_set1_epi32(info.category_id));
+    if (mesh.num_parts) {
+      part = _mm512_mask_i32gather_epi32(part, m, prim, mesh.part_plus1.data(), 4);
+    }
+    if (t.nocs) {
+      // Barycentric interpolation in mesh units, as the SSE path:
+      // ((a + u (b - a)) + v (c - a)) + 0.5.
+      const int* idx = reinterpret_cast<const int*>(mesh.indices);
+      const __m512i zi = _mm512_setzero_si512();
+      const __m512i ia = _mm512_mullo_epi32(_mm512_mask_i32gather_epi32(zi, m, prim3, idx, 4),
+                                            _mm512_set1_epi32(3));
+      const __m512i ib = _mm512_mullo_epi32(
+          _mm512_mask_i32gather_epi32(zi, m, _mm512_add_epi32(prim3, one_i), idx, 4),
+          _mm512_set1_epi32(3));
+      const __m512i ic = _mm512_mullo_epi32(
+          _mm512_mask_i32gather_epi32(zi, m, _mm512_add_epi32(prim3, two_i), idx, 4),
+          _mm512_set1_epi32(3));
+      const __m512 bu = _mm512_load_ps(rh.hit.u), bv = _mm512_load_ps(rh.hit.v);
+      const __m512 half = _mm512_set1_ps(0.5f);
+      const float* vtx = mesh.vertices;
+      for (int k = 0; k < 3; ++k) {
+        const __m512i kk = _mm512_set1_epi32(k);
+        const __m512 a = _mm512_mask_i32gather_ps(zero, m, _mm512_add_epi32(ia, kk), vtx, 4);
+        const __m512 b = _mm512_mask_i32gather_ps(zero, m, _mm512_add_epi32(ib, kk), vtx, 4);
+        const __m512 c = _mm512_mask_i32gather_ps(zero, m, _mm512_add_epi32(ic, kk), vtx, 4);
+        const __m512 v = _mm512_add_ps(
+            _mm512_add_ps(_mm512_add_ps(a, _mm512_mul_ps(bu, _mm512_sub_ps(b, a))),
+                          _mm512_mul_ps(bv, _mm512_sub_ps(c, a))),
+            half);
+        nocs[k] = _mm512_mask_mov_ps(nocs[k], m, v);
+      }
+    }
+    if (local) {
+      // Pixel count and bbox from the lane mask: lane i is (px + i % 4, py + i / 4).
+      const int k = info.object_index;
+      const unsigned bits = m;
+      const unsigned cols = (bits | bits >> 4 | bits >> 8 | bits >> 12) & 0xF;
+      int row_first = 4, row_last = -1;
+      for (int row = 0; row < 4; ++row) {
+        if ((bits >> (4 * row)) & 0xF) {
+          row_first = std::min(row_first, row);
+          row_last = row;
+        }
+      }
+      local->AddBox(k, __builtin_popcount(bits), px + __builtin_ctz(cols), py + row_first,
+                    px + 31 - __builtin_clz(cols), py + row_last);
+      if (mesh.num_parts) {
+        alignas(64) int labels[16];
+        _mm512_store_si512(labels, part);
+        int64_t* counts = &local->parts[part_offset[k]];
+        for (unsigned b = bits; b; b &= b - 1) ++counts[labels[__builtin_ctz(b)] - 1];
+      }
+    }
+  }
+  __m512 inc = zero;
+  if (normals) NormalizeAndIncidence16(dx, dy, &nx, &ny, &nz, &inc);
+  // Lanes that missed: incidence 0 (the SSE path multiplies by hit = 0).
+  inc = _mm512_maskz_mov_ps(hit, inc);
+  StorePacket16(t, px, py, in_tile, z, _mm512_cvtepi32_epi16(inst), _mm512_cvtepi32_epi16(cat),
+                _mm512_cvtepi32_epi16(part), nocs, nx, ny, nz, inc);
+}
+
+#pragma GCC pop_options
+
 template <typename T>
 void Ensure(Image<T>* image, int w, int h, int c, bool wanted) {
   if (!wanted) {
@@ -490,6 +926,7 @@ struct Raycaster::Impl {
   RaycasterOptions options;
   RTCDevice device = nullptr;
   int packet_width = 16;
+  bool avx512 = false;  // 16-wide packets set up and shaded in AVX-512 registers
   std::vector<std::unique_ptr<MeshRecord>> meshes;  // user meshes
   MeshRecord quad, box, cylinder;                   // support prototypes
   size_t stored_triangles = 0;
@@ -677,7 +1114,16 @@ void Raycaster::Impl::RenderN(const RenderScene& scene, const Camera& camera,
   float* incidence = options.normals ? frame->incidence.data.data() : nullptr;
   const bool depth_only = !labels && !nocs && !normals;
   const InstanceInfo* info_table = infos.data();
-  auto all = [](int, int) { return 0.0f; };
+  PacketTargets targets;
+  targets.width = w;
+  targets.depth = depth;
+  targets.inst_map = inst_map;
+  targets.cat_map = cat_map;
+  targets.part_map = part_map;
+  targets.nocs = nocs;
+  targets.normals = normals;
+  targets.incidence = incidence;
+  const AllPixels all;
 
   VisibleStats visible(stats ? num_objects : 0, part_offset[num_objects]);
   std::mutex merge;
@@ -685,8 +1131,14 @@ void Raycaster::Impl::RenderN(const RenderScene& scene, const Camera& camera,
     FlushDenormalsScope ftz;
     VisibleStats local(stats ? num_objects : 0, part_offset[num_objects]);
     if (depth_only) {
-      TraceTiles<N>(top.scene, gen, grid, r.begin(), r.end(), all,
+      TraceTiles<N>(top.scene, gen, grid, r.begin(), r.end(), avx512, all,
                     [&](int px, int py, const int* in_tile, const int*, const RayHit& rh) {
+                      if constexpr (N == 16) {
+                        if (avx512) {
+                          StoreDepth16(depth, w, px, py, InTileMask16(in_tile), rh);
+                          return;
+                        }
+                      }
                       for (int i = 0; i < N; ++i) {
                         if (!in_tile[i]) continue;
                         const bool hit = rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID;
@@ -695,10 +1147,17 @@ void Raycaster::Impl::RenderN(const RenderScene& scene, const Camera& camera,
                       }
                     });
     } else {
-      TraceTiles<N>(top.scene, gen, grid, r.begin(), r.end(), all, [&](int px, int py,
-                                                                        const int* in_tile,
-                                                                        const int*,
-                                                                        const RayHit& rh) {
+      TraceTiles<N>(top.scene, gen, grid, r.begin(), r.end(), avx512, all, [&](int px, int py,
+                                                                                const int* in_tile,
+                                                                                const int*,
+                                                                                const RayHit& rh) {
+        if constexpr (N == 16) {
+          if (avx512) {
+            ShadePacket16(targets, px, py, InTileMask16(in_tile), rh, info_table,
+                          stats ? &local : nullptr, part_offset.data());
+            return;
+          }
+        }
         // Fast path: a whole packet on one support plane (most of a table
         // scene) needs only depth and one normal.
         if (normals) {
@@ -1003,7 +1462,7 @@ void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const C
     };
     tbb::parallel_for(tbb::blocked_range<int>(0, grid.count()), [&](const tbb::blocked_range<int>& r) {
       FlushDenormalsScope ftz;
-      TraceTiles<N>(alone.scene, gen, grid, r.begin(), r.end(), want,
+      TraceTiles<N>(alone.scene, gen, grid, r.begin(), r.end(), avx512, want,
                     [&](int px, int py, const int* in_tile, const int* valid, const RayHit& rh) {
                       for (int i = 0; i < N; ++i) {
                         if (!valid[i]) continue;  // known answer, filled in below
@@ -1091,7 +1550,7 @@ int64_t Raycaster::Impl::TraceBareN(const RenderScene& scene, const Camera& came
   tbb::parallel_for(tbb::blocked_range<int>(0, grid.count()), [&](const tbb::blocked_range<int>& r) {
     FlushDenormalsScope ftz;
     int64_t hits = 0;
-    TraceTiles<N>(top.scene, gen, grid, r.begin(), r.end(), [](int, int) { return 0.0f; },
+    TraceTiles<N>(top.scene, gen, grid, r.begin(), r.end(), avx512, AllPixels(),
                   [&hits](int, int, const int* in_tile, const int*, const RayHit& rh) {
                     for (int i = 0; i < N; ++i) {
                       hits += in_tile[i] && rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID;
@@ -1111,6 +1570,9 @@ Raycaster::Raycaster(const RaycasterOptions& options) : impl_(std::make_unique<I
   const bool native16 = rtcGetDeviceProperty(impl_->device, RTC_DEVICE_PROPERTY_NATIVE_RAY16_SUPPORTED);
   const bool avx512 = __builtin_cpu_supports("avx512f");
   impl_->packet_width = options.packet_width ? options.packet_width : (native16 && avx512 ? 16 : 8);
+  impl_->avx512 = options.avx512 && impl_->packet_width == 16 && avx512 &&
+                  __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512dq") &&
+                  __builtin_cpu_supports("avx512vl");
   impl_->Build(MakeUnitQuadXZ(), &impl_->quad);
   impl_->Build(MakeUnitBox(), &impl_->box);
   impl_->Build(MakeUnitCylinder(64), &impl_->cylinder);
@@ -1125,13 +1587,17 @@ MeshId Raycaster::AddMesh(const TriangleMesh& mesh, const std::vector<uint16_t>&
     ThrowInputError("{}: face_parts has {} labels for {} faces", what, face_parts.size(),
                     mesh.NumFaces());
   }
-  if (mesh.NumFaces() >= (size_t{1} << 31)) ThrowInputError("{}: too many faces", what);
+  // 3 * index must fit the signed 32-bit lanes of the AVX-512 gathers.
+  if (mesh.NumFaces() >= (size_t{1} << 29) || mesh.NumVertices() >= (size_t{1} << 29)) {
+    ThrowInputError("{}: too many faces or vertices (2^29 or more)", what);
+  }
   auto rec = std::make_unique<MeshRecord>();
   rec->parts = face_parts;
   for (uint16_t p : face_parts) {
     if (p == 65535) ThrowInputError("{}: part label 65535 is reserved", what);
     rec->num_parts = std::max<int>(rec->num_parts, p + 1);
   }
+  for (uint16_t p : face_parts) rec->part_plus1.push_back(static_cast<int32_t>(p) + 1);
   impl_->Build(mesh, rec.get());
   impl_->stored_triangles += rec->num_faces;
   impl_->meshes.push_back(std::move(rec));

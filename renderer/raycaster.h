@@ -42,6 +42,11 @@ struct RaycasterOptions {
   bool robust = true;
   /// Packet width: 0 = 16 where the CPU has AVX-512, else 8; or 8 / 16 to force.
   int packet_width = 0;
+  /// 16-wide packets on a CPU with AVX-512 (F, BW, DQ, VL): set up the rays
+  /// and shade each packet in AVX-512 registers. Frames are bit-identical
+  /// either way (the same IEEE operations per pixel); false runs the portable
+  /// SSE code, for the test that checks this.
+  bool avx512 = true;
   void Check() const;
 };
 

@@ -121,6 +121,13 @@ bool SameBytes(const Image<T>& a, const Image<T>& b) {
          std::memcmp(a.data.data(), b.data.data(), a.data.size() * sizeof(T)) == 0;
 }
 
+// Pixels with depth: what TraceBare counts as hits.
+int64_t TraceBareHits(const Frame& f) {
+  int64_t n = 0;
+  for (float z : f.depth.data) n += z > 0.0f;
+  return n;
+}
+
 void ExpectIdentical(const Frame& a, const Frame& b) {
   EXPECT_TRUE(SameBytes(a.depth, b.depth));
   EXPECT_TRUE(SameBytes(a.instance_ids, b.instance_ids));
@@ -188,6 +195,52 @@ TEST(RaycasterApi, PacketWidthsAgree) {
   }
   EXPECT_LE(differ, 10);
   EXPECT_EQ(r8.TraceBare(b8.scene, b8.camera), r16.TraceBare(b16.scene, b16.camera));
+}
+
+// The AVX-512 packet code (16-wide set-up, shading and amodal selection) must
+// give the same bits as the portable SSE code: part labels, a box occluder,
+// objects cut by the image border (amodal pixels outside it) and an image
+// size that leaves ragged packets and tiles.
+TEST(RaycasterApi, Avx512PathEqualsPortablePath) {
+  RaycasterOptions simd, portable;
+  simd.packet_width = portable.packet_width = 16;
+  portable.avx512 = false;
+  std::vector<Frame> frames;
+  for (const RaycasterOptions& options : {simd, portable}) {
+    Raycaster raycaster(options);
+    BenchmarkScene bench = MakeBenchmarkScene(&raycaster);
+    TriangleMesh sphere = MakeBumpySphere(1.0, 0.05, 5, 60, 30);
+    NormalizeToNocsFrame(&sphere);
+    std::vector<uint16_t> parts(sphere.NumFaces());
+    for (size_t f = 0; f < parts.size(); ++f) parts[f] = static_cast<uint16_t>(f % 3);
+    ObjectInstance with_parts = bench.scene.objects[0];
+    with_parts.mesh = raycaster.AddMesh(sphere, parts);
+    with_parts.instance_id = 40;
+    with_parts.camera_from_object.t += Vec3d(0.05, -0.02, -0.1);
+    bench.scene.objects.push_back(with_parts);
+    Pose box_pose = bench.scene.objects[1].camera_from_object;
+    box_pose.t += Vec3d(0.03, 0.0, -0.08);
+    bench.scene.supports.push_back(SupportPrimitive::Box(box_pose, Vec3d(0.08, 0.1, 0.04)));
+    Camera camera = bench.camera;
+    camera.width = 250;  // crops the frame: objects cut by the border
+    camera.height = 170;
+    camera.cx = 100.3;
+    camera.cy = 60.7;
+    frames.push_back(raycaster.Render(bench.scene, camera));
+    frames.push_back(raycaster.Render(bench.scene, bench.camera));
+    EXPECT_EQ(raycaster.TraceBare(bench.scene, camera), TraceBareHits(frames.end()[-2]));
+  }
+  int64_t outside = 0, part_pixels = 0;
+  for (const ObjectStats& s : frames[0].objects) outside += s.px_count_all - s.px_count_visib;
+  for (int64_t n : frames[1].objects.back().part_px_visib) part_pixels += n;
+  EXPECT_GT(outside, 1000);  // amodal pixels hidden or outside the image
+  EXPECT_GT(part_pixels, 100);
+  for (size_t i = 0; i < 2; ++i) {
+    SCOPED_TRACE(i);
+    ExpectIdentical(frames[i], frames[i + 2]);
+    EXPECT_TRUE(SameBytes(frames[i].part_ids, frames[i + 2].part_ids));
+    EXPECT_EQ(FrameDigest(frames[i]), FrameDigest(frames[i + 2]));
+  }
 }
 
 TEST(RaycasterApi, UpdatedVerticesAreRendered) {
