@@ -198,6 +198,12 @@ __attribute__((target("avx512f,avx512bw,avx512dq,avx512vl"))) void SetupRays16An
     RTCRayHit16* rh, int* valid_out, int* in_tile_out, __mmask16 valid, __mmask16 in_tile,
     __m128 dx4, float dy0, float dy1, float dy2, float dy3, const float* tnear);
 
+// A want() with a 16-lane Want16(px, py, in_tile, tnear_out) -> lanes.
+template <typename T, typename = void>
+struct HasWant16 : std::false_type {};
+template <typename T>
+struct HasWant16<T, std::void_t<decltype(T::kVector16)>> : std::true_type {};
+
 // Packets traced before they are shaded (TraceTiles16).
 #ifndef RBPSIM_TRACE_BATCH16
 #define RBPSIM_TRACE_BATCH16 32
@@ -269,7 +275,11 @@ void TraceTiles16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int b
         __mmask16 valid_mask = static_cast<__mmask16>(in_mask);
         alignas(64) float tnear[16];
         const float* tnear_ptr = nullptr;
-        if constexpr (!std::is_same_v<std::decay_t<Want>, AllPixels>) {
+        if constexpr (HasWant16<std::decay_t<Want>>::value) {
+          valid_mask = want.Want16(px, py, static_cast<__mmask16>(in_mask), tnear);
+          if (!valid_mask) continue;  // nothing to trace: the caller knows these pixels
+          tnear_ptr = tnear;
+        } else if constexpr (!std::is_same_v<std::decay_t<Want>, AllPixels>) {
           valid_mask = 0;
           for (int i = 0; i < 16; ++i) {
             tnear[i] = -1.0f;
@@ -608,6 +618,62 @@ void NormalizeAndIncidence16(__m512 dx, __m512 dy, __m512* nx, __m512* ny, __m51
   p = _mm512_add_ps(_mm512_mul_ps(p, a), _mm512_set1_ps(1.5707963050f));
   *inc = _mm512_mul_ps(_mm512_sqrt_ps(_mm512_max_ps(_mm512_sub_ps(one, a), zero)), p);
 }
+
+// The amodal pass's want() (AmodalPass) for the 16 lanes of a packet at
+// (px, py), from the full frame's depth and instance maps and the hull spans
+// of the box rows: the lanes to trace, with their tnear in *tnear_out (one
+// 64-byte store). Same decisions and the same float product as the scalar
+// version, a few vector operations instead of 16 branchy calls.
+struct AmodalWant16 {
+  static constexpr bool kVector16 = true;
+  int w = 0, h = 0;
+  const float* depth = nullptr;
+  const uint16_t* inst_map = nullptr;
+  uint16_t id = 0;
+  float z_beyond = 0.0f;
+  int by0 = 0;
+  const int* span_lo = nullptr;  // per box row
+  const int* span_hi = nullptr;
+
+  __mmask16 Want16(int px, int py, __mmask16 in_tile, float* tnear_out) const {
+    __mmask16 hull = 0, image = 0;
+    __m512 d = _mm512_setzero_ps();
+    __m256i inst = _mm256_setzero_si256();
+    for (int r = 0; r < 4; ++r) {
+      const unsigned row_bits = (in_tile >> (4 * r)) & 0xF;
+      if (!row_bits) continue;
+      const int v = py + r;
+      const int lo = std::max(span_lo[v - by0], px), hi = std::min(span_hi[v - by0], px + 3);
+      if (lo > hi) continue;  // the row misses the hull
+      const unsigned row_hull = (((2u << (hi - px)) - 1) & ~((1u << (lo - px)) - 1)) & row_bits;
+      hull |= static_cast<__mmask16>(row_hull << (4 * r));
+      if (v < 0 || v >= h) continue;
+      const int ulo = std::max(lo, 0), uhi = std::min(hi, w - 1);
+      if (ulo > uhi) continue;
+      const unsigned row_image =
+          (((2u << (uhi - px)) - 1) & ~((1u << (ulo - px)) - 1)) & row_hull;
+      const __mmask16 img = static_cast<__mmask16>(row_image << (4 * r));
+      image |= img;
+      // Lane 4r + c reads pixel (px + c, v): masked loads from a base moved
+      // back by 4r lanes (masked-off lanes are not read).
+      const ptrdiff_t p = static_cast<ptrdiff_t>(v) * w + px - 4 * r;
+      d = _mm512_mask_loadu_ps(d, img, depth + p);
+      inst = _mm256_mask_loadu_epi16(inst, img, inst_map + p);
+    }
+    if (!hull) {
+      return 0;
+    }
+    const __m512 tnear = _mm512_mul_ps(d, _mm512_set1_ps(1.0f - 1e-5f));
+    const __mmask16 seen = _mm512_cmp_ps_mask(d, _mm512_setzero_ps(), _CMP_GT_OQ) &
+                           _mm256_cmpneq_epi16_mask(inst, _mm256_set1_epi16(static_cast<short>(id))) &
+                           _mm512_cmp_ps_mask(tnear, _mm512_set1_ps(z_beyond), _CMP_NGT_UQ);
+    // `image` holds only hull lanes inside the image.
+    const __mmask16 traced_in = image & seen;
+    const __mmask16 traced_out = static_cast<__mmask16>(hull & ~image);
+    _mm512_store_ps(tnear_out, _mm512_maskz_mov_ps(traced_in, tnear));
+    return traced_in | traced_out;
+  }
+};
 
 // Row r (lanes 4r..4r+3) of a 16-lane register.
 template <int R>
@@ -1460,10 +1526,19 @@ void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const C
       if (tnear > z_beyond) return -1.0f;  // the frame saw something behind the object
       return in_hull(u, v) ? tnear : -1.0f;
     };
+    AmodalWant16 want16;
+    want16.w = w;
+    want16.h = h;
+    want16.depth = depth;
+    want16.inst_map = inst_map;
+    want16.id = id;
+    want16.z_beyond = z_beyond;
+    want16.by0 = by0;
+    want16.span_lo = span_lo.data();
+    want16.span_hi = span_hi.data();
     tbb::parallel_for(tbb::blocked_range<int>(0, grid.count()), [&](const tbb::blocked_range<int>& r) {
       FlushDenormalsScope ftz;
-      TraceTiles<N>(alone.scene, gen, grid, r.begin(), r.end(), avx512, want,
-                    [&](int px, int py, const int* in_tile, const int* valid, const RayHit& rh) {
+      auto on_packet = [&](int px, int py, const int* in_tile, const int* valid, const RayHit& rh) {
                       for (int i = 0; i < N; ++i) {
                         if (!valid[i]) continue;  // known answer, filled in below
                         const int u = px + i % kW, v = py + i / kW;
@@ -1473,7 +1548,14 @@ void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const C
                         }
                         hits[static_cast<size_t>(v - by0) * bw + (u - bx0)] = label;
                       }
-                    });
+      };
+      if constexpr (N == 16) {
+        if (avx512) {
+          TraceTiles16(alone.scene, gen, grid, r.begin(), r.end(), want16, on_packet);
+          return;
+        }
+      }
+      TraceTiles<N>(alone.scene, gen, grid, r.begin(), r.end(), false, want, on_packet);
     });
     // The known hits: where the full frame sees the object (inside its
     // visible bbox); every other known pixel is a miss, as `hits` starts.
