@@ -634,6 +634,13 @@ struct AmodalWant16 {
   int by0 = 0;
   const int* span_lo = nullptr;  // per box row
   const int* span_hi = nullptr;
+  // The ray through the mesh bbox: ray directions, and the ray in mesh units
+  // (origin o, direction d_mesh = m * (dx, dy, 1)) against the bbox widened
+  // by a margin, [lo, hi]. bounded = false: no box test.
+  const RayGen* gen = nullptr;
+  bool bounded = false;
+  float m[3][3] = {};
+  float o[3] = {}, lo[3] = {}, hi[3] = {};
 
   __mmask16 Want16(int px, int py, __mmask16 in_tile, float* tnear_out) const {
     __mmask16 hull = 0, image = 0;
@@ -664,12 +671,48 @@ struct AmodalWant16 {
       return 0;
     }
     const __m512 tnear = _mm512_mul_ps(d, _mm512_set1_ps(1.0f - 1e-5f));
-    const __mmask16 seen = _mm512_cmp_ps_mask(d, _mm512_setzero_ps(), _CMP_GT_OQ) &
-                           _mm256_cmpneq_epi16_mask(inst, _mm256_set1_epi16(static_cast<short>(id))) &
-                           _mm512_cmp_ps_mask(tnear, _mm512_set1_ps(z_beyond), _CMP_NGT_UQ);
+    __mmask16 seen = _mm512_cmp_ps_mask(d, _mm512_setzero_ps(), _CMP_GT_OQ) &
+                     _mm256_cmpneq_epi16_mask(inst, _mm256_set1_epi16(static_cast<short>(id))) &
+                     _mm512_cmp_ps_mask(tnear, _mm512_set1_ps(z_beyond), _CMP_NGT_UQ);
+    __mmask16 box = hull;
+    if (bounded && (hull & (seen | ~image))) {
+      // Ray parameter t (= depth z) where the ray is inside the widened
+      // bbox, [t_in, t_out]. The object lies in the bbox, so a ray that
+      // misses the box misses it, and where the full frame saw geometry
+      // beyond t_out the object is not on the ray either (the frame would
+      // have hit it first): known misses. The margins (1e-3 of the bbox
+      // diagonal, 1e-4 relative on t) dwarf the float rounding of this test
+      // and of Embree's instance transform, so only provable misses go.
+      const __m512 dx = _mm512_broadcast_f32x4(
+          _mm_setr_ps(gen->Dx(px), gen->Dx(px + 1), gen->Dx(px + 2), gen->Dx(px + 3)));
+      const __m512 dy = _mm512_permutexvar_ps(
+          _mm512_setr_epi32(0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 3, 3, 3, 3),
+          _mm512_castps128_ps512(
+              _mm_setr_ps(gen->Dy(py), gen->Dy(py + 1), gen->Dy(py + 2), gen->Dy(py + 3))));
+      __m512 t_in = _mm512_setzero_ps();
+      __m512 t_out = _mm512_set1_ps(std::numeric_limits<float>::infinity());
+      for (int k = 0; k < 3; ++k) {
+        const __m512 dk = _mm512_add_ps(
+            _mm512_add_ps(_mm512_mul_ps(_mm512_set1_ps(m[k][0]), dx),
+                          _mm512_mul_ps(_mm512_set1_ps(m[k][1]), dy)),
+            _mm512_set1_ps(m[k][2]));
+        // 1 / d with d = 0 taken as a tiny signed value: no 0 * inf NaN below.
+        const __m512 tiny = _mm512_set1_ps(1e-30f);
+        const __m512 dsafe = _mm512_mask_blend_ps(
+            _mm512_cmp_ps_mask(_mm512_abs_ps(dk), tiny, _CMP_LT_OQ), dk, tiny);
+        const __m512 inv = _mm512_div_ps(_mm512_set1_ps(1.0f), dsafe);
+        const __m512 t0 = _mm512_mul_ps(_mm512_set1_ps(lo[k] - o[k]), inv);
+        const __m512 t1 = _mm512_mul_ps(_mm512_set1_ps(hi[k] - o[k]), inv);
+        t_in = _mm512_max_ps(t_in, _mm512_min_ps(t0, t1));
+        t_out = _mm512_min_ps(t_out, _mm512_max_ps(t0, t1));
+      }
+      const __m512 t_out_wide = _mm512_mul_ps(t_out, _mm512_set1_ps(1.0f + 1e-4f));
+      box = _mm512_cmp_ps_mask(t_in, t_out_wide, _CMP_LE_OQ);
+      seen &= _mm512_cmp_ps_mask(d, t_out_wide, _CMP_LE_OQ);
+    }
     // `image` holds only hull lanes inside the image.
-    const __mmask16 traced_in = image & seen;
-    const __mmask16 traced_out = static_cast<__mmask16>(hull & ~image);
+    const __mmask16 traced_in = image & seen & box;
+    const __mmask16 traced_out = static_cast<__mmask16>(hull & ~image & box);
     _mm512_store_ps(tnear_out, _mm512_maskz_mov_ps(traced_in, tnear));
     return traced_in | traced_out;
   }
@@ -1536,6 +1579,21 @@ void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const C
     want16.by0 = by0;
     want16.span_lo = span_lo.data();
     want16.span_hi = span_hi.data();
+    want16.gen = &gen;
+    want16.bounded = bounded;
+    if (bounded) {
+      // The ray in mesh units: p_mesh = L^-1 (p_cam - t), L = R * scale.
+      const Mat3d inv = info.linear.cast<double>().inverse();
+      const Vec3d o = -(inv * info.translation.cast<double>());
+      const Vec3d lo = info.mesh->lo.cast<double>(), hi = info.mesh->hi.cast<double>();
+      const double margin = 1e-3 * (hi - lo).norm() + 1e-6;
+      for (int a = 0; a < 3; ++a) {
+        for (int b = 0; b < 3; ++b) want16.m[a][b] = static_cast<float>(inv(a, b));
+        want16.o[a] = static_cast<float>(o[a]);
+        want16.lo[a] = static_cast<float>(lo[a] - margin);
+        want16.hi[a] = static_cast<float>(hi[a] + margin);
+      }
+    }
     tbb::parallel_for(tbb::blocked_range<int>(0, grid.count()), [&](const tbb::blocked_range<int>& r) {
       FlushDenormalsScope ftz;
       auto on_packet = [&](int px, int py, const int* in_tile, const int* valid, const RayHit& rh) {
