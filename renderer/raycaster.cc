@@ -305,6 +305,98 @@ void TraceTiles16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int b
   flush();
 }
 
+// The amodal pass's tracing with 16-wide packets: the lanes that want()
+// selects are packed, in pixel order within each tile, into dense packets
+// (a box's unknown pixels are sparse: ~6 of 16 lanes per packet), so Embree
+// traces a third as many packets. Each ray is the pixel's own (same
+// direction and tnear as unpacked), and packing never crosses a tile, so the
+// result does not depend on how TBB splits the tiles. on_hit(u, v, rayhit,
+// lane) is called for every traced pixel.
+template <typename Want16T, typename OnHit>
+void TraceAmodal16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int begin, int end,
+                   const Want16T& want, OnHit&& on_hit) {
+  constexpr int kBatch = 8;  // packets traced before their hits are read (see TraceTiles16)
+  struct alignas(64) Slot {
+    RTCRayHit16 rh;
+    int valid[16];
+    int u[16], v[16];
+    int lanes;
+  };
+  std::vector<Slot> slots(kBatch);
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  for (Slot& slot : slots) {
+    for (int i = 0; i < 16; ++i) {
+      slot.rh.ray.org_x[i] = 0.0f;
+      slot.rh.ray.org_y[i] = 0.0f;
+      slot.rh.ray.org_z[i] = 0.0f;
+      slot.rh.ray.dir_z[i] = 1.0f;
+      slot.rh.ray.time[i] = 0.0f;
+      slot.rh.ray.mask[i] = 0xFFFFFFFFu;
+      slot.rh.ray.id[i] = static_cast<unsigned>(i);
+      slot.rh.ray.flags[i] = 0;
+    }
+  }
+  int queued = 0;   // slots traced, hits not read yet
+  int filling = 0;  // lanes of slots[queued] set up so far
+  auto flush = [&] {
+    for (int j = 0; j < queued; ++j) {
+      const Slot& slot = slots[j];
+      for (int i = 0; i < slot.lanes; ++i) on_hit(slot.u[i], slot.v[i], slot.rh, i);
+    }
+    queued = 0;
+  };
+  auto emit = [&] {  // trace slots[queued] with its `filling` lanes
+    if (!filling) return;
+    Slot& slot = slots[queued];
+    for (int i = 0; i < 16; ++i) {
+      slot.valid[i] = i < filling ? -1 : 0;
+      slot.rh.ray.tfar[i] = std::numeric_limits<float>::infinity();
+      slot.rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
+      slot.rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
+      if (i >= filling) {  // unused lanes: a finite ray, masked off
+        slot.rh.ray.dir_x[i] = slot.rh.ray.dir_x[0];
+        slot.rh.ray.dir_y[i] = slot.rh.ray.dir_y[0];
+        slot.rh.ray.tnear[i] = 0.0f;
+      }
+    }
+    slot.lanes = filling;
+    rtcIntersect16(slot.valid, scene, &context, &slot.rh);
+    filling = 0;
+    if (++queued == kBatch) flush();
+  };
+  for (int t = begin; t < end; ++t) {
+    const int tx0 = grid.x0 + (t % grid.nx()) * grid.tile;
+    const int ty0 = grid.y0 + (t / grid.nx()) * grid.tile;
+    const int tx1 = std::min(tx0 + grid.tile, grid.x1);
+    const int ty1 = std::min(ty0 + grid.tile, grid.y1);
+    for (int py = ty0; py < ty1; py += 4) {
+      const int rows = std::min(ty1 - py, 4);
+      for (int px = tx0; px < tx1; px += 4) {
+        const int cols = std::min(tx1 - px, 4);
+        unsigned in_mask = 0;
+        for (int r = 0; r < rows; ++r) in_mask |= ((1u << cols) - 1) << (4 * r);
+        alignas(64) float tnear[16];
+        const unsigned lanes = want.Want16(px, py, static_cast<__mmask16>(in_mask), tnear);
+        for (unsigned b = lanes; b; b &= b - 1) {
+          const int i = __builtin_ctz(b);
+          Slot& slot = slots[queued];
+          const int u = px + i % 4, v = py + i / 4;
+          slot.u[filling] = u;
+          slot.v[filling] = v;
+          slot.rh.ray.dir_x[filling] = gen.Dx(u);
+          slot.rh.ray.dir_y[filling] = gen.Dy(v);
+          slot.rh.ray.tnear[filling] = tnear[i];
+          if (++filling == 16) emit();
+        }
+      }
+    }
+    emit();  // packets never span two tiles
+  }
+  flush();
+}
+
 template <int N, typename Want, typename OnPacket>
 void TraceTiles(RTCScene scene, const RayGen& gen, const TileGrid& grid, int begin, int end,
                 bool avx512, Want&& want, OnPacket&& on_packet) {
@@ -1609,7 +1701,14 @@ void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const C
       };
       if constexpr (N == 16) {
         if (avx512) {
-          TraceTiles16(alone.scene, gen, grid, r.begin(), r.end(), want16, on_packet);
+          TraceAmodal16(alone.scene, gen, grid, r.begin(), r.end(), want16,
+                        [&](int u, int v, const RTCRayHit16& rh, int i) {
+                          uint16_t label = 0;
+                          if (rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID) {
+                            label = mesh.num_parts ? mesh.parts[rh.hit.primID[i]] + 1 : 1;
+                          }
+                          hits[static_cast<size_t>(v - by0) * bw + (u - bx0)] = label;
+                        });
           return;
         }
       }
