@@ -99,7 +99,13 @@ struct MeshRecord {
   size_t num_faces = 0;
   std::vector<float> face_normals;  // 3 per face, unit; 0 for degenerate faces
   std::vector<uint16_t> parts;      // per face, or empty
-  std::vector<int32_t> part_plus1;  // parts + 1 as 32-bit lanes for AVX-512 gathers
+  std::vector<int32_t> part_plus1;  // parts + 1 as 32-bit lanes, or empty
+  // Per face, one 64-byte line for the AVX-512 shading's gathers (all of a
+  // hit's data in one cache line, no vertex-index indirection): a (3 floats),
+  // b - a (3), c - a (3), face normal (3), part + 1 (int32 bits, 0 = none), 3 unused.
+  static constexpr int kRecord = 16;
+  std::vector<float> record_storage;
+  float* face_records = nullptr;  // 64-byte aligned, inside record_storage
   int num_parts = 0;
   Vec3f lo = Vec3f::Zero(), hi = Vec3f::Zero();
 
@@ -116,6 +122,23 @@ struct MeshRecord {
       if (len > 0.0) {
         for (int k = 0; k < 3; ++k) face_normals[3 * f + k] = static_cast<float>(n[k] / len);
       }
+    }
+    record_storage.assign(kRecord * num_faces + kRecord, 0.0f);
+    face_records = reinterpret_cast<float*>(
+        (reinterpret_cast<uintptr_t>(record_storage.data()) + 63) & ~uintptr_t{63});
+    for (size_t f = 0; f < num_faces; ++f) {
+      const float* a = vertices + 3 * indices[3 * f];
+      const float* b = vertices + 3 * indices[3 * f + 1];
+      const float* c = vertices + 3 * indices[3 * f + 2];
+      float* r = face_records + kRecord * f;
+      for (int k = 0; k < 3; ++k) {
+        r[k] = a[k];
+        r[3 + k] = b[k] - a[k];  // the same float subtraction as the per-pixel code
+        r[6 + k] = c[k] - a[k];
+        r[9 + k] = face_normals[3 * f + k];
+      }
+      const int32_t part = part_plus1.empty() ? 0 : part_plus1[f];
+      std::memcpy(r + 12, &part, sizeof(part));
     }
     lo = hi = Vec3f(vertices[0], vertices[1], vertices[2]);
     for (size_t i = 0; i < num_vertices; ++i) {
@@ -965,8 +988,7 @@ void ShadePacket16(const PacketTargets& t, int px, int py, __mmask16 in_tile,
   __m512 nocs[3] = {zero, zero, zero};
   __m512i inst = _mm512_setzero_si512(), cat = inst, part = inst;
   const __m512i prim = _mm512_load_si512(rh.hit.primID);
-  const __m512i prim3 = _mm512_mullo_epi32(prim, _mm512_set1_epi32(3));
-  const __m512i one_i = _mm512_set1_epi32(1), two_i = _mm512_set1_epi32(2);
+  const __m512i prim16 = _mm512_slli_epi32(prim, 4);  // MeshRecord::kRecord floats per face
   __mmask16 remaining = hit;
   while (remaining) {
     const unsigned g = rh.hit.instID[0][__builtin_ctz(remaining)];
@@ -975,11 +997,13 @@ void ShadePacket16(const PacketTargets& t, int px, int py, __mmask16 in_tile,
     remaining &= static_cast<__mmask16>(~m);
     const InstanceInfo& info = table[g];
     const MeshRecord& mesh = *info.mesh;
+    const float* rec = mesh.face_records;
+    auto field = [&](int k) {
+      return _mm512_mask_i32gather_ps(zero, m, _mm512_add_epi32(prim16, _mm512_set1_epi32(k)),
+                                      rec, 4);
+    };
     if (normals) {
-      const float* f = mesh.face_normals.data();
-      const __m512 fx = _mm512_mask_i32gather_ps(zero, m, prim3, f, 4);
-      const __m512 fy = _mm512_mask_i32gather_ps(zero, m, _mm512_add_epi32(prim3, one_i), f, 4);
-      const __m512 fz = _mm512_mask_i32gather_ps(zero, m, _mm512_add_epi32(prim3, two_i), f, 4);
+      const __m512 fx = field(9), fy = field(10), fz = field(11);
       const Mat3f& r = info.normal_from_mesh;
       auto rot = [&](int row) {
         return _mm512_add_ps(
@@ -994,34 +1018,16 @@ void ShadePacket16(const PacketTargets& t, int px, int py, __mmask16 in_tile,
     if (info.object_index < 0) continue;  // support geometry: no labels
     inst = _mm512_mask_mov_epi32(inst, m, _mm512_set1_epi32(info.instance_id));
     cat = _mm512_mask_mov_epi32(cat, m, _mm512_set1_epi32(info.category_id));
-    if (mesh.num_parts) {
-      part = _mm512_mask_i32gather_epi32(part, m, prim, mesh.part_plus1.data(), 4);
-    }
+    if (mesh.num_parts) part = _mm512_mask_mov_epi32(part, m, _mm512_castps_si512(field(12)));
     if (t.nocs) {
       // Barycentric interpolation in mesh units, as the SSE path:
       // ((a + u (b - a)) + v (c - a)) + 0.5.
-      const int* idx = reinterpret_cast<const int*>(mesh.indices);
-      const __m512i zi = _mm512_setzero_si512();
-      const __m512i ia = _mm512_mullo_epi32(_mm512_mask_i32gather_epi32(zi, m, prim3, idx, 4),
-                                            _mm512_set1_epi32(3));
-      const __m512i ib = _mm512_mullo_epi32(
-          _mm512_mask_i32gather_epi32(zi, m, _mm512_add_epi32(prim3, one_i), idx, 4),
-          _mm512_set1_epi32(3));
-      const __m512i ic = _mm512_mullo_epi32(
-          _mm512_mask_i32gather_epi32(zi, m, _mm512_add_epi32(prim3, two_i), idx, 4),
-          _mm512_set1_epi32(3));
       const __m512 bu = _mm512_load_ps(rh.hit.u), bv = _mm512_load_ps(rh.hit.v);
       const __m512 half = _mm512_set1_ps(0.5f);
-      const float* vtx = mesh.vertices;
       for (int k = 0; k < 3; ++k) {
-        const __m512i kk = _mm512_set1_epi32(k);
-        const __m512 a = _mm512_mask_i32gather_ps(zero, m, _mm512_add_epi32(ia, kk), vtx, 4);
-        const __m512 b = _mm512_mask_i32gather_ps(zero, m, _mm512_add_epi32(ib, kk), vtx, 4);
-        const __m512 c = _mm512_mask_i32gather_ps(zero, m, _mm512_add_epi32(ic, kk), vtx, 4);
+        const __m512 a = field(k), ba = field(3 + k), ca = field(6 + k);
         const __m512 v = _mm512_add_ps(
-            _mm512_add_ps(_mm512_add_ps(a, _mm512_mul_ps(bu, _mm512_sub_ps(b, a))),
-                          _mm512_mul_ps(bv, _mm512_sub_ps(c, a))),
-            half);
+            _mm512_add_ps(_mm512_add_ps(a, _mm512_mul_ps(bu, ba)), _mm512_mul_ps(bv, ca)), half);
         nocs[k] = _mm512_mask_mov_ps(nocs[k], m, v);
       }
     }
@@ -1826,9 +1832,9 @@ MeshId Raycaster::AddMesh(const TriangleMesh& mesh, const std::vector<uint16_t>&
     ThrowInputError("{}: face_parts has {} labels for {} faces", what, face_parts.size(),
                     mesh.NumFaces());
   }
-  // 3 * index must fit the signed 32-bit lanes of the AVX-512 gathers.
-  if (mesh.NumFaces() >= (size_t{1} << 29) || mesh.NumVertices() >= (size_t{1} << 29)) {
-    ThrowInputError("{}: too many faces or vertices (2^29 or more)", what);
+  // 16 * face index must fit the signed 32-bit lanes of the AVX-512 gathers.
+  if (mesh.NumFaces() >= (size_t{1} << 27)) {
+    ThrowInputError("{}: too many faces (2^27 or more)", what);
   }
   auto rec = std::make_unique<MeshRecord>();
   rec->parts = face_parts;
