@@ -833,6 +833,46 @@ struct AmodalWant16 {
   }
 };
 
+// The amodal pass's per-box bookkeeping, 32 pixels per step (integer work:
+// the same results as the scalar loops).
+// hit_row[u] = part_row[u] (or 1 without parts) where inst_row[u] == id, u in [u0, u1).
+void FillKnownHits16(const uint16_t* inst_row, const uint16_t* part_row, uint16_t* hit_row,
+                     int u0, int u1, uint16_t id) {
+  const __m512i id_v = _mm512_set1_epi16(static_cast<short>(id));
+  const __m512i one = _mm512_set1_epi16(1);
+  for (int u = u0; u < u1; u += 32) {
+    const __mmask32 range = u1 - u >= 32 ? ~__mmask32{0} : (__mmask32{1} << (u1 - u)) - 1;
+    const __mmask32 eq =
+        _mm512_mask_cmpeq_epi16_mask(range, _mm512_maskz_loadu_epi16(range, inst_row + u), id_v);
+    const __m512i value = part_row ? _mm512_maskz_loadu_epi16(eq, part_row + u) : one;
+    _mm512_mask_storeu_epi16(hit_row + u, eq, value);
+  }
+}
+
+// Over a row of n hit labels (0 = miss): the count, first and last hit
+// (-1 when none), 1 in mask_row (null = none) at the hits, and per label
+// p in [1, num_parts] ++part_count[p - 1].
+void CountHitRow16(const uint16_t* row, int n, uint8_t* mask_row, int num_parts,
+                   int64_t* part_count, int* count, int* first, int* last) {
+  *count = 0;
+  *first = *last = -1;
+  const __m256i ones = _mm256_set1_epi8(1);
+  for (int i = 0; i < n; i += 32) {
+    const __mmask32 range = n - i >= 32 ? ~__mmask32{0} : (__mmask32{1} << (n - i)) - 1;
+    const __m512i v = _mm512_maskz_loadu_epi16(range, row + i);
+    const __mmask32 hit = _mm512_test_epi16_mask(v, v);
+    if (!hit) continue;
+    *count += __builtin_popcount(hit);
+    if (*first < 0) *first = i + __builtin_ctz(hit);
+    *last = i + 31 - __builtin_clz(hit);
+    if (mask_row) _mm256_mask_storeu_epi8(mask_row + i, hit, ones);
+    for (int p = 1; p <= num_parts; ++p) {
+      part_count[p - 1] +=
+          __builtin_popcount(_mm512_mask_cmpeq_epi16_mask(hit, v, _mm512_set1_epi16(static_cast<short>(p))));
+    }
+  }
+}
+
 // Row r (lanes 4r..4r+3) of a 16-lane register.
 template <int R>
 __m128 Row(__m512 v) {
@@ -1731,6 +1771,10 @@ void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const C
         const uint16_t* inst_row = inst_map + static_cast<size_t>(v) * w;
         const uint16_t* part_row = part_map ? part_map + static_cast<size_t>(v) * w : nullptr;
         uint16_t* hit_row = hits.data() + static_cast<size_t>(v - by0) * bw - bx0;
+        if (avx512) {
+          FillKnownHits16(inst_row, mesh.num_parts ? part_row : nullptr, hit_row, vx0, vx1, id);
+          continue;
+        }
         for (int u = vx0; u < vx1; ++u) {
           if (inst_row[u] == id) hit_row[u] = mesh.num_parts ? part_row[u] : 1;
         }
@@ -1744,6 +1788,26 @@ void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const C
     uint8_t* mask = options.amodal_masks ? stats.amodal_mask.data.data() : nullptr;
     for (int j = 0; j < bh; ++j) {
       const uint16_t* row = hits.data() + static_cast<size_t>(j) * bw;
+      if (avx512) {
+        int row_count, first, last;
+        // Labels by compares for a few parts (the categories have 1-4), else one by one.
+        const bool few_parts = mesh.num_parts <= 16;
+        CountHitRow16(row, bw, mask ? mask + static_cast<size_t>(j) * bw : nullptr,
+                      few_parts ? mesh.num_parts : 0, part_count.data(), &row_count, &first,
+                      &last);
+        if (row_count == 0) continue;
+        if (!few_parts) {
+          for (int i = first; i <= last; ++i) {
+            if (row[i]) ++part_count[row[i] - 1];
+          }
+        }
+        count += row_count;
+        x0 = std::min(x0, first);
+        x1 = std::max(x1, last);
+        y0 = std::min(y0, j);
+        y1 = j;
+        continue;
+      }
       int row_count = 0, first = bw, last = -1;
       for (int i = 0; i < bw; ++i) {
         const bool hit = row[i] != 0;

@@ -218,6 +218,13 @@ TEST(RaycasterApi, Avx512PathEqualsPortablePath) {
     with_parts.instance_id = 40;
     with_parts.camera_from_object.t += Vec3d(0.05, -0.02, -0.1);
     bench.scene.objects.push_back(with_parts);
+    // Many part labels (20): the amodal counts take the label-by-label path.
+    for (size_t f = 0; f < parts.size(); ++f) parts[f] = static_cast<uint16_t>(f % 20);
+    ObjectInstance many_parts = with_parts;
+    many_parts.mesh = raycaster.AddMesh(sphere, parts);
+    many_parts.instance_id = 41;
+    many_parts.camera_from_object.t += Vec3d(-0.12, 0.0, 0.05);
+    bench.scene.objects.push_back(many_parts);
     Pose box_pose = bench.scene.objects[1].camera_from_object;
     box_pose.t += Vec3d(0.03, 0.0, -0.08);
     bench.scene.supports.push_back(SupportPrimitive::Box(box_pose, Vec3d(0.08, 0.1, 0.04)));
@@ -232,7 +239,8 @@ TEST(RaycasterApi, Avx512PathEqualsPortablePath) {
   }
   int64_t outside = 0, part_pixels = 0;
   for (const ObjectStats& s : frames[0].objects) outside += s.px_count_all - s.px_count_visib;
-  for (int64_t n : frames[1].objects.back().part_px_visib) part_pixels += n;
+  for (int64_t n : frames[1].objects.back().part_px_all) part_pixels += n;
+  EXPECT_EQ(frames[1].objects.back().part_px_all.size(), 20u);
   EXPECT_GT(outside, 1000);  // amodal pixels hidden or outside the image
   EXPECT_GT(part_pixels, 100);
   for (size_t i = 0; i < 2; ++i) {
