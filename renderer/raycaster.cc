@@ -201,12 +201,22 @@ struct RayGen {
   float Dy(int v) const { return dy[std::min<size_t>(v - y0, dy.size() - 1)]; }
 };
 
-// A pixel rectangle [x0, x1) x [y0, y1) cut into square tiles.
+// A pixel rectangle [x0, x1) x [y0, y1) cut into tiles of tile_w x tile
+// pixels (tile_w 0 = square tiles).
 struct TileGrid {
   int x0, y0, x1, y1, tile;
-  int nx() const { return (x1 - x0 + tile - 1) / tile; }
+  int tile_w = 0;
+  int tw() const { return tile_w ? tile_w : tile; }
+  int nx() const { return (x1 - x0 + tw() - 1) / tw(); }
   int ny() const { return (y1 - y0 + tile - 1) / tile; }
   int count() const { return x1 > x0 && y1 > y0 ? nx() * ny() : 0; }
+  // Tile t as [*tx0, *tx1) x [*ty0, *ty1).
+  void Tile(int t, int* tx0, int* ty0, int* tx1, int* ty1) const {
+    *tx0 = x0 + (t % nx()) * tw();
+    *ty0 = y0 + (t / nx()) * tile;
+    *tx1 = std::min(*tx0 + tw(), x1);
+    *ty1 = std::min(*ty0 + tile, y1);
+  }
 };
 
 // Traces tiles [begin, end) of `grid` in packets of kW x kH pixels. A lane
@@ -226,6 +236,11 @@ template <typename T, typename = void>
 struct HasWant16 : std::false_type {};
 template <typename T>
 struct HasWant16<T, std::void_t<decltype(T::kVector16)>> : std::true_type {};
+
+// Width in pixels of the AVX-512 full pass's tiles (RenderTiles16): rows of
+// 128 pixels make whole 64-byte lines for the streaming stores of every
+// image (measured: 16-pixel rows ~14.1, 128 ~12.4 CPU ms per frame).
+constexpr int kBandWidth = 128;
 
 // Packets traced before they are shaded (TraceTiles16).
 #ifndef RBPSIM_TRACE_BATCH16
@@ -282,10 +297,8 @@ void TraceTiles16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int b
     queued = 0;
   };
   for (int t = begin; t < end; ++t) {
-    const int tx0 = grid.x0 + (t % grid.nx()) * grid.tile;
-    const int ty0 = grid.y0 + (t / grid.nx()) * grid.tile;
-    const int tx1 = std::min(tx0 + grid.tile, grid.x1);
-    const int ty1 = std::min(ty0 + grid.tile, grid.y1);
+    int tx0, ty0, tx1, ty1;
+    grid.Tile(t, &tx0, &ty0, &tx1, &ty1);
     for (int py = ty0; py < ty1; py += 4) {
       const float dy0 = gen.Dy(py), dy1 = gen.Dy(py + 1), dy2 = gen.Dy(py + 2),
                   dy3 = gen.Dy(py + 3);
@@ -390,10 +403,8 @@ void TraceAmodal16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int 
     if (++queued == kBatch) flush();
   };
   for (int t = begin; t < end; ++t) {
-    const int tx0 = grid.x0 + (t % grid.nx()) * grid.tile;
-    const int ty0 = grid.y0 + (t / grid.nx()) * grid.tile;
-    const int tx1 = std::min(tx0 + grid.tile, grid.x1);
-    const int ty1 = std::min(ty0 + grid.tile, grid.y1);
+    int tx0, ty0, tx1, ty1;
+    grid.Tile(t, &tx0, &ty0, &tx1, &ty1);
     for (int py = ty0; py < ty1; py += 4) {
       const int rows = std::min(ty1 - py, 4);
       for (int px = tx0; px < tx1; px += 4) {
@@ -449,10 +460,8 @@ void TraceTiles(RTCScene scene, const RayGen& gen, const TileGrid& grid, int beg
     rh.ray.flags[i] = 0;
   }
   for (int t = begin; t < end; ++t) {
-    const int tx0 = grid.x0 + (t % grid.nx()) * grid.tile;
-    const int ty0 = grid.y0 + (t / grid.nx()) * grid.tile;
-    const int tx1 = std::min(tx0 + grid.tile, grid.x1);
-    const int ty1 = std::min(ty0 + grid.tile, grid.y1);
+    int tx0, ty0, tx1, ty1;
+    grid.Tile(t, &tx0, &ty0, &tx1, &ty1);
     for (int py = ty0; py < ty1; py += P::kH) {
       // One table look-up per row and column of the packet, not per lane.
       float dys[P::kH];
@@ -881,7 +890,8 @@ __m128 Row(__m512 v) {
 
 // Where a packet's outputs go ({H, W} / {H, W, 3} images, null = not wanted).
 struct PacketTargets {
-  int width = 0;
+  int width = 0;   // row stride in pixels
+  int x0 = 0, y0 = 0;  // pixel stored at (0, 0)
   float* depth = nullptr;
   uint16_t* inst_map = nullptr;
   uint16_t* cat_map = nullptr;
@@ -896,6 +906,8 @@ struct PacketTargets {
 void StorePacket16(const PacketTargets& t, int px, int py, __mmask16 in_tile, __m512 z,
                    __m256i inst, __m256i cat, __m256i part, const __m512* nocs, __m512 nx,
                    __m512 ny, __m512 nz, __m512 inc) {
+  px -= t.x0;
+  py -= t.y0;
   if (in_tile == 0xFFFF) {
     const size_t p0 = static_cast<size_t>(py) * t.width + px;
     const size_t w = t.width;
@@ -1099,6 +1111,125 @@ void ShadePacket16(const PacketTargets& t, int px, int py, __mmask16 in_tile,
   inc = _mm512_maskz_mov_ps(hit, inc);
   StorePacket16(t, px, py, in_tile, z, _mm512_cvtepi32_epi16(inst), _mm512_cvtepi32_epi16(cat),
                 _mm512_cvtepi32_epi16(part), nocs, nx, ny, nz, inc);
+}
+
+// Copies n bytes: the whole 64-byte lines of [dst, dst + n) with streaming
+// stores (no read-for-ownership of lines that are overwritten anyway, and the
+// frame does not evict the BVH from the caches), the partial lines at the
+// two ends with masked ordinary stores.
+inline void CopyStreaming(char* dst, const char* src, size_t n) {
+  const uintptr_t a = reinterpret_cast<uintptr_t>(dst);
+  const size_t head = std::min<size_t>(((a + 63) & ~uintptr_t{63}) - a, n);
+  if (head) {
+    const __mmask64 m = _cvtu64_mask64((head == 64 ? 0 : (uint64_t{1} << head)) - 1);
+    _mm512_mask_storeu_epi8(dst, m, _mm512_maskz_loadu_epi8(m, src));
+  }
+  size_t i = head;
+  for (; i + 64 <= n; i += 64) {
+    _mm512_stream_si512(reinterpret_cast<__m512i*>(dst + i), _mm512_loadu_si512(src + i));
+  }
+  if (i < n) {
+    const __mmask64 m = _cvtu64_mask64((uint64_t{1} << (n - i)) - 1);
+    _mm512_mask_storeu_epi8(dst + i, m, _mm512_maskz_loadu_epi8(m, src + i));
+  }
+}
+
+// The full-frame pass with 16-wide packets, over tiles kBandWidth wide: per
+// packet row of a tile, trace its packets (a batch, see TraceTiles16), shade
+// them into a staging band (4 rows x tile width in the images' layouts,
+// L1/L2-resident), then copy the band's rows to the images with
+// CopyStreaming. The frame's ~11 MB then cost no reads for ownership and do
+// not push the BVH out of the caches: all outputs 14.1 -> 12.4 CPU ms per
+// frame on the benchmark scene (min of 5 alternating runs). Same per-pixel
+// values as shading straight into the images.
+void RenderTiles16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int begin, int end,
+                   const PacketTargets& frame, const InstanceInfo* table, VisibleStats* local,
+                   const size_t* part_offset) {
+  const int tw = grid.tw();
+  const int packets = tw / 4;
+  struct alignas(64) Slot {
+    RTCRayHit16 rh;
+    int valid[16];
+    int px;
+    __mmask16 in_tile;
+  };
+  std::vector<Slot> slots(packets);
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  for (Slot& slot : slots) {
+    for (int i = 0; i < 16; ++i) {
+      slot.rh.ray.org_x[i] = 0.0f;
+      slot.rh.ray.org_y[i] = 0.0f;
+      slot.rh.ray.org_z[i] = 0.0f;
+      slot.rh.ray.dir_z[i] = 1.0f;
+      slot.rh.ray.time[i] = 0.0f;
+      slot.rh.ray.mask[i] = 0xFFFFFFFFu;
+      slot.rh.ray.id[i] = static_cast<unsigned>(i);
+      slot.rh.ray.flags[i] = 0;
+    }
+  }
+  // The staging band: images of tw x 4 pixels.
+  const size_t band = static_cast<size_t>(tw) * 4;
+  std::vector<float> band_f(band * 8 + 16);
+  std::vector<uint16_t> band_u(band * 3 + 32);
+  PacketTargets st;
+  st.width = tw;
+  st.depth = band_f.data();
+  st.incidence = frame.incidence ? band_f.data() + band : nullptr;
+  st.nocs = frame.nocs ? band_f.data() + 2 * band : nullptr;
+  st.normals = frame.normals ? band_f.data() + 5 * band : nullptr;
+  st.inst_map = frame.inst_map ? band_u.data() : nullptr;
+  st.cat_map = frame.inst_map ? band_u.data() + band : nullptr;
+  st.part_map = frame.part_map ? band_u.data() + 2 * band : nullptr;
+  alignas(64) int in_tile_flags[16];
+  for (int t = begin; t < end; ++t) {
+    int tx0, ty0, tx1, ty1;
+    grid.Tile(t, &tx0, &ty0, &tx1, &ty1);
+    for (int py = ty0; py < ty1; py += 4) {
+      const int rows = std::min(ty1 - py, 4);
+      int queued = 0;
+      for (int px = tx0; px < tx1; px += 4) {
+        const int cols = std::min(tx1 - px, 4);
+        unsigned in_mask = 0;
+        for (int r = 0; r < rows; ++r) in_mask |= ((1u << cols) - 1) << (4 * r);
+        Slot& slot = slots[queued++];
+        slot.px = px;
+        slot.in_tile = static_cast<__mmask16>(in_mask);
+        SetupRays16AndInTile(&slot.rh, slot.valid, in_tile_flags, slot.in_tile, slot.in_tile,
+                             _mm_setr_ps(gen.Dx(px), gen.Dx(px + 1), gen.Dx(px + 2),
+                                         gen.Dx(px + 3)),
+                             gen.Dy(py), gen.Dy(py + 1), gen.Dy(py + 2), gen.Dy(py + 3), nullptr);
+        rtcIntersect16(slot.valid, scene, &context, &slot.rh);
+      }
+      st.x0 = tx0;
+      st.y0 = py;
+      for (int j = 0; j < queued; ++j) {
+        ShadePacket16(st, slots[j].px, py, slots[j].in_tile, slots[j].rh, table, local,
+                      part_offset);
+      }
+      const int width = tx1 - tx0;
+      for (int r = 0; r < rows; ++r) {
+        const size_t p = static_cast<size_t>(py + r) * frame.width + tx0;
+        const size_t s = static_cast<size_t>(r) * tw;
+        auto copy = [&](auto* dst, const auto* src, int channels) {
+          if (!dst) return;
+          using T = std::remove_pointer_t<decltype(dst)>;
+          CopyStreaming(reinterpret_cast<char*>(dst + p * channels),
+                        reinterpret_cast<const char*>(src + s * channels),
+                        sizeof(T) * channels * width);
+        };
+        copy(frame.depth, st.depth, 1);
+        copy(frame.incidence, st.incidence, 1);
+        copy(frame.nocs, st.nocs, 3);
+        copy(frame.normals, st.normals, 3);
+        copy(frame.inst_map, st.inst_map, 1);
+        copy(frame.cat_map, st.cat_map, 1);
+        copy(frame.part_map, st.part_map, 1);
+      }
+    }
+  }
+  _mm_sfence();  // streaming stores are weakly ordered: publish them before the task ends
 }
 
 #pragma GCC pop_options
@@ -1351,7 +1482,9 @@ void Raycaster::Impl::RenderN(const RenderScene& scene, const Camera& camera,
   frame->objects.clear();
 
   const RayGen gen(camera, 0, w, 0, h);
-  const TileGrid grid{0, 0, w, h, options.tile_size};
+  // The AVX-512 full pass works in tiles kBandWidth wide (RenderTiles16).
+  const bool staged = N == 16 && avx512 && (labels || options.nocs || options.normals);
+  const TileGrid grid{0, 0, w, h, options.tile_size, staged ? kBandWidth : 0};
   float* depth = frame->depth.data.data();
   uint16_t* inst_map = labels ? frame->instance_ids.data.data() : nullptr;
   uint16_t* cat_map = labels ? frame->category_ids.data.data() : nullptr;
@@ -1393,18 +1526,14 @@ void Raycaster::Impl::RenderN(const RenderScene& scene, const Camera& camera,
                             hit ? rh.ray.tfar[i] : 0.0f;
                       }
                     });
+    } else if (staged) {
+      RenderTiles16(top.scene, gen, grid, r.begin(), r.end(), targets, info_table,
+                    stats ? &local : nullptr, part_offset.data());
     } else {
       TraceTiles<N>(top.scene, gen, grid, r.begin(), r.end(), avx512, all, [&](int px, int py,
                                                                                 const int* in_tile,
                                                                                 const int*,
                                                                                 const RayHit& rh) {
-        if constexpr (N == 16) {
-          if (avx512) {
-            ShadePacket16(targets, px, py, InTileMask16(in_tile), rh, info_table,
-                          stats ? &local : nullptr, part_offset.data());
-            return;
-          }
-        }
         // Fast path: a whole packet on one support plane (most of a table
         // scene) needs only depth and one normal.
         if (normals) {
