@@ -1098,9 +1098,9 @@ void ShadePacket16(const PacketTargets& t, int px, int py, __mmask16 in_tile,
       local->AddBox(k, __builtin_popcount(bits), px + __builtin_ctz(cols), py + row_first,
                     px + 31 - __builtin_clz(cols), py + row_last);
       if (mesh.num_parts) {
+        int64_t* counts = &local->parts[part_offset[k]];
         alignas(64) int labels[16];
         _mm512_store_si512(labels, part);
-        int64_t* counts = &local->parts[part_offset[k]];
         for (unsigned b = bits; b; b &= b - 1) ++counts[labels[__builtin_ctz(b)] - 1];
       }
     }
@@ -1131,6 +1131,17 @@ inline void CopyStreaming(char* dst, const char* src, size_t n) {
   if (i < n) {
     const __mmask64 m = _cvtu64_mask64((uint64_t{1} << (n - i)) - 1);
     _mm512_mask_storeu_epi8(dst + i, m, _mm512_maskz_loadu_epi8(m, src + i));
+  }
+}
+
+// Prefetches the face record of every hit of a traced packet.
+inline void PrefetchFaceRecords(const RTCRayHit16& rh, const InstanceInfo* table) {
+  for (int i = 0; i < 16; ++i) {
+    if (rh.hit.geomID[i] == RTC_INVALID_GEOMETRY_ID) continue;
+    const MeshRecord& mesh = *table[rh.hit.instID[0][i]].mesh;
+    _mm_prefetch(reinterpret_cast<const char*>(mesh.face_records +
+                                               MeshRecord::kRecord * size_t{rh.hit.primID[i]}),
+                 _MM_HINT_T0);
   }
 }
 
@@ -1201,7 +1212,12 @@ void RenderTiles16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int 
                                          gen.Dx(px + 3)),
                              gen.Dy(py), gen.Dy(py + 1), gen.Dy(py + 2), gen.Dy(py + 3), nullptr);
         rtcIntersect16(slot.valid, scene, &context, &slot.rh);
+        // The face records the shading will gather, requested a packet late
+        // (the hits of the packet just traced are not yet readable without
+        // a stall) so that they arrive while the rest of the row is traced.
+        if (queued >= 2) PrefetchFaceRecords(slots[queued - 2].rh, table);
       }
+      if (queued >= 1) PrefetchFaceRecords(slots[queued - 1].rh, table);
       st.x0 = tx0;
       st.y0 = py;
       for (int j = 0; j < queued; ++j) {
