@@ -236,6 +236,15 @@ TEST(RaycasterApi, Avx512PathEqualsPortablePath) {
     frames.push_back(raycaster.Render(bench.scene, camera));
     frames.push_back(raycaster.Render(bench.scene, bench.camera));
     EXPECT_EQ(raycaster.TraceBare(bench.scene, camera), TraceBareHits(frames.end()[-2]));
+    // Subsets of the outputs take other branches of the packet code.
+    RenderOptions no_normals, nocs_only, labels_only;
+    no_normals.normals = false;
+    nocs_only.labels = nocs_only.normals = nocs_only.object_stats = false;
+    labels_only.nocs = labels_only.normals = false;
+    labels_only.tile_size = 32;
+    for (const RenderOptions& o : {no_normals, nocs_only, labels_only}) {
+      frames.push_back(raycaster.Render(bench.scene, camera, o));
+    }
   }
   int64_t outside = 0, part_pixels = 0;
   for (const ObjectStats& s : frames[0].objects) outside += s.px_count_all - s.px_count_visib;
@@ -243,11 +252,18 @@ TEST(RaycasterApi, Avx512PathEqualsPortablePath) {
   EXPECT_EQ(frames[1].objects.back().part_px_all.size(), 20u);
   EXPECT_GT(outside, 1000);  // amodal pixels hidden or outside the image
   EXPECT_GT(part_pixels, 100);
-  for (size_t i = 0; i < 2; ++i) {
+  ASSERT_EQ(frames.size(), 10u);
+  EXPECT_FALSE(frames[2].nocs.empty());  // no normals
+  EXPECT_TRUE(frames[2].normals.empty());
+  EXPECT_TRUE(frames[3].instance_ids.empty());  // NOCS only
+  EXPECT_FALSE(frames[3].nocs.empty());
+  EXPECT_FALSE(frames[4].instance_ids.empty());  // labels only
+  EXPECT_TRUE(frames[4].nocs.empty());
+  for (size_t i = 0; i < 5; ++i) {
     SCOPED_TRACE(i);
-    ExpectIdentical(frames[i], frames[i + 2]);
-    EXPECT_TRUE(SameBytes(frames[i].part_ids, frames[i + 2].part_ids));
-    EXPECT_EQ(FrameDigest(frames[i]), FrameDigest(frames[i + 2]));
+    ExpectIdentical(frames[i], frames[i + 5]);
+    EXPECT_TRUE(SameBytes(frames[i].part_ids, frames[i + 5].part_ids));
+    EXPECT_EQ(FrameDigest(frames[i]), FrameDigest(frames[i + 5]));
   }
 }
 
