@@ -331,7 +331,8 @@ void TraceTiles16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int b
         slot.py = py;
         SetupRays16AndInTile(&slot.rh, slot.valid, slot.in_tile, valid_mask,
                              static_cast<__mmask16>(in_mask),
-                             _mm_setr_ps(gen.Dx(px), gen.Dx(px + 1), gen.Dx(px + 2), gen.Dx(px + 3)),
+                             _mm_setr_ps(gen.Dx(px), gen.Dx(px + 1), gen.Dx(px + 2),
+                                         gen.Dx(px + 3)),
                              dy0, dy1, dy2, dy3, tnear_ptr);
         rtcIntersect16(slot.valid, scene, &context, &slot.rh);
         if (queued == kBatch) flush();
@@ -876,8 +877,8 @@ void CountHitRow16(const uint16_t* row, int n, uint8_t* mask_row, int num_parts,
     *last = i + 31 - __builtin_clz(hit);
     if (mask_row) _mm256_mask_storeu_epi8(mask_row + i, hit, ones);
     for (int p = 1; p <= num_parts; ++p) {
-      part_count[p - 1] +=
-          __builtin_popcount(_mm512_mask_cmpeq_epi16_mask(hit, v, _mm512_set1_epi16(static_cast<short>(p))));
+      const __m512i label = _mm512_set1_epi16(static_cast<short>(p));
+      part_count[p - 1] += __builtin_popcount(_mm512_mask_cmpeq_epi16_mask(hit, v, label));
     }
   }
 }
@@ -986,9 +987,9 @@ void StorePacket16(const PacketTargets& t, int px, int py, __mmask16 in_tile, __
 // Depth only: z where hit, else 0.
 void StoreDepth16(float* depth, int width, int px, int py, __mmask16 in_tile,
                   const RTCRayHit16& rh) {
+  const __m512i invalid = _mm512_set1_epi32(static_cast<int>(RTC_INVALID_GEOMETRY_ID));
   const __mmask16 hit =
-      in_tile & _mm512_cmpneq_epi32_mask(_mm512_load_si512(rh.hit.geomID),
-                                         _mm512_set1_epi32(static_cast<int>(RTC_INVALID_GEOMETRY_ID)));
+      in_tile & _mm512_cmpneq_epi32_mask(_mm512_load_si512(rh.hit.geomID), invalid);
   const __m512 z = _mm512_maskz_mov_ps(hit, _mm512_load_ps(rh.ray.tfar));
   if (in_tile == 0xFFFF) {
     const size_t p0 = static_cast<size_t>(py) * width + px;
