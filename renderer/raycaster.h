@@ -1,7 +1,8 @@
 #pragma once
 // Embree ray-caster for depth, labels, NOCS maps, normals and per-object
-// visibility (architecture.md, "renderer"). Embree stays behind a PImpl: only
-// raycaster.cc includes <embree3/rtcore.h>.
+// visibility (architecture.md, "renderer"). Embree stays behind a PImpl: this
+// header does not include <embree3/rtcore.h> (raycaster_impl.h lists the
+// files behind it).
 //
 // Meshes are stored once (AddMesh) and placed any number of times per frame
 // as Embree instances, so a scene of many objects of one mesh costs one BVH.

@@ -1,0 +1,255 @@
+// The amodal pass of a frame (Raycaster::Impl::AmodalPass): each object
+// rendered alone over its projected bbox in the enlarged image (BOP's
+// px_count_all, bbox_obj, visib_fract, amodal mask, per-part counts). Most
+// pixels are answered from the full frame; only the rest are traced, against
+// a one-instance scene. The AVX-512 kernels (avx512_amodal.cc) pick, pack and
+// count the same pixels as the portable code here.
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "renderer/avx512_kernels.h"
+#include "renderer/packet_tracing.h"
+#include "renderer/raycaster_impl.h"
+#include "renderer/screen_hull.h"
+
+namespace rbpsim::renderer {
+
+// Each object rendered alone over its projected bbox, in enlarged-image
+// coordinates (BOP counts the truncated part too). Inside the image the full
+// frame already answers most pixels: where the object is visible it is hit,
+// and where the full-frame ray missed everything it cannot be hit. Only the
+// remaining pixels (behind other geometry, or outside the image) are traced,
+// against a single-instance scene (the mesh BVH is shared).
+template <int N>
+void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const Camera& camera,
+                                 const RenderOptions& options, Frame* frame) const {
+  using RayHit = typename Packet<N>::RayHit;
+  constexpr int kW = Packet<N>::kW;
+  const int w = camera.width, h = camera.height;
+  const int lim_x0 = -static_cast<int>(std::ceil(options.amodal_margin * w));
+  const int lim_y0 = -static_cast<int>(std::ceil(options.amodal_margin * h));
+  const int lim_x1 = w - lim_x0, lim_y1 = h - lim_y0;
+  const RayGen gen(camera, lim_x0, lim_x1, lim_y0, lim_y1);
+  const float* depth = frame->depth.data.data();
+  const uint16_t* inst_map = frame->instance_ids.data.data();
+  const uint16_t* part_map = frame->part_ids.empty() ? nullptr : frame->part_ids.data.data();
+  for (size_t k = 0; k < frame->objects.size(); ++k) {
+    const InstanceInfo& info = infos[k];
+    ObjectStats& stats = frame->objects[k];
+    // Screen bbox of the 8 corners of the mesh bbox; a corner at or behind
+    // the camera plane makes the projection unbounded: use the whole limit.
+    int bx0 = lim_x0, by0 = lim_y0, bx1 = lim_x1, by1 = lim_y1;
+    bool bounded = true;
+    double umin = 1e300, umax = -1e300, vmin = 1e300, vmax = -1e300, zmax = -1e300;
+    std::vector<Vec2d> corners;
+    for (int c = 0; c < 8; ++c) {
+      const Vec3f corner((c & 1) ? info.mesh->hi.x() : info.mesh->lo.x(),
+                         (c & 2) ? info.mesh->hi.y() : info.mesh->lo.y(),
+                         (c & 4) ? info.mesh->hi.z() : info.mesh->lo.z());
+      const Vec3d p = (info.linear * corner + info.translation).cast<double>();
+      if (!(p.z() > 1e-6)) {
+        bounded = false;
+        break;
+      }
+      const double u = camera.fx * p.x() / p.z() + camera.cx;
+      const double v = camera.fy * p.y() / p.z() + camera.cy;
+      zmax = std::max(zmax, p.z());
+      umin = std::min(umin, u);
+      umax = std::max(umax, u);
+      vmin = std::min(vmin, v);
+      vmax = std::max(vmax, v);
+      corners.emplace_back(u, v);
+    }
+    // The object lies inside its bbox, so every pixel it covers lies inside
+    // the convex hull of the 8 projected corners: pixels of the screen box
+    // outside the hull are known misses and are not traced.
+    const HullTest hull(bounded ? ConvexHull(corners) : std::vector<Vec2d>());
+    // Every point of the object has depth <= zmax, so a ray starting beyond
+    // it cannot hit (a wide margin covers the float rounding of the instance
+    // transform and of Embree's hit distance; closer rays are traced).
+    const float z_beyond = bounded ? static_cast<float>(zmax * (1.0 + 1e-3) + 1e-4)
+                                   : std::numeric_limits<float>::infinity();
+    if (bounded) {
+      // Pixel centres inside [umin, umax], plus one pixel for float rounding.
+      auto clamp = [](double x, int lo, int hi) {
+        return static_cast<int>(std::max<double>(lo, std::min<double>(hi, x)));
+      };
+      bx0 = clamp(std::floor(umin) - 1, lim_x0, lim_x1);
+      bx1 = clamp(std::ceil(umax) + 2, lim_x0, lim_x1);
+      by0 = clamp(std::floor(vmin) - 1, lim_y0, lim_y1);
+      by1 = clamp(std::ceil(vmax) + 2, lim_y0, lim_y1);
+    }
+    if (bx1 <= bx0 || by1 <= by0) continue;
+    stats.amodal_box = {bx0, by0, bx1 - bx0, by1 - by0};
+    const int bw = bx1 - bx0, bh = by1 - by0;
+    const uint16_t id = info.instance_id;
+    const MeshRecord& mesh = *info.mesh;
+    // 0 = miss, else part label + 1 (1 without parts); integer counts after.
+    std::vector<uint16_t> hits(static_cast<size_t>(bw) * bh, 0);
+    const SceneHandle alone = MakeScene(infos, static_cast<int>(k));
+    const TileGrid grid{bx0, by0, bx1, by1, options.tile_size};
+    auto in_image = [w, h](int u, int v) { return u >= 0 && v >= 0 && u < w && v < h; };
+    // hull.Inside per box row as a span, [span_lo, span_hi].
+    std::vector<int> span_lo(bh), span_hi(bh);
+    for (int j = 0; j < bh; ++j) hull.RowSpan(by0 + j, bx0, bx1, &span_lo[j], &span_hi[j]);
+    auto in_hull = [&](int u, int v) { return u >= span_lo[v - by0] && u <= span_hi[v - by0]; };
+    // Where the full frame saw other geometry at depth z, the object cannot
+    // be hit before z (the frame would have seen it), so the ray starts just
+    // short of z: BVH nodes in front, i.e. most of an object standing on the
+    // table, are culled at once. Negative = known answer, not traced.
+    auto want = [&](int u, int v) -> float {
+      // The known answers first: they are cheaper than the hull test.
+      if (!in_image(u, v)) return in_hull(u, v) ? 0.0f : -1.0f;
+      const size_t p = static_cast<size_t>(v) * w + u;
+      if (!(depth[p] > 0.0f) || inst_map[p] == id) return -1.0f;
+      const float tnear = depth[p] * (1.0f - 1e-5f);
+      if (tnear > z_beyond) return -1.0f;  // the frame saw something behind the object
+      return in_hull(u, v) ? tnear : -1.0f;
+    };
+    AmodalCull want16;
+    want16.w = w;
+    want16.h = h;
+    want16.depth = depth;
+    want16.inst_map = inst_map;
+    want16.id = id;
+    want16.z_beyond = z_beyond;
+    want16.by0 = by0;
+    want16.span_lo = span_lo.data();
+    want16.span_hi = span_hi.data();
+    want16.gen = &gen;
+    want16.bounded = bounded;
+    if (bounded) {
+      // The ray in mesh units: p_mesh = L^-1 (p_cam - t), L = R * scale.
+      const Mat3d inv = info.linear.cast<double>().inverse();
+      const Vec3d o = -(inv * info.translation.cast<double>());
+      const Vec3d lo = info.mesh->lo.cast<double>(), hi = info.mesh->hi.cast<double>();
+      const double margin = 1e-3 * (hi - lo).norm() + 1e-6;
+      for (int a = 0; a < 3; ++a) {
+        for (int b = 0; b < 3; ++b) want16.m[a][b] = static_cast<float>(inv(a, b));
+        want16.o[a] = static_cast<float>(o[a]);
+        want16.lo[a] = static_cast<float>(lo[a] - margin);
+        want16.hi[a] = static_cast<float>(hi[a] + margin);
+      }
+    }
+    tbb::parallel_for(tbb::blocked_range<int>(0, grid.count()),
+                      [&](const tbb::blocked_range<int>& r) {
+                        FlushDenormalsScope ftz;
+                        auto on_packet = [&](int px, int py, const int* in_tile, const int* valid,
+                                             const RayHit& rh) {
+                          for (int i = 0; i < N; ++i) {
+                            if (!valid[i]) continue;  // known answer, filled in below
+                            const int u = px + i % kW, v = py + i / kW;
+                            uint16_t label = 0;
+                            if (rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID) {
+                              label = mesh.num_parts ? mesh.parts[rh.hit.primID[i]] + 1 : 1;
+                            }
+                            hits[static_cast<size_t>(v - by0) * bw + (u - bx0)] = label;
+                          }
+                        };
+                        if constexpr (N == 16) {
+                          if (avx512) {
+                            TraceAmodal16(alone.scene, gen, grid, r.begin(), r.end(), want16,
+                                          mesh.num_parts ? mesh.parts.data() : nullptr, hits.data(),
+                                          bx0, by0, bw);
+                            return;
+                          }
+                        }
+                        TraceTiles<N>(alone.scene, gen, grid, r.begin(), r.end(), want, on_packet);
+                      });
+    // The known hits: where the full frame sees the object (inside its
+    // visible bbox); every other known pixel is a miss, as `hits` starts.
+    if (!stats.bbox_visib.empty()) {
+      const int vx0 = std::max(stats.bbox_visib.x, bx0);
+      const int vx1 = std::min(stats.bbox_visib.x + stats.bbox_visib.w, bx1);
+      const int vy0 = std::max(stats.bbox_visib.y, by0);
+      const int vy1 = std::min(stats.bbox_visib.y + stats.bbox_visib.h, by1);
+      for (int v = vy0; v < vy1; ++v) {
+        const uint16_t* inst_row = inst_map + static_cast<size_t>(v) * w;
+        const uint16_t* part_row = part_map ? part_map + static_cast<size_t>(v) * w : nullptr;
+        uint16_t* hit_row = hits.data() + static_cast<size_t>(v - by0) * bw - bx0;
+        if (avx512) {
+          FillKnownHits16(inst_row, mesh.num_parts ? part_row : nullptr, hit_row, vx0, vx1, id);
+          continue;
+        }
+        for (int u = vx0; u < vx1; ++u) {
+          if (inst_row[u] == id) hit_row[u] = mesh.num_parts ? part_row[u] : 1;
+        }
+      }
+    }
+    // Counts over the box: local accumulators, one row at a time.
+    int x0 = bw, y0 = bh, x1 = -1, y1 = -1;
+    int64_t count = 0;
+    std::vector<int64_t> part_count(mesh.num_parts, 0);
+    if (options.amodal_masks) stats.amodal_mask = MaskImage(bw, bh, 1, 0);
+    uint8_t* mask = options.amodal_masks ? stats.amodal_mask.data.data() : nullptr;
+    for (int j = 0; j < bh; ++j) {
+      const uint16_t* row = hits.data() + static_cast<size_t>(j) * bw;
+      if (avx512) {
+        int row_count, first, last;
+        // Labels by compares for a few parts (the categories have 1-4), else one by one.
+        const bool few_parts = mesh.num_parts <= 16;
+        CountHitRow16(row, bw, mask ? mask + static_cast<size_t>(j) * bw : nullptr,
+                      few_parts ? mesh.num_parts : 0, part_count.data(), &row_count, &first, &last);
+        if (row_count == 0) continue;
+        if (!few_parts) {
+          for (int i = first; i <= last; ++i) {
+            if (row[i]) ++part_count[row[i] - 1];
+          }
+        }
+        count += row_count;
+        x0 = std::min(x0, first);
+        x1 = std::max(x1, last);
+        y0 = std::min(y0, j);
+        y1 = j;
+        continue;
+      }
+      int row_count = 0, first = bw, last = -1;
+      for (int i = 0; i < bw; ++i) {
+        const bool hit = row[i] != 0;
+        row_count += hit;
+        if (hit) {
+          first = std::min(first, i);
+          last = i;
+        }
+      }
+      if (row_count == 0) continue;
+      count += row_count;
+      x0 = std::min(x0, first);
+      x1 = std::max(x1, last);
+      y0 = std::min(y0, j);
+      y1 = j;
+      if (mask) {
+        uint8_t* mask_row = mask + static_cast<size_t>(j) * bw;
+        for (int i = first; i <= last; ++i) mask_row[i] = row[i] != 0;
+      }
+      if (mesh.num_parts) {
+        for (int i = first; i <= last; ++i) {
+          if (row[i]) ++part_count[row[i] - 1];
+        }
+      }
+    }
+    stats.px_count_all = count;
+    stats.part_px_all = part_count;
+    x0 += bx0;
+    x1 += bx0;
+    y0 += by0;
+    y1 += by0;
+    if (stats.px_count_all > 0) {
+      stats.bbox_obj = {x0, y0, x1 - x0 + 1, y1 - y0 + 1};
+      stats.visib_fract =
+          static_cast<double>(stats.px_count_visib) / static_cast<double>(stats.px_count_all);
+    }
+  }
+}
+
+template void Raycaster::Impl::AmodalPass<8>(const std::vector<InstanceInfo>&, const Camera&,
+                                             const RenderOptions&, Frame*) const;
+template void Raycaster::Impl::AmodalPass<16>(const std::vector<InstanceInfo>&, const Camera&,
+                                              const RenderOptions&, Frame*) const;
+
+}  // namespace rbpsim::renderer

@@ -1,0 +1,238 @@
+// AVX-512 kernels of the amodal pass (avx512_kernels.h): which pixels of an
+// object's box must be traced (from the full frame), dense packing and
+// tracing of those rays, and the per-box counts. Compiled with -mavx512*
+// (this file only) and called only on CPUs with AVX-512, so it defines no
+// inline function or template that the baseline files also use (they would
+// share one copy, which could be this file's).
+
+// GCC 12's AVX-512 intrinsics start from _mm512_undefined_ps() and warn about
+// it when inlined (a known false positive in its headers).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#include <immintrin.h>
+#pragma GCC diagnostic pop
+
+#include <algorithm>
+#include <limits>
+#include <vector>
+
+#include "renderer/avx512_kernels.h"
+
+#ifndef __AVX512BW__
+#error "avx512_amodal.cc must be compiled with -mavx512f -mavx512bw -mavx512dq -mavx512vl"
+#endif
+
+namespace rbpsim::renderer {
+
+// AmodalCull::Want16 (avx512_kernels.h).
+uint16_t AmodalCull::Want16(int px, int py, uint16_t in_tile, float* tnear_out) const {
+  __mmask16 hull = 0, image = 0;
+  __m512 d = _mm512_setzero_ps();
+  __m256i inst = _mm256_setzero_si256();
+  for (int r = 0; r < 4; ++r) {
+    const unsigned row_bits = (in_tile >> (4 * r)) & 0xF;
+    if (!row_bits) continue;
+    const int v = py + r;
+    const int lo = std::max(span_lo[v - by0], px), hi = std::min(span_hi[v - by0], px + 3);
+    if (lo > hi) continue;  // the row misses the hull
+    const unsigned row_hull = (((2u << (hi - px)) - 1) & ~((1u << (lo - px)) - 1)) & row_bits;
+    hull |= static_cast<__mmask16>(row_hull << (4 * r));
+    if (v < 0 || v >= h) continue;
+    const int ulo = std::max(lo, 0), uhi = std::min(hi, w - 1);
+    if (ulo > uhi) continue;
+    const unsigned row_image = (((2u << (uhi - px)) - 1) & ~((1u << (ulo - px)) - 1)) & row_hull;
+    const __mmask16 img = static_cast<__mmask16>(row_image << (4 * r));
+    image |= img;
+    // Lane 4r + c reads pixel (px + c, v): masked loads from a base moved
+    // back by 4r lanes (masked-off lanes are not read).
+    const ptrdiff_t p = static_cast<ptrdiff_t>(v) * w + px - 4 * r;
+    d = _mm512_mask_loadu_ps(d, img, depth + p);
+    inst = _mm256_mask_loadu_epi16(inst, img, inst_map + p);
+  }
+  if (!hull) {
+    return 0;
+  }
+  const __m512 tnear = _mm512_mul_ps(d, _mm512_set1_ps(1.0f - 1e-5f));
+  __mmask16 seen = _mm512_cmp_ps_mask(d, _mm512_setzero_ps(), _CMP_GT_OQ) &
+                   _mm256_cmpneq_epi16_mask(inst, _mm256_set1_epi16(static_cast<short>(id))) &
+                   _mm512_cmp_ps_mask(tnear, _mm512_set1_ps(z_beyond), _CMP_NGT_UQ);
+  __mmask16 box = hull;
+  if (bounded && (hull & (seen | ~image))) {
+    // Ray parameter t (= depth z) where the ray is inside the widened
+    // bbox, [t_in, t_out]. The object lies in the bbox, so a ray that
+    // misses the box misses it, and where the full frame saw geometry
+    // beyond t_out the object is not on the ray either (the frame would
+    // have hit it first): known misses. The margins (1e-3 of the bbox
+    // diagonal, 1e-4 relative on t) dwarf the float rounding of this test
+    // and of Embree's instance transform, so only provable misses go.
+    const __m512 dx = _mm512_broadcast_f32x4(
+        _mm_setr_ps(gen->Dx(px), gen->Dx(px + 1), gen->Dx(px + 2), gen->Dx(px + 3)));
+    const __m512 dy =
+        _mm512_permutexvar_ps(_mm512_setr_epi32(0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 3, 3, 3, 3),
+                              _mm512_castps128_ps512(_mm_setr_ps(
+                                  gen->Dy(py), gen->Dy(py + 1), gen->Dy(py + 2), gen->Dy(py + 3))));
+    __m512 t_in = _mm512_setzero_ps();
+    __m512 t_out = _mm512_set1_ps(std::numeric_limits<float>::infinity());
+    for (int k = 0; k < 3; ++k) {
+      const __m512 dk = _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(_mm512_set1_ps(m[k][0]), dx),
+                                                    _mm512_mul_ps(_mm512_set1_ps(m[k][1]), dy)),
+                                      _mm512_set1_ps(m[k][2]));
+      // 1 / d with d = 0 taken as a tiny signed value: no 0 * inf NaN below.
+      const __m512 tiny = _mm512_set1_ps(1e-30f);
+      const __m512 dsafe =
+          _mm512_mask_blend_ps(_mm512_cmp_ps_mask(_mm512_abs_ps(dk), tiny, _CMP_LT_OQ), dk, tiny);
+      const __m512 inv = _mm512_div_ps(_mm512_set1_ps(1.0f), dsafe);
+      const __m512 t0 = _mm512_mul_ps(_mm512_set1_ps(lo[k] - o[k]), inv);
+      const __m512 t1 = _mm512_mul_ps(_mm512_set1_ps(hi[k] - o[k]), inv);
+      t_in = _mm512_max_ps(t_in, _mm512_min_ps(t0, t1));
+      t_out = _mm512_min_ps(t_out, _mm512_max_ps(t0, t1));
+    }
+    const __m512 t_out_wide = _mm512_mul_ps(t_out, _mm512_set1_ps(1.0f + 1e-4f));
+    box = _mm512_cmp_ps_mask(t_in, t_out_wide, _CMP_LE_OQ);
+    seen &= _mm512_cmp_ps_mask(d, t_out_wide, _CMP_LE_OQ);
+  }
+  // `image` holds only hull lanes inside the image.
+  const __mmask16 traced_in = image & seen & box;
+  const __mmask16 traced_out = static_cast<__mmask16>(hull & ~image & box);
+  _mm512_store_ps(tnear_out, _mm512_maskz_mov_ps(traced_in, tnear));
+  return traced_in | traced_out;
+}
+
+// The amodal pass's tracing with 16-wide packets: the lanes that want()
+// selects are packed, in pixel order within each tile, into dense packets
+// (a box's unknown pixels are sparse: ~6 of 16 lanes per packet), so Embree
+// traces a third as many packets. Each ray is the pixel's own (same
+// direction and tnear as unpacked), and packing never crosses a tile, so the
+// result does not depend on how TBB splits the tiles.
+void TraceAmodal16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int begin, int end,
+                   const AmodalCull& want, const uint16_t* face_parts, uint16_t* hits, int bx0,
+                   int by0, int bw) {
+  auto on_hit = [&](int u, int v, const RTCRayHit16& rh, int i) {
+    uint16_t label = 0;
+    if (rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID) {
+      label = face_parts ? face_parts[rh.hit.primID[i]] + 1 : 1;
+    }
+    hits[static_cast<size_t>(v - by0) * bw + (u - bx0)] = label;
+  };
+  constexpr int kBatch = 8;  // packets traced before their hits are read (see TraceTiles16)
+  struct alignas(64) Slot {
+    RTCRayHit16 rh;
+    int valid[16];
+    int u[16], v[16];
+    int lanes;
+  };
+  std::vector<Slot> slots(kBatch);
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  for (Slot& slot : slots) {
+    for (int i = 0; i < 16; ++i) {
+      slot.rh.ray.org_x[i] = 0.0f;
+      slot.rh.ray.org_y[i] = 0.0f;
+      slot.rh.ray.org_z[i] = 0.0f;
+      slot.rh.ray.dir_z[i] = 1.0f;
+      slot.rh.ray.time[i] = 0.0f;
+      slot.rh.ray.mask[i] = 0xFFFFFFFFu;
+      slot.rh.ray.id[i] = static_cast<unsigned>(i);
+      slot.rh.ray.flags[i] = 0;
+    }
+  }
+  int queued = 0;   // slots traced, hits not read yet
+  int filling = 0;  // lanes of slots[queued] set up so far
+  auto flush = [&] {
+    for (int j = 0; j < queued; ++j) {
+      const Slot& slot = slots[j];
+      for (int i = 0; i < slot.lanes; ++i) on_hit(slot.u[i], slot.v[i], slot.rh, i);
+    }
+    queued = 0;
+  };
+  auto emit = [&] {  // trace slots[queued] with its `filling` lanes
+    if (!filling) return;
+    Slot& slot = slots[queued];
+    for (int i = 0; i < 16; ++i) {
+      slot.valid[i] = i < filling ? -1 : 0;
+      slot.rh.ray.tfar[i] = std::numeric_limits<float>::infinity();
+      slot.rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
+      slot.rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
+      if (i >= filling) {  // unused lanes: a finite ray, masked off
+        slot.rh.ray.dir_x[i] = slot.rh.ray.dir_x[0];
+        slot.rh.ray.dir_y[i] = slot.rh.ray.dir_y[0];
+        slot.rh.ray.tnear[i] = 0.0f;
+      }
+    }
+    slot.lanes = filling;
+    rtcIntersect16(slot.valid, scene, &context, &slot.rh);
+    filling = 0;
+    if (++queued == kBatch) flush();
+  };
+  for (int t = begin; t < end; ++t) {
+    int tx0, ty0, tx1, ty1;
+    grid.Tile(t, &tx0, &ty0, &tx1, &ty1);
+    for (int py = ty0; py < ty1; py += 4) {
+      const int rows = std::min(ty1 - py, 4);
+      for (int px = tx0; px < tx1; px += 4) {
+        const int cols = std::min(tx1 - px, 4);
+        unsigned in_mask = 0;
+        for (int r = 0; r < rows; ++r) in_mask |= ((1u << cols) - 1) << (4 * r);
+        alignas(64) float tnear[16];
+        const unsigned lanes = want.Want16(px, py, static_cast<__mmask16>(in_mask), tnear);
+        for (unsigned b = lanes; b; b &= b - 1) {
+          const int i = __builtin_ctz(b);
+          Slot& slot = slots[queued];
+          const int u = px + i % 4, v = py + i / 4;
+          slot.u[filling] = u;
+          slot.v[filling] = v;
+          slot.rh.ray.dir_x[filling] = gen.Dx(u);
+          slot.rh.ray.dir_y[filling] = gen.Dy(v);
+          slot.rh.ray.tnear[filling] = tnear[i];
+          if (++filling == 16) emit();
+        }
+      }
+    }
+    emit();  // packets never span two tiles
+  }
+  flush();
+}
+
+// The amodal pass's per-box bookkeeping, 32 pixels per step (integer work:
+// the same results as the scalar loops).
+// hit_row[u] = part_row[u] (or 1 without parts) where inst_row[u] == id, u in [u0, u1).
+void FillKnownHits16(const uint16_t* inst_row, const uint16_t* part_row, uint16_t* hit_row, int u0,
+                     int u1, uint16_t id) {
+  const __m512i id_v = _mm512_set1_epi16(static_cast<short>(id));
+  const __m512i one = _mm512_set1_epi16(1);
+  for (int u = u0; u < u1; u += 32) {
+    const __mmask32 range = u1 - u >= 32 ? ~__mmask32{0} : (__mmask32{1} << (u1 - u)) - 1;
+    const __mmask32 eq =
+        _mm512_mask_cmpeq_epi16_mask(range, _mm512_maskz_loadu_epi16(range, inst_row + u), id_v);
+    const __m512i value = part_row ? _mm512_maskz_loadu_epi16(eq, part_row + u) : one;
+    _mm512_mask_storeu_epi16(hit_row + u, eq, value);
+  }
+}
+
+// Over a row of n hit labels (0 = miss): the count, first and last hit
+// (-1 when none), 1 in mask_row (null = none) at the hits, and per label
+// p in [1, num_parts] ++part_count[p - 1].
+void CountHitRow16(const uint16_t* row, int n, uint8_t* mask_row, int num_parts,
+                   int64_t* part_count, int* count, int* first, int* last) {
+  *count = 0;
+  *first = *last = -1;
+  const __m256i ones = _mm256_set1_epi8(1);
+  for (int i = 0; i < n; i += 32) {
+    const __mmask32 range = n - i >= 32 ? ~__mmask32{0} : (__mmask32{1} << (n - i)) - 1;
+    const __m512i v = _mm512_maskz_loadu_epi16(range, row + i);
+    const __mmask32 hit = _mm512_test_epi16_mask(v, v);
+    if (!hit) continue;
+    *count += __builtin_popcount(hit);
+    if (*first < 0) *first = i + __builtin_ctz(hit);
+    *last = i + 31 - __builtin_clz(hit);
+    if (mask_row) _mm256_mask_storeu_epi8(mask_row + i, hit, ones);
+    for (int p = 1; p <= num_parts; ++p) {
+      const __m512i label = _mm512_set1_epi16(static_cast<short>(p));
+      part_count[p - 1] += __builtin_popcount(_mm512_mask_cmpeq_epi16_mask(hit, v, label));
+    }
+  }
+}
+
+}  // namespace rbpsim::renderer

@@ -1,0 +1,546 @@
+// AVX-512 kernels of the full pass (avx512_kernels.h): 16-wide packets set
+// up, traced in batches, shaded in registers and streamed to the images;
+// also the depth-only pass and the benchmark's bare loop. Compiled with
+// -mavx512* (this file only) and called only on CPUs with AVX-512, so it
+// defines no inline function or template that the baseline files also use
+// (they would share one copy, which could be this file's).
+//
+// Why registers: the packet arrays used to be written lane by lane and read
+// back as vectors (by this code and by Embree's 64-byte loads); such a load
+// cannot be forwarded from the smaller stores and waits until every older
+// store has reached the cache, including the frame's cache-missing image
+// stores, so the frame stores ended up serialised with the ray set-up (~4 ms
+// of a 640x480 frame). The arithmetic per lane is the same IEEE operations in
+// the same order as the SSE code (no FMA: -ffp-contract=off), so the frames
+// are bit-identical.
+
+// GCC 12's AVX-512 intrinsics start from _mm512_undefined_ps() and warn about
+// it when inlined (a known false positive in its headers).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#include <immintrin.h>
+#pragma GCC diagnostic pop
+
+#include <algorithm>
+#include <limits>
+#include <type_traits>
+#include <vector>
+
+#include "renderer/avx512_kernels.h"
+
+#ifndef __AVX512BW__
+#error "avx512_full_pass.cc must be compiled with -mavx512f -mavx512bw -mavx512dq -mavx512vl"
+#endif
+
+namespace rbpsim::renderer {
+namespace {
+
+// Packets traced before they are shaded (TraceTiles16).
+#ifndef RBPSIM_TRACE_BATCH16
+#define RBPSIM_TRACE_BATCH16 32
+#endif
+constexpr int kTraceBatch16 = RBPSIM_TRACE_BATCH16;
+
+// The ray fields of a 16-wide packet, one 64-byte store each (Embree reads
+// them with 64-byte loads), and the in-tile flags. Lanes in `valid` are
+// traced from tnear (null = 0).
+void SetupRays16AndInTile(RTCRayHit16* rh, int* valid_out, int* in_tile_out, __mmask16 valid,
+                          __mmask16 in_tile, __m128 dx4, float dy0, float dy1, float dy2, float dy3,
+                          const float* tnear) {
+  const __m512 dx = _mm512_broadcast_f32x4(dx4);
+  const __m512 dy =
+      _mm512_permutexvar_ps(_mm512_setr_epi32(0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 3, 3, 3, 3),
+                            _mm512_castps128_ps512(_mm_setr_ps(dy0, dy1, dy2, dy3)));
+  const __m512i invalid = _mm512_set1_epi32(static_cast<int>(RTC_INVALID_GEOMETRY_ID));
+  _mm512_store_si512(valid_out, _mm512_movm_epi32(valid));
+  _mm512_store_si512(in_tile_out, _mm512_movm_epi32(in_tile));
+  _mm512_store_ps(rh->ray.dir_x, dx);
+  _mm512_store_ps(rh->ray.dir_y, dy);
+  _mm512_store_ps(rh->ray.tnear, tnear ? _mm512_maskz_loadu_ps(valid, tnear) : _mm512_setzero_ps());
+  _mm512_store_ps(rh->ray.tfar, _mm512_set1_ps(std::numeric_limits<float>::infinity()));
+  _mm512_store_si512(rh->hit.geomID, invalid);
+  _mm512_store_si512(rh->hit.instID[0], invalid);
+}
+
+// The lanes whose in_tile flag (written by SetupRays16AndInTile) is set.
+__mmask16 InTileMask16(const int* in_tile) {
+  return _mm512_test_epi32_mask(_mm512_load_si512(in_tile), _mm512_load_si512(in_tile));
+}
+
+// NormalizeAndIncidence on 16 lanes: the same operations as the SSE version.
+void NormalizeAndIncidence16(__m512 dx, __m512 dy, __m512* nx, __m512* ny, __m512* nz,
+                             __m512* inc) {
+  const __m512 one = _mm512_set1_ps(1.0f), zero = _mm512_setzero_ps();
+  const __m512 tiny = _mm512_set1_ps(1e-30f);
+  __m512 x = *nx, y = *ny, z = *nz;
+  const __m512 len2 =
+      _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(x, x), _mm512_mul_ps(y, y)), _mm512_mul_ps(z, z));
+  const __m512 inv = _mm512_div_ps(one, _mm512_sqrt_ps(_mm512_max_ps(len2, tiny)));
+  const __m512 dlen2 =
+      _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy)), one);
+  const __m512 dinv = _mm512_div_ps(one, _mm512_sqrt_ps(dlen2));
+  const __m512 dot = _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(x, dx), _mm512_mul_ps(y, dy)), z);
+  const __m512 c = _mm512_mul_ps(_mm512_mul_ps(dot, inv), dinv);
+  const __mmask16 facing_away = _mm512_cmp_ps_mask(c, zero, _CMP_GT_OQ);
+  const __m512 flip = _mm512_mask_sub_ps(inv, facing_away, zero, inv);  // -inv exactly
+  *nx = _mm512_mul_ps(x, flip);
+  *ny = _mm512_mul_ps(y, flip);
+  *nz = _mm512_mul_ps(z, flip);
+  const __m512 a = _mm512_min_ps(_mm512_abs_ps(c), one);
+  __m512 p = _mm512_set1_ps(-0.0012624911f);
+  p = _mm512_add_ps(_mm512_mul_ps(p, a), _mm512_set1_ps(0.0066700901f));
+  p = _mm512_add_ps(_mm512_mul_ps(p, a), _mm512_set1_ps(-0.0170881256f));
+  p = _mm512_add_ps(_mm512_mul_ps(p, a), _mm512_set1_ps(0.0308918810f));
+  p = _mm512_add_ps(_mm512_mul_ps(p, a), _mm512_set1_ps(-0.0501743046f));
+  p = _mm512_add_ps(_mm512_mul_ps(p, a), _mm512_set1_ps(0.0889789874f));
+  p = _mm512_add_ps(_mm512_mul_ps(p, a), _mm512_set1_ps(-0.2145988016f));
+  p = _mm512_add_ps(_mm512_mul_ps(p, a), _mm512_set1_ps(1.5707963050f));
+  *inc = _mm512_mul_ps(_mm512_sqrt_ps(_mm512_max_ps(_mm512_sub_ps(one, a), zero)), p);
+}
+
+// Row r (lanes 4r..4r+3) of a 16-lane register.
+template <int R>
+__m128 Row(__m512 v) {
+  return _mm512_extractf32x4_ps(v, R);
+}
+
+// Stores one packet (4x4 pixels at px, py) from registers; labels as 16
+// uint16 lanes. Lanes outside the tile (a ragged image edge) are skipped.
+void StorePacket16(const PacketTargets& t, int px, int py, __mmask16 in_tile, __m512 z,
+                   __m256i inst, __m256i cat, __m256i part, const __m512* nocs, __m512 nx,
+                   __m512 ny, __m512 nz, __m512 inc) {
+  px -= t.x0;
+  py -= t.y0;
+  if (in_tile == 0xFFFF) {
+    const size_t p0 = static_cast<size_t>(py) * t.width + px;
+    const size_t w = t.width;
+    _mm_storeu_ps(t.depth + p0, Row<0>(z));
+    _mm_storeu_ps(t.depth + p0 + w, Row<1>(z));
+    _mm_storeu_ps(t.depth + p0 + 2 * w, Row<2>(z));
+    _mm_storeu_ps(t.depth + p0 + 3 * w, Row<3>(z));
+    if (t.inst_map) {
+      auto rows16 = [&](uint16_t* map, __m256i v) {
+        const __m128i lo = _mm256_castsi256_si128(v), hi = _mm256_extracti128_si256(v, 1);
+        _mm_storel_epi64(reinterpret_cast<__m128i*>(map + p0), lo);
+        _mm_storel_epi64(reinterpret_cast<__m128i*>(map + p0 + w), _mm_unpackhi_epi64(lo, lo));
+        _mm_storel_epi64(reinterpret_cast<__m128i*>(map + p0 + 2 * w), hi);
+        _mm_storel_epi64(reinterpret_cast<__m128i*>(map + p0 + 3 * w), _mm_unpackhi_epi64(hi, hi));
+      };
+      rows16(t.inst_map, inst);
+      rows16(t.cat_map, cat);
+      if (t.part_map) rows16(t.part_map, part);
+    }
+    if (t.nocs) {
+      StoreXyz4(t.nocs + 3 * p0, Row<0>(nocs[0]), Row<0>(nocs[1]), Row<0>(nocs[2]));
+      StoreXyz4(t.nocs + 3 * (p0 + w), Row<1>(nocs[0]), Row<1>(nocs[1]), Row<1>(nocs[2]));
+      StoreXyz4(t.nocs + 3 * (p0 + 2 * w), Row<2>(nocs[0]), Row<2>(nocs[1]), Row<2>(nocs[2]));
+      StoreXyz4(t.nocs + 3 * (p0 + 3 * w), Row<3>(nocs[0]), Row<3>(nocs[1]), Row<3>(nocs[2]));
+    }
+    if (t.normals) {
+      StoreXyz4(t.normals + 3 * p0, Row<0>(nx), Row<0>(ny), Row<0>(nz));
+      StoreXyz4(t.normals + 3 * (p0 + w), Row<1>(nx), Row<1>(ny), Row<1>(nz));
+      StoreXyz4(t.normals + 3 * (p0 + 2 * w), Row<2>(nx), Row<2>(ny), Row<2>(nz));
+      StoreXyz4(t.normals + 3 * (p0 + 3 * w), Row<3>(nx), Row<3>(ny), Row<3>(nz));
+      _mm_storeu_ps(t.incidence + p0, Row<0>(inc));
+      _mm_storeu_ps(t.incidence + p0 + w, Row<1>(inc));
+      _mm_storeu_ps(t.incidence + p0 + 2 * w, Row<2>(inc));
+      _mm_storeu_ps(t.incidence + p0 + 3 * w, Row<3>(inc));
+    }
+    return;
+  }
+  // Ragged edge: through packet-local arrays (one 64-byte store each, read
+  // back lane by lane, which store forwarding serves).
+  alignas(64) float za[16], n0[16], n1[16], n2[16], xa[16], ya[16], wa[16], ia[16];
+  alignas(64) uint16_t insta[16], cata[16], parta[16];
+  _mm512_store_ps(za, z);
+  _mm512_store_ps(n0, nocs[0]);
+  _mm512_store_ps(n1, nocs[1]);
+  _mm512_store_ps(n2, nocs[2]);
+  _mm512_store_ps(xa, nx);
+  _mm512_store_ps(ya, ny);
+  _mm512_store_ps(wa, nz);
+  _mm512_store_ps(ia, inc);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(insta), inst);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(cata), cat);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(parta), part);
+  for (int i = 0; i < 16; ++i) {
+    if (!((in_tile >> i) & 1)) continue;
+    const size_t p = static_cast<size_t>(py + i / 4) * t.width + px + i % 4;
+    t.depth[p] = za[i];
+    if (t.inst_map) {
+      t.inst_map[p] = insta[i];
+      t.cat_map[p] = cata[i];
+      if (t.part_map) t.part_map[p] = parta[i];
+    }
+    if (t.nocs) {
+      t.nocs[3 * p] = n0[i];
+      t.nocs[3 * p + 1] = n1[i];
+      t.nocs[3 * p + 2] = n2[i];
+    }
+    if (t.normals) {
+      t.normals[3 * p] = xa[i];
+      t.normals[3 * p + 1] = ya[i];
+      t.normals[3 * p + 2] = wa[i];
+      t.incidence[p] = ia[i];
+    }
+  }
+}
+
+// Depth only: z where hit, else 0.
+void StoreDepth16(float* depth, int width, int px, int py, __mmask16 in_tile,
+                  const RTCRayHit16& rh) {
+  const __m512i invalid = _mm512_set1_epi32(static_cast<int>(RTC_INVALID_GEOMETRY_ID));
+  const __mmask16 hit =
+      in_tile & _mm512_cmpneq_epi32_mask(_mm512_load_si512(rh.hit.geomID), invalid);
+  const __m512 z = _mm512_maskz_mov_ps(hit, _mm512_load_ps(rh.ray.tfar));
+  if (in_tile == 0xFFFF) {
+    const size_t p0 = static_cast<size_t>(py) * width + px;
+    _mm_storeu_ps(depth + p0, Row<0>(z));
+    _mm_storeu_ps(depth + p0 + width, Row<1>(z));
+    _mm_storeu_ps(depth + p0 + 2 * width, Row<2>(z));
+    _mm_storeu_ps(depth + p0 + 3 * width, Row<3>(z));
+    return;
+  }
+  alignas(64) float za[16];
+  _mm512_store_ps(za, z);
+  for (int i = 0; i < 16; ++i) {
+    if ((in_tile >> i) & 1) depth[static_cast<size_t>(py + i / 4) * width + px + i % 4] = za[i];
+  }
+}
+
+// Shades one traced 16-lane packet and stores it: per instance present in
+// the packet (usually one, at silhouettes two or three) one masked pass of
+// gathers (face normal, the triangle's 3 vertex indices and 9 coordinates,
+// part label) and the arithmetic of the SSE path on 16 lanes. Visible-pixel
+// statistics go to `local` (null = not wanted).
+void ShadePacket16(const PacketTargets& t, int px, int py, __mmask16 in_tile, const RTCRayHit16& rh,
+                   const InstanceInfo* table, VisibleStats* local, const size_t* part_offset) {
+  const __m512i invalid = _mm512_set1_epi32(static_cast<int>(RTC_INVALID_GEOMETRY_ID));
+  const __m512i inst_v = _mm512_load_si512(rh.hit.instID[0]);
+  const __mmask16 hit =
+      in_tile & _mm512_cmpneq_epi32_mask(_mm512_load_si512(rh.hit.geomID), invalid);
+  const __m512 z = _mm512_maskz_mov_ps(hit, _mm512_load_ps(rh.ray.tfar));
+  const __m512 dx = _mm512_load_ps(rh.ray.dir_x), dy = _mm512_load_ps(rh.ray.dir_y);
+  const __m512 zero = _mm512_setzero_ps();
+  const __m256i zero16 = _mm256_setzero_si256();
+  const bool normals = t.normals != nullptr;
+  // A whole packet on one support plane (most of a table scene): one normal.
+  if (normals && hit == 0xFFFF) {
+    const unsigned first = rh.hit.instID[0][0];
+    if (table[first].flat &&
+        _mm512_cmpeq_epi32_mask(inst_v, _mm512_set1_epi32(static_cast<int>(first))) == 0xFFFF) {
+      const Vec3f& n = table[first].flat_normal;
+      __m512 nx = _mm512_set1_ps(n.x()), ny = _mm512_set1_ps(n.y()), nz = _mm512_set1_ps(n.z());
+      __m512 inc;
+      NormalizeAndIncidence16(dx, dy, &nx, &ny, &nz, &inc);
+      const __m512 nocs[3] = {zero, zero, zero};
+      StorePacket16(t, px, py, in_tile, z, zero16, zero16, zero16, nocs, nx, ny, nz, inc);
+      return;
+    }
+  }
+  __m512 nx = zero, ny = zero, nz = zero;
+  __m512 nocs[3] = {zero, zero, zero};
+  __m512i inst = _mm512_setzero_si512(), cat = inst, part = inst;
+  const __m512i prim = _mm512_load_si512(rh.hit.primID);
+  const __m512i prim16 = _mm512_slli_epi32(prim, 4);  // MeshRecord::kRecord floats per face
+  __mmask16 remaining = hit;
+  while (remaining) {
+    const unsigned g = rh.hit.instID[0][__builtin_ctz(remaining)];
+    const __mmask16 m =
+        remaining & _mm512_cmpeq_epi32_mask(inst_v, _mm512_set1_epi32(static_cast<int>(g)));
+    remaining &= static_cast<__mmask16>(~m);
+    const InstanceInfo& info = table[g];
+    const MeshRecord& mesh = *info.mesh;
+    const float* rec = mesh.face_records;
+    auto field = [&](int k) {
+      return _mm512_mask_i32gather_ps(zero, m, _mm512_add_epi32(prim16, _mm512_set1_epi32(k)), rec,
+                                      4);
+    };
+    if (normals) {
+      const __m512 fx = field(9), fy = field(10), fz = field(11);
+      const Mat3f& r = info.normal_from_mesh;
+      auto rot = [&](int row) {
+        return _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(_mm512_set1_ps(r(row, 0)), fx),
+                                           _mm512_mul_ps(_mm512_set1_ps(r(row, 1)), fy)),
+                             _mm512_mul_ps(_mm512_set1_ps(r(row, 2)), fz));
+      };
+      nx = _mm512_mask_mov_ps(nx, m, rot(0));
+      ny = _mm512_mask_mov_ps(ny, m, rot(1));
+      nz = _mm512_mask_mov_ps(nz, m, rot(2));
+    }
+    if (info.object_index < 0) continue;  // support geometry: no labels
+    inst = _mm512_mask_mov_epi32(inst, m, _mm512_set1_epi32(info.instance_id));
+    cat = _mm512_mask_mov_epi32(cat, m, _mm512_set1_epi32(info.category_id));
+    if (mesh.num_parts) part = _mm512_mask_mov_epi32(part, m, _mm512_castps_si512(field(12)));
+    if (t.nocs) {
+      // Barycentric interpolation in mesh units, as the SSE path:
+      // ((a + u (b - a)) + v (c - a)) + 0.5.
+      const __m512 bu = _mm512_load_ps(rh.hit.u), bv = _mm512_load_ps(rh.hit.v);
+      const __m512 half = _mm512_set1_ps(0.5f);
+      for (int k = 0; k < 3; ++k) {
+        const __m512 a = field(k), ba = field(3 + k), ca = field(6 + k);
+        const __m512 v = _mm512_add_ps(
+            _mm512_add_ps(_mm512_add_ps(a, _mm512_mul_ps(bu, ba)), _mm512_mul_ps(bv, ca)), half);
+        nocs[k] = _mm512_mask_mov_ps(nocs[k], m, v);
+      }
+    }
+    if (local) {
+      // Pixel count and bbox from the lane mask: lane i is (px + i % 4, py + i / 4).
+      const int k = info.object_index;
+      const unsigned bits = m;
+      const unsigned cols = (bits | bits >> 4 | bits >> 8 | bits >> 12) & 0xF;
+      int row_first = 4, row_last = -1;
+      for (int row = 0; row < 4; ++row) {
+        if ((bits >> (4 * row)) & 0xF) {
+          row_first = std::min(row_first, row);
+          row_last = row;
+        }
+      }
+      local->AddBox(k, __builtin_popcount(bits), px + __builtin_ctz(cols), py + row_first,
+                    px + 31 - __builtin_clz(cols), py + row_last);
+      if (mesh.num_parts) {
+        int64_t* counts = &local->parts[part_offset[k]];
+        alignas(64) int labels[16];
+        _mm512_store_si512(labels, part);
+        for (unsigned b = bits; b; b &= b - 1) ++counts[labels[__builtin_ctz(b)] - 1];
+      }
+    }
+  }
+  __m512 inc = zero;
+  if (normals) NormalizeAndIncidence16(dx, dy, &nx, &ny, &nz, &inc);
+  // Lanes that missed: incidence 0 (the SSE path multiplies by hit = 0).
+  inc = _mm512_maskz_mov_ps(hit, inc);
+  StorePacket16(t, px, py, in_tile, z, _mm512_cvtepi32_epi16(inst), _mm512_cvtepi32_epi16(cat),
+                _mm512_cvtepi32_epi16(part), nocs, nx, ny, nz, inc);
+}
+
+// Copies n bytes: the whole 64-byte lines of [dst, dst + n) with streaming
+// stores (no read-for-ownership of lines that are overwritten anyway, and the
+// frame does not evict the BVH from the caches), the partial lines at the
+// two ends with masked ordinary stores.
+inline void CopyStreaming(char* dst, const char* src, size_t n) {
+  const uintptr_t a = reinterpret_cast<uintptr_t>(dst);
+  const size_t head = std::min<size_t>(((a + 63) & ~uintptr_t{63}) - a, n);
+  if (head) {
+    const __mmask64 m = _cvtu64_mask64((head == 64 ? 0 : (uint64_t{1} << head)) - 1);
+    _mm512_mask_storeu_epi8(dst, m, _mm512_maskz_loadu_epi8(m, src));
+  }
+  size_t i = head;
+  for (; i + 64 <= n; i += 64) {
+    _mm512_stream_si512(reinterpret_cast<__m512i*>(dst + i), _mm512_loadu_si512(src + i));
+  }
+  if (i < n) {
+    const __mmask64 m = _cvtu64_mask64((uint64_t{1} << (n - i)) - 1);
+    _mm512_mask_storeu_epi8(dst + i, m, _mm512_maskz_loadu_epi8(m, src + i));
+  }
+}
+
+// Prefetches the face record of every hit of a traced packet.
+inline void PrefetchFaceRecords(const RTCRayHit16& rh, const InstanceInfo* table) {
+  for (int i = 0; i < 16; ++i) {
+    if (rh.hit.geomID[i] == RTC_INVALID_GEOMETRY_ID) continue;
+    const MeshRecord& mesh = *table[rh.hit.instID[0][i]].mesh;
+    _mm_prefetch(reinterpret_cast<const char*>(mesh.face_records +
+                                               MeshRecord::kRecord * size_t{rh.hit.primID[i]}),
+                 _MM_HINT_T0);
+  }
+}
+
+// TraceTiles (packet_tracing.h) for 16-wide packets over every pixel of the
+// tiles from tnear 0, with AVX-512 ray set-up, in batches: the
+// packets of a batch are traced one after another and only then shaded
+// (on_packet), in trace order. Why: Embree writes the hits with masked
+// stores, which cannot be forwarded to the shading's loads; read right after
+// the trace, each such load waited until every older store, including the
+// previous packet's cache-missing image stores, had reached the cache. A
+// batch later those stores have long drained.
+template <typename OnPacket>
+void TraceTiles16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int begin, int end,
+                  OnPacket&& on_packet) {
+  constexpr int kBatch = kTraceBatch16;
+  struct alignas(64) Slot {
+    RTCRayHit16 rh;
+    int valid[16];
+    int in_tile[16];
+    int px, py;
+  };
+  std::vector<Slot> slots(kBatch);  // ~1.6 kB each: on the heap, not the TBB task's stack
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  // Embree reads these and writes only tfar and the hit, so the fields that
+  // are the same for every packet are set once.
+  for (Slot& slot : slots) {
+    for (int i = 0; i < 16; ++i) {
+      slot.rh.ray.org_x[i] = 0.0f;
+      slot.rh.ray.org_y[i] = 0.0f;
+      slot.rh.ray.org_z[i] = 0.0f;
+      slot.rh.ray.dir_z[i] = 1.0f;
+      slot.rh.ray.time[i] = 0.0f;
+      slot.rh.ray.mask[i] = 0xFFFFFFFFu;
+      slot.rh.ray.id[i] = static_cast<unsigned>(i);
+      slot.rh.ray.flags[i] = 0;
+    }
+  }
+  int queued = 0;
+  auto flush = [&] {
+    for (int j = 0; j < queued; ++j) {
+      const Slot& slot = slots[j];
+      on_packet(slot.px, slot.py, slot.in_tile, slot.valid, slot.rh);
+    }
+    queued = 0;
+  };
+  for (int t = begin; t < end; ++t) {
+    int tx0, ty0, tx1, ty1;
+    grid.Tile(t, &tx0, &ty0, &tx1, &ty1);
+    for (int py = ty0; py < ty1; py += 4) {
+      const float dy0 = gen.Dy(py), dy1 = gen.Dy(py + 1), dy2 = gen.Dy(py + 2),
+                  dy3 = gen.Dy(py + 3);
+      const int rows = std::min(ty1 - py, 4);
+      for (int px = tx0; px < tx1; px += 4) {
+        // Lane i is pixel (px + i % 4, py + i / 4).
+        const int cols = std::min(tx1 - px, 4);
+        unsigned in_mask = 0;
+        for (int r = 0; r < rows; ++r) in_mask |= ((1u << cols) - 1) << (4 * r);
+        const __mmask16 valid_mask = static_cast<__mmask16>(in_mask);
+        Slot& slot = slots[queued++];
+        slot.px = px;
+        slot.py = py;
+        SetupRays16AndInTile(
+            &slot.rh, slot.valid, slot.in_tile, valid_mask, static_cast<__mmask16>(in_mask),
+            _mm_setr_ps(gen.Dx(px), gen.Dx(px + 1), gen.Dx(px + 2), gen.Dx(px + 3)), dy0, dy1, dy2,
+            dy3, nullptr);
+        rtcIntersect16(slot.valid, scene, &context, &slot.rh);
+        if (queued == kBatch) flush();
+      }
+    }
+  }
+  flush();
+}
+
+}  // namespace
+
+// The full-frame pass with 16-wide packets, over tiles kBandWidth wide: per
+// packet row of a tile, trace its packets (a batch, see TraceTiles16), shade
+// them into a staging band (4 rows x tile width in the images' layouts,
+// L1/L2-resident), then copy the band's rows to the images with
+// CopyStreaming. The frame's ~11 MB then cost no reads for ownership and do
+// not push the BVH out of the caches: all outputs 14.1 -> 12.4 CPU ms per
+// frame on the benchmark scene (min of 5 alternating runs). Same per-pixel
+// values as shading straight into the images.
+void RenderTiles16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int begin, int end,
+                   const PacketTargets& frame, const InstanceInfo* table, VisibleStats* local,
+                   const size_t* part_offset) {
+  const int tw = grid.tw();
+  const int packets = tw / 4;
+  struct alignas(64) Slot {
+    RTCRayHit16 rh;
+    int valid[16];
+    int px;
+    __mmask16 in_tile;
+  };
+  std::vector<Slot> slots(packets);
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  for (Slot& slot : slots) {
+    for (int i = 0; i < 16; ++i) {
+      slot.rh.ray.org_x[i] = 0.0f;
+      slot.rh.ray.org_y[i] = 0.0f;
+      slot.rh.ray.org_z[i] = 0.0f;
+      slot.rh.ray.dir_z[i] = 1.0f;
+      slot.rh.ray.time[i] = 0.0f;
+      slot.rh.ray.mask[i] = 0xFFFFFFFFu;
+      slot.rh.ray.id[i] = static_cast<unsigned>(i);
+      slot.rh.ray.flags[i] = 0;
+    }
+  }
+  // The staging band: images of tw x 4 pixels.
+  const size_t band = static_cast<size_t>(tw) * 4;
+  std::vector<float> band_f(band * 8 + 16);
+  std::vector<uint16_t> band_u(band * 3 + 32);
+  PacketTargets st;
+  st.width = tw;
+  st.depth = band_f.data();
+  st.incidence = frame.incidence ? band_f.data() + band : nullptr;
+  st.nocs = frame.nocs ? band_f.data() + 2 * band : nullptr;
+  st.normals = frame.normals ? band_f.data() + 5 * band : nullptr;
+  st.inst_map = frame.inst_map ? band_u.data() : nullptr;
+  st.cat_map = frame.inst_map ? band_u.data() + band : nullptr;
+  st.part_map = frame.part_map ? band_u.data() + 2 * band : nullptr;
+  alignas(64) int in_tile_flags[16];
+  for (int t = begin; t < end; ++t) {
+    int tx0, ty0, tx1, ty1;
+    grid.Tile(t, &tx0, &ty0, &tx1, &ty1);
+    for (int py = ty0; py < ty1; py += 4) {
+      const int rows = std::min(ty1 - py, 4);
+      int queued = 0;
+      for (int px = tx0; px < tx1; px += 4) {
+        const int cols = std::min(tx1 - px, 4);
+        unsigned in_mask = 0;
+        for (int r = 0; r < rows; ++r) in_mask |= ((1u << cols) - 1) << (4 * r);
+        Slot& slot = slots[queued++];
+        slot.px = px;
+        slot.in_tile = static_cast<__mmask16>(in_mask);
+        SetupRays16AndInTile(
+            &slot.rh, slot.valid, in_tile_flags, slot.in_tile, slot.in_tile,
+            _mm_setr_ps(gen.Dx(px), gen.Dx(px + 1), gen.Dx(px + 2), gen.Dx(px + 3)), gen.Dy(py),
+            gen.Dy(py + 1), gen.Dy(py + 2), gen.Dy(py + 3), nullptr);
+        rtcIntersect16(slot.valid, scene, &context, &slot.rh);
+        // The face records the shading will gather, requested a packet late
+        // (the hits of the packet just traced are not yet readable without
+        // a stall) so that they arrive while the rest of the row is traced.
+        if (queued >= 2) PrefetchFaceRecords(slots[queued - 2].rh, table);
+      }
+      if (queued >= 1) PrefetchFaceRecords(slots[queued - 1].rh, table);
+      st.x0 = tx0;
+      st.y0 = py;
+      for (int j = 0; j < queued; ++j) {
+        ShadePacket16(st, slots[j].px, py, slots[j].in_tile, slots[j].rh, table, local,
+                      part_offset);
+      }
+      const int width = tx1 - tx0;
+      for (int r = 0; r < rows; ++r) {
+        const size_t p = static_cast<size_t>(py + r) * frame.width + tx0;
+        const size_t s = static_cast<size_t>(r) * tw;
+        auto copy = [&](auto* dst, const auto* src, int channels) {
+          if (!dst) return;
+          using T = std::remove_pointer_t<decltype(dst)>;
+          CopyStreaming(reinterpret_cast<char*>(dst + p * channels),
+                        reinterpret_cast<const char*>(src + s * channels),
+                        sizeof(T) * channels * width);
+        };
+        copy(frame.depth, st.depth, 1);
+        copy(frame.incidence, st.incidence, 1);
+        copy(frame.nocs, st.nocs, 3);
+        copy(frame.normals, st.normals, 3);
+        copy(frame.inst_map, st.inst_map, 1);
+        copy(frame.cat_map, st.cat_map, 1);
+        copy(frame.part_map, st.part_map, 1);
+      }
+    }
+  }
+  _mm_sfence();  // streaming stores are weakly ordered: publish them before the task ends
+}
+
+void TraceDepth16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int begin, int end,
+                  float* depth, int width) {
+  TraceTiles16(scene, gen, grid, begin, end,
+               [&](int px, int py, const int* in_tile, const int*, const RTCRayHit16& rh) {
+                 StoreDepth16(depth, width, px, py, InTileMask16(in_tile), rh);
+               });
+}
+
+int64_t TraceBare16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int begin, int end) {
+  int64_t hits = 0;
+  TraceTiles16(scene, gen, grid, begin, end,
+               [&hits](int, int, const int* in_tile, const int*, const RTCRayHit16& rh) {
+                 for (int i = 0; i < 16; ++i) {
+                   hits += in_tile[i] && rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID;
+                 }
+               });
+  return hits;
+}
+
+}  // namespace rbpsim::renderer

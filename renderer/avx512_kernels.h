@@ -1,0 +1,89 @@
+#pragma once
+// Internal to rbpsim_renderer: the AVX-512 kernels (16-wide packets set up
+// and shaded in AVX-512 registers). They are defined in avx512_full_pass.cc
+// and avx512_amodal.cc, the only files compiled with -mavx512f/bw/dq/vl, and
+// may be called only when Raycaster::Impl::avx512 is set (the CPU has
+// AVX-512 F/BW/DQ/VL, checked at run time). Declared with plain types, so
+// that the callers keep the baseline ISA. Each computes the same bits as the
+// portable code (same IEEE operations in the same order, no FMA), which the
+// Avx512PathEqualsPortablePath test checks.
+
+#include <embree3/rtcore.h>
+
+#include <cstddef>
+#include <cstdint>
+
+#include "renderer/packet_tracing.h"
+#include "renderer/raycaster_impl.h"
+#include "renderer/visible_stats.h"
+
+namespace rbpsim::renderer {
+
+// ---- avx512_full_pass.cc -------------------------------------------------
+
+// The full pass with every output `frame` asks for, over tiles [begin, end)
+// of `grid` (kBandWidth wide): shades each packet (table = what each
+// instance geomID means) and adds its visible pixels to `local` (null = no
+// statistics; part_offset[k] = object k's first part counter).
+void RenderTiles16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int begin, int end,
+                   const PacketTargets& frame, const InstanceInfo* table, VisibleStats* local,
+                   const size_t* part_offset);
+
+// The depth-only pass: depth[v * width + u] = z of the hit, 0 for a miss.
+void TraceDepth16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int begin, int end,
+                  float* depth, int width);
+
+// The benchmark's bare loop: the same packets, nothing written.
+// \return the number of rays that hit.
+int64_t TraceBare16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int begin, int end);
+
+// ---- avx512_amodal.cc -----------------------------------------------------
+
+// What the amodal pass knows about one object's box before tracing it
+// (AmodalPass fills it): the full frame's depth and instance maps, the hull
+// span of each box row, and the ray-versus-bbox test.
+struct AmodalCull {
+  int w = 0, h = 0;
+  const float* depth = nullptr;
+  const uint16_t* inst_map = nullptr;
+  uint16_t id = 0;
+  float z_beyond = 0.0f;
+  int by0 = 0;
+  const int* span_lo = nullptr;  // per box row
+  const int* span_hi = nullptr;
+  // The ray through the mesh bbox: ray directions, and the ray in mesh units
+  // (origin o, direction d_mesh = m * (dx, dy, 1)) against the bbox widened
+  // by a margin, [lo, hi]. bounded = false: no box test.
+  const RayGen* gen = nullptr;
+  bool bounded = false;
+  float m[3][3] = {};
+  float o[3] = {}, lo[3] = {}, hi[3] = {};
+
+  // The lanes of the packet at (px, py) (in-tile lanes `in_tile`) that must
+  // be traced, with their tnear in tnear_out[16] (one 64-byte store). Same
+  // decisions and the same float product as the amodal pass's scalar
+  // want(), a few vector operations instead of 16 branchy calls.
+  uint16_t Want16(int px, int py, uint16_t in_tile, float* tnear_out) const;
+};
+
+// Traces the lanes that cull.Want16 selects in tiles [begin, end) of `grid`
+// (an object's box, against its one-instance scene) and writes, for each
+// traced pixel (u, v), hits[(v - by0) * bw + (u - bx0)] = 0 for a miss, else
+// face_parts[face] + 1 (1 when face_parts is null).
+void TraceAmodal16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int begin, int end,
+                   const AmodalCull& cull, const uint16_t* face_parts, uint16_t* hits, int bx0,
+                   int by0, int bw);
+
+// The amodal pass's per-box bookkeeping, 32 pixels per step (integer work:
+// the same results as the scalar loops).
+// hit_row[u] = part_row[u] (or 1 without parts) where inst_row[u] == id, u in [u0, u1).
+void FillKnownHits16(const uint16_t* inst_row, const uint16_t* part_row, uint16_t* hit_row, int u0,
+                     int u1, uint16_t id);
+
+// Over a row of n hit labels (0 = miss): the count, first and last hit
+// (-1 when none), 1 in mask_row (null = none) at the hits, and per label
+// p in [1, num_parts] ++part_count[p - 1].
+void CountHitRow16(const uint16_t* row, int n, uint8_t* mask_row, int num_parts,
+                   int64_t* part_count, int* count, int* first, int* last);
+
+}  // namespace rbpsim::renderer

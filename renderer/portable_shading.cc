@@ -1,0 +1,211 @@
+// Shading of one traced packet with SSE (any x86-64 CPU): labels, NOCS,
+// normals, incidence and visible-pixel statistics, written straight into the
+// images. Used for 8-wide packets and when the AVX-512 path is off; the
+// AVX-512 path (avx512_full_pass.cc) computes the same bits.
+
+#include "renderer/portable_shading.h"
+
+#include <cstring>
+
+namespace rbpsim::renderer {
+
+template <int N>
+void ShadePacketPortable(const PacketTargets& t, int px, int py, const int* in_tile,
+                         const typename Packet<N>::RayHit& rh, const InstanceInfo* info_table,
+                         VisibleStats* local, const size_t* part_offset) {
+  constexpr int kW = Packet<N>::kW;
+  const int w = t.width;
+  float* depth = t.depth;
+  uint16_t* inst_map = t.inst_map;
+  uint16_t* cat_map = t.cat_map;
+  uint16_t* part_map = t.part_map;
+  float* nocs = t.nocs;
+  float* normals = t.normals;
+  float* incidence = t.incidence;
+  const bool stats = local != nullptr;
+  // Fast path: a whole packet on one support plane (most of a table
+  // scene) needs only depth and one normal.
+  if (normals) {
+    const unsigned first = rh.hit.instID[0][0];
+    bool flat = first != RTC_INVALID_GEOMETRY_ID && info_table[first].flat;
+    for (int i = 0; i < N && flat; ++i) {
+      flat =
+          in_tile[i] && rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID && rh.hit.instID[0][i] == first;
+    }
+    if (flat) {
+      const Vec3f& n = info_table[first].flat_normal;
+      alignas(64) float fx[N], fy[N], fz[N], one[N], inc[N];
+      for (int i = 0; i < N; ++i) {
+        fx[i] = n.x();
+        fy[i] = n.y();
+        fz[i] = n.z();
+        one[i] = 1.0f;
+      }
+      NormalizeAndIncidence<N>(rh.ray.dir_x, rh.ray.dir_y, one, fx, fy, fz, inc);
+      static_assert(kW == 4, "rows of 4 lanes");
+      const __m128 zero = _mm_setzero_ps();
+      for (int row = 0; row < N / kW; ++row) {
+        const size_t p = static_cast<size_t>(py + row) * w + px;
+        const int i = row * kW;
+        _mm_storeu_ps(depth + p, _mm_load_ps(rh.ray.tfar + i));
+        if (inst_map) {
+          std::memset(inst_map + p, 0, kW * sizeof(uint16_t));
+          std::memset(cat_map + p, 0, kW * sizeof(uint16_t));
+          if (part_map) std::memset(part_map + p, 0, kW * sizeof(uint16_t));
+        }
+        if (nocs) StoreXyz4(nocs + 3 * p, zero, zero, zero);
+        StoreXyz4(normals + 3 * p, _mm_load_ps(fx + i), _mm_load_ps(fy + i), _mm_load_ps(fz + i));
+        _mm_storeu_ps(incidence + p, _mm_load_ps(inc + i));
+      }
+      return;
+    }
+  }
+  // Two stages so that no output store can alias an input the compiler
+  // would then have to reload: gather into packet-local arrays, then
+  // scatter the packet's rows into the images.
+  alignas(64) float z[N], nx[N], ny[N], nz[N], hitf[N], nocs_v[3][N];
+  alignas(64) uint16_t inst[N], cat[N], part[N];
+  // Most packets lie wholly on one object: then the instance, mesh and
+  // statistics are looked up once per packet, not per lane.
+  const unsigned g0 = rh.hit.instID[0][0];
+  bool uniform = g0 != RTC_INVALID_GEOMETRY_ID && info_table[g0].object_index >= 0;
+  for (int i = 0; i < N && uniform; ++i) {
+    uniform =
+        in_tile[i] && rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID && rh.hit.instID[0][i] == g0;
+  }
+  if (uniform) {
+    const InstanceInfo& info = info_table[g0];
+    const MeshRecord& mesh = *info.mesh;
+    const uint16_t* face_parts = mesh.num_parts ? mesh.parts.data() : nullptr;
+    const float* face_normals = mesh.face_normals.data();
+    const float* vertices = mesh.vertices;
+    const uint32_t* indices = mesh.indices;
+    const Mat3f& m = info.normal_from_mesh;
+    for (int i = 0; i < N; ++i) {
+      z[i] = rh.ray.tfar[i];
+      inst[i] = info.instance_id;
+      cat[i] = info.category_id;
+      const unsigned prim = rh.hit.primID[i];
+      part[i] = face_parts ? static_cast<uint16_t>(face_parts[prim] + 1) : 0;
+      if (nocs) {
+        // Barycentric interpolation in mesh units: exact on the triangle.
+        const float bu = rh.hit.u[i], bv = rh.hit.v[i];
+        const float* a = vertices + 3 * indices[3 * prim];
+        const float* b = vertices + 3 * indices[3 * prim + 1];
+        const float* c = vertices + 3 * indices[3 * prim + 2];
+        for (int k = 0; k < 3; ++k) {
+          nocs_v[k][i] = a[k] + bu * (b[k] - a[k]) + bv * (c[k] - a[k]) + 0.5f;
+        }
+      } else {
+        nocs_v[0][i] = nocs_v[1][i] = nocs_v[2][i] = 0.0f;
+      }
+      if (normals) {
+        const float* f = face_normals + 3 * prim;
+        nx[i] = m(0, 0) * f[0] + m(0, 1) * f[1] + m(0, 2) * f[2];
+        ny[i] = m(1, 0) * f[0] + m(1, 1) * f[1] + m(1, 2) * f[2];
+        nz[i] = m(2, 0) * f[0] + m(2, 1) * f[1] + m(2, 2) * f[2];
+      } else {
+        nx[i] = ny[i] = nz[i] = 0.0f;
+      }
+      hitf[i] = normals ? 1.0f : 0.0f;
+    }
+    if (stats) {
+      const int k = info.object_index;
+      local->AddBox(k, N, px, py, px + kW - 1, py + N / kW - 1);
+      if (face_parts) {
+        int64_t* counts = &local->parts[part_offset[k]];
+        for (int i = 0; i < N; ++i) ++counts[part[i] - 1];
+      }
+    }
+  } else {
+    for (int i = 0; i < N; ++i) {
+      z[i] = nx[i] = ny[i] = nz[i] = hitf[i] = 0.0f;
+      nocs_v[0][i] = nocs_v[1][i] = nocs_v[2][i] = 0.0f;
+      inst[i] = cat[i] = part[i] = 0;
+      if (!in_tile[i] || rh.hit.geomID[i] == RTC_INVALID_GEOMETRY_ID) continue;
+      z[i] = rh.ray.tfar[i];
+      const InstanceInfo& info = info_table[rh.hit.instID[0][i]];
+      const MeshRecord& mesh = *info.mesh;
+      const unsigned prim = rh.hit.primID[i];
+      if (info.object_index >= 0) {
+        inst[i] = info.instance_id;
+        cat[i] = info.category_id;
+        if (mesh.num_parts) part[i] = static_cast<uint16_t>(mesh.parts[prim] + 1);
+        if (stats) {
+          local->Add(info.object_index, px + i % kW, py + i / kW);
+          if (part[i]) ++local->parts[part_offset[info.object_index] + part[i] - 1];
+        }
+        if (nocs) {
+          // Barycentric interpolation in mesh units: exact on the triangle.
+          const float bu = rh.hit.u[i], bv = rh.hit.v[i];
+          const float* a = mesh.vertices + 3 * mesh.indices[3 * prim];
+          const float* b = mesh.vertices + 3 * mesh.indices[3 * prim + 1];
+          const float* c = mesh.vertices + 3 * mesh.indices[3 * prim + 2];
+          for (int k = 0; k < 3; ++k) {
+            nocs_v[k][i] = a[k] + bu * (b[k] - a[k]) + bv * (c[k] - a[k]) + 0.5f;
+          }
+        }
+      }
+      if (normals) {
+        const float* f = &mesh.face_normals[3 * prim];
+        const Mat3f& m = info.normal_from_mesh;
+        nx[i] = m(0, 0) * f[0] + m(0, 1) * f[1] + m(0, 2) * f[2];
+        ny[i] = m(1, 0) * f[0] + m(1, 1) * f[1] + m(1, 2) * f[2];
+        nz[i] = m(2, 0) * f[0] + m(2, 1) * f[1] + m(2, 2) * f[2];
+        hitf[i] = 1.0f;
+      }
+    }
+  }
+  alignas(64) float inc[N];
+  if (normals) NormalizeAndIncidence<N>(rh.ray.dir_x, rh.ray.dir_y, hitf, nx, ny, nz, inc);
+  // Whole rows of 4 in-tile lanes (every row but at a ragged image
+  // edge) are stored with vector stores.
+  for (int row = 0; row < N / kW; ++row) {
+    const int i = row * kW;
+    if (!(in_tile[i] && in_tile[i + kW - 1])) continue;
+    const size_t p = static_cast<size_t>(py + row) * w + px;
+    _mm_storeu_ps(depth + p, _mm_load_ps(z + i));
+    if (inst_map) {
+      std::memcpy(inst_map + p, inst + i, kW * sizeof(uint16_t));
+      std::memcpy(cat_map + p, cat + i, kW * sizeof(uint16_t));
+      if (part_map) std::memcpy(part_map + p, part + i, kW * sizeof(uint16_t));
+    }
+    if (nocs) {
+      StoreXyz4(nocs + 3 * p, _mm_load_ps(nocs_v[0] + i), _mm_load_ps(nocs_v[1] + i),
+                _mm_load_ps(nocs_v[2] + i));
+    }
+    if (normals) {
+      StoreXyz4(normals + 3 * p, _mm_load_ps(nx + i), _mm_load_ps(ny + i), _mm_load_ps(nz + i));
+      _mm_storeu_ps(incidence + p, _mm_load_ps(inc + i));
+    }
+  }
+  for (int i = 0; i < N; ++i) {
+    if (!in_tile[i] || (in_tile[i - i % kW] && in_tile[i - i % kW + kW - 1])) continue;
+    const size_t p = static_cast<size_t>(py + i / kW) * w + px + i % kW;
+    depth[p] = z[i];
+    if (inst_map) {
+      inst_map[p] = inst[i];
+      cat_map[p] = cat[i];
+      if (part_map) part_map[p] = part[i];
+    }
+    if (nocs) {
+      nocs[3 * p] = nocs_v[0][i];
+      nocs[3 * p + 1] = nocs_v[1][i];
+      nocs[3 * p + 2] = nocs_v[2][i];
+    }
+    if (normals) {
+      normals[3 * p] = nx[i];
+      normals[3 * p + 1] = ny[i];
+      normals[3 * p + 2] = nz[i];
+      incidence[p] = inc[i];
+    }
+  }
+}
+
+template void ShadePacketPortable<8>(const PacketTargets&, int, int, const int*, const RTCRayHit8&,
+                                     const InstanceInfo*, VisibleStats*, const size_t*);
+template void ShadePacketPortable<16>(const PacketTargets&, int, int, const int*,
+                                      const RTCRayHit16&, const InstanceInfo*, VisibleStats*,
+                                      const size_t*);
+
+}  // namespace rbpsim::renderer
