@@ -421,26 +421,28 @@ void TraceTiles16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int b
 
 }  // namespace
 
-// The full-frame pass with 16-wide packets, over tiles kBandWidth wide: per
-// packet row of a tile, trace its packets (a batch, see TraceTiles16), shade
-// them into a staging band (4 rows x tile width in the images' layouts,
-// L1/L2-resident), then copy the band's rows to the images with
-// CopyStreaming. The frame's ~11 MB then cost no reads for ownership and do
-// not push the BVH out of the caches: all outputs 14.1 -> 12.4 CPU ms per
-// frame on the benchmark scene (min of 5 alternating runs). Same per-pixel
-// values as shading straight into the images.
+// The full-frame pass with 16-wide packets, over tiles as wide as the image
+// (or kBandWidth, see packet_tracing.h): per packet row of a tile, trace its
+// packets in batches of up to kTraceBatch16 (see TraceTiles16), shading each
+// batch into a staging band (4 rows x tile width in the images' layouts,
+// L2-resident), then copy the band to the images with CopyStreaming (one
+// block when the tile spans whole rows, else row by row). The frame's ~11 MB then cost no reads for
+// ownership and do not push the BVH out of the caches: all outputs 14.1 -> 12.4 CPU ms per frame on
+// the benchmark scene (min of 5 alternating runs). Same per-pixel values as shading straight into
+// the images.
 void RenderTiles16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int begin, int end,
                    const PacketTargets& frame, const InstanceInfo* table, VisibleStats* local,
                    const size_t* part_offset) {
   const int tw = grid.tw();
-  const int packets = tw / 4;
+  const int packets = (tw + 3) / 4;
+  const int batch = std::min(packets, kTraceBatch16);
   struct alignas(64) Slot {
     RTCRayHit16 rh;
     int valid[16];
     int px;
     __mmask16 in_tile;
   };
-  std::vector<Slot> slots(packets);
+  std::vector<Slot> slots(batch);
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
@@ -457,7 +459,7 @@ void RenderTiles16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int 
     }
   }
   // The staging band: images of tw x 4 pixels.
-  const size_t band = static_cast<size_t>(tw) * 4;
+  const size_t band = static_cast<size_t>(packets) * 4 * 4;
   std::vector<float> band_f(band * 8 + 16);
   std::vector<uint16_t> band_u(band * 3 + 32);
   PacketTargets st;
@@ -473,35 +475,43 @@ void RenderTiles16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int 
   for (int t = begin; t < end; ++t) {
     int tx0, ty0, tx1, ty1;
     grid.Tile(t, &tx0, &ty0, &tx1, &ty1);
+    const int width = tx1 - tx0;
+    // A tile as wide as the image: its band rows are one contiguous block in
+    // the images too, copied at once (partial lines only at its two ends).
+    const bool whole_rows = tx0 == 0 && width == frame.width && width == tw;
+    st.x0 = tx0;
     for (int py = ty0; py < ty1; py += 4) {
       const int rows = std::min(ty1 - py, 4);
-      int queued = 0;
-      for (int px = tx0; px < tx1; px += 4) {
-        const int cols = std::min(tx1 - px, 4);
-        unsigned in_mask = 0;
-        for (int r = 0; r < rows; ++r) in_mask |= ((1u << cols) - 1) << (4 * r);
-        Slot& slot = slots[queued++];
-        slot.px = px;
-        slot.in_tile = static_cast<__mmask16>(in_mask);
-        SetupRays16AndInTile(
-            &slot.rh, slot.valid, in_tile_flags, slot.in_tile, slot.in_tile,
-            _mm_setr_ps(gen.Dx(px), gen.Dx(px + 1), gen.Dx(px + 2), gen.Dx(px + 3)), gen.Dy(py),
-            gen.Dy(py + 1), gen.Dy(py + 2), gen.Dy(py + 3), nullptr);
-        rtcIntersect16(slot.valid, scene, &context, &slot.rh);
-        // The face records the shading will gather, requested a packet late
-        // (the hits of the packet just traced are not yet readable without
-        // a stall) so that they arrive while the rest of the row is traced.
-        if (queued >= 2) PrefetchFaceRecords(slots[queued - 2].rh, table);
-      }
-      if (queued >= 1) PrefetchFaceRecords(slots[queued - 1].rh, table);
-      st.x0 = tx0;
       st.y0 = py;
-      for (int j = 0; j < queued; ++j) {
-        ShadePacket16(st, slots[j].px, py, slots[j].in_tile, slots[j].rh, table, local,
-                      part_offset);
+      for (int cx = tx0; cx < tx1; cx += 4 * batch) {
+        const int cx1 = std::min(tx1, cx + 4 * batch);
+        int queued = 0;
+        for (int px = cx; px < cx1; px += 4) {
+          const int cols = std::min(tx1 - px, 4);
+          unsigned in_mask = 0;
+          for (int r = 0; r < rows; ++r) in_mask |= ((1u << cols) - 1) << (4 * r);
+          Slot& slot = slots[queued++];
+          slot.px = px;
+          slot.in_tile = static_cast<__mmask16>(in_mask);
+          SetupRays16AndInTile(
+              &slot.rh, slot.valid, in_tile_flags, slot.in_tile, slot.in_tile,
+              _mm_setr_ps(gen.Dx(px), gen.Dx(px + 1), gen.Dx(px + 2), gen.Dx(px + 3)), gen.Dy(py),
+              gen.Dy(py + 1), gen.Dy(py + 2), gen.Dy(py + 3), nullptr);
+          rtcIntersect16(slot.valid, scene, &context, &slot.rh);
+          // The face records the shading will gather, requested a packet late
+          // (the hits of the packet just traced are not yet readable without
+          // a stall) so that they arrive while the rest of the batch is traced.
+          if (queued >= 2) PrefetchFaceRecords(slots[queued - 2].rh, table);
+        }
+        if (queued >= 1) PrefetchFaceRecords(slots[queued - 1].rh, table);
+        for (int j = 0; j < queued; ++j) {
+          ShadePacket16(st, slots[j].px, py, slots[j].in_tile, slots[j].rh, table, local,
+                        part_offset);
+        }
       }
-      const int width = tx1 - tx0;
-      for (int r = 0; r < rows; ++r) {
+      const int copies = whole_rows ? 1 : rows;
+      const int span = whole_rows ? rows * width : width;
+      for (int r = 0; r < copies; ++r) {
         const size_t p = static_cast<size_t>(py + r) * frame.width + tx0;
         const size_t s = static_cast<size_t>(r) * tw;
         auto copy = [&](auto* dst, const auto* src, int channels) {
@@ -509,7 +519,7 @@ void RenderTiles16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int 
           using T = std::remove_pointer_t<decltype(dst)>;
           CopyStreaming(reinterpret_cast<char*>(dst + p * channels),
                         reinterpret_cast<const char*>(src + s * channels),
-                        sizeof(T) * channels * width);
+                        sizeof(T) * channels * span);
         };
         copy(frame.depth, st.depth, 1);
         copy(frame.incidence, st.incidence, 1);

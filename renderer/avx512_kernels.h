@@ -22,7 +22,7 @@ namespace rbpsim::renderer {
 // ---- avx512_full_pass.cc -------------------------------------------------
 
 // The full pass with every output `frame` asks for, over tiles [begin, end)
-// of `grid` (kBandWidth wide): shades each packet (table = what each
+// of `grid` (as wide as the image, or kBandWidth): shades each packet (table = what each
 // instance geomID means) and adds its visible pixels to `local` (null = no
 // statistics; part_offset[k] = object k's first part counter).
 void RenderTiles16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int begin, int end,

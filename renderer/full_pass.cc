@@ -58,9 +58,11 @@ void Raycaster::Impl::RenderN(const RenderScene& scene, const Camera& camera,
   frame->objects.clear();
 
   const RayGen gen(camera, 0, w, 0, h);
-  // The AVX-512 full pass works in tiles kBandWidth wide (RenderTiles16).
+  // The AVX-512 full pass works in tiles as wide as the image, or kBandWidth
+  // wide for images wider than kMaxBandWidth (RenderTiles16).
   const bool staged = N == 16 && avx512 && (labels || options.nocs || options.normals);
-  const TileGrid grid{0, 0, w, h, options.tile_size, staged ? kBandWidth : 0};
+  const int band_w = w <= kMaxBandWidth ? w : kBandWidth;
+  const TileGrid grid{0, 0, w, h, options.tile_size, staged ? band_w : 0};
   float* depth = frame->depth.data.data();
   uint16_t* inst_map = labels ? frame->instance_ids.data.data() : nullptr;
   uint16_t* cat_map = labels ? frame->category_ids.data.data() : nullptr;

@@ -74,9 +74,15 @@ struct TileGrid {
   }
 };
 
-// Width in pixels of the AVX-512 full pass's tiles (RenderTiles16): rows of
-// 128 pixels make whole 64-byte lines for the streaming stores of every
-// image (measured: 16-pixel rows ~14.1, 128 ~12.4 CPU ms per frame).
+// Width in pixels of the AVX-512 full pass's tiles (RenderTiles16): the
+// whole image up to kMaxBandWidth, so that the 4 rows a packet row stages are
+// one contiguous block of every image, streamed out with partial 64-byte
+// lines only at its two ends (all outputs 12.1 -> 11.7 CPU ms per frame,
+// min of 5 alternating runs, against 128-pixel tiles); wider images use
+// kBandWidth, 128 pixels, which still makes whole lines of 64-byte aligned
+// rows (16-pixel tiles ~14.1 ms, 128 ~12.4). The staging band costs
+// 38 bytes per pixel of width times 4 rows (~155 kB at 1024, in L2).
+constexpr int kMaxBandWidth = 1024;
 constexpr int kBandWidth = 128;
 
 // want() for passes that trace every pixel of the grid from tnear 0.

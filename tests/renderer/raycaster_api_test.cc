@@ -199,8 +199,9 @@ TEST(RaycasterApi, PacketWidthsAgree) {
 
 // The AVX-512 packet code (16-wide set-up, shading and amodal selection) must
 // give the same bits as the portable SSE code: part labels, a box occluder,
-// objects cut by the image border (amodal pixels outside it) and an image
-// size that leaves ragged packets and tiles.
+// objects cut by the image border (amodal pixels outside it), an image
+// size that leaves ragged packets and tiles, and an image too wide for
+// whole-row bands.
 TEST(RaycasterApi, Avx512PathEqualsPortablePath) {
   RaycasterOptions simd, portable;
   simd.packet_width = portable.packet_width = 16;
@@ -245,6 +246,13 @@ TEST(RaycasterApi, Avx512PathEqualsPortablePath) {
     for (const RenderOptions& o : {no_normals, nocs_only, labels_only}) {
       frames.push_back(raycaster.Render(bench.scene, camera, o));
     }
+    // Wider than the whole-row bands allow (kMaxBandWidth, 1024 pixels): the
+    // AVX-512 full pass then works in 128-pixel tiles.
+    Camera wide = camera;
+    wide.width = 1030;
+    wide.height = 52;
+    wide.cx = 0.5 * wide.width + 0.2;
+    frames.push_back(raycaster.Render(bench.scene, wide));
   }
   int64_t outside = 0, part_pixels = 0;
   for (const ObjectStats& s : frames[0].objects) outside += s.px_count_all - s.px_count_visib;
@@ -252,18 +260,19 @@ TEST(RaycasterApi, Avx512PathEqualsPortablePath) {
   EXPECT_EQ(frames[1].objects.back().part_px_all.size(), 20u);
   EXPECT_GT(outside, 1000);  // amodal pixels hidden or outside the image
   EXPECT_GT(part_pixels, 100);
-  ASSERT_EQ(frames.size(), 10u);
+  ASSERT_EQ(frames.size(), 12u);
   EXPECT_FALSE(frames[2].nocs.empty());  // no normals
   EXPECT_TRUE(frames[2].normals.empty());
   EXPECT_TRUE(frames[3].instance_ids.empty());  // NOCS only
   EXPECT_FALSE(frames[3].nocs.empty());
   EXPECT_FALSE(frames[4].instance_ids.empty());  // labels only
   EXPECT_TRUE(frames[4].nocs.empty());
-  for (size_t i = 0; i < 5; ++i) {
+  EXPECT_GT(frames[5].objects.size(), 0u);
+  for (size_t i = 0; i < 6; ++i) {
     SCOPED_TRACE(i);
-    ExpectIdentical(frames[i], frames[i + 5]);
-    EXPECT_TRUE(SameBytes(frames[i].part_ids, frames[i + 5].part_ids));
-    EXPECT_EQ(FrameDigest(frames[i]), FrameDigest(frames[i + 5]));
+    ExpectIdentical(frames[i], frames[i + 6]);
+    EXPECT_TRUE(SameBytes(frames[i].part_ids, frames[i + 6].part_ids));
+    EXPECT_EQ(FrameDigest(frames[i]), FrameDigest(frames[i + 6]));
   }
 }
 
