@@ -92,7 +92,13 @@ void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const C
     // 0 = miss, else part label + 1 (1 without parts); integer counts after.
     std::vector<uint16_t> hits(static_cast<size_t>(bw) * bh, 0);
     const SceneHandle alone = MakeScene(infos, static_cast<int>(k));
-    const TileGrid grid{bx0, by0, bx1, by1, options.tile_size};
+    // The AVX-512 pass reads the frame's depth and ids for 16 lanes at a time:
+    // in tiles as wide as the box, it reads each image row front to back
+    // (what the hardware prefetchers follow), and packs the lanes to trace
+    // over the whole width (all outputs ~12.0 -> ~11.6 CPU ms per frame
+    // against 16 x 16 tiles, alternating runs; a ray's hit does not depend on
+    // the other lanes of its packet, so the frame is the same).
+    const TileGrid grid{bx0, by0, bx1, by1, options.tile_size, avx512 ? bw : 0};
     auto in_image = [w, h](int u, int v) { return u >= 0 && v >= 0 && u < w && v < h; };
     // hull.Inside per box row as a span, [span_lo, span_hi].
     std::vector<int> span_lo(bh), span_hi(bh);
