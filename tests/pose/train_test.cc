@@ -556,7 +556,9 @@ TEST(Trainer, OverfitsEightSamplesWithEveryLoss) {
   o.loss.face = "sprv";
   o.loss.consistency = true;
   o.loss.predict_uncertainty = true;
-  o.iters = 120;
+  // 120 iterations reached 4.1 deg on one CPU and 5.4 on another (BLAS kernels differ);
+  // 200 reach 3.0 deg, a margin that does not hang on the machine.
+  o.iters = 200;
   VectorSampleSource source(EightSamples());
   Trainer trainer(o, BoxPriors(o.net.prior_points), &source, EightSamples());
   const fs::path dir = fs::temp_directory_path() / "rbpsim_train_overfit_all";
