@@ -7,6 +7,7 @@
 
 #include "app/commands.h"
 #include "core/error.h"
+#include "core/heap.h"
 #include "core/log.h"
 
 namespace rbpsim::app {
@@ -20,6 +21,7 @@ GlobalOptions& Globals() {
 
 int main(int argc, char** argv) {
   using namespace rbpsim;
+  RetainFreedHeapMemory();
   CLI::App app{"rbpsim: synthetic-data validation harness for category-level 9-DoF pose estimation"};
   app.require_subcommand(1);
   app.fallthrough();

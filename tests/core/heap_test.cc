@@ -1,0 +1,62 @@
+// RetainFreedHeapMemory: a large block freed and allocated again is served
+// from the heap, without new page faults (glibc only).
+#include "core/heap.h"
+
+#include <gtest/gtest.h>
+#include <sys/resource.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+
+namespace rbpsim {
+namespace {
+
+long MinorFaults() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_minflt;
+}
+
+// Page faults of `rounds` rounds of: allocate kBlocks blocks of kBlockBytes,
+// touch them, free them all (as a training step does with its tensors).
+constexpr int kBlocks = 8;
+constexpr size_t kBlockBytes = 4u << 20;
+constexpr long kPagesPerRound = static_cast<long>(kBlocks * kBlockBytes / 4096);
+
+long FaultsOfRounds(int rounds) {
+  const long before = MinorFaults();
+  for (int r = 0; r < rounds; ++r) {
+    char* blocks[kBlocks];
+    for (char*& b : blocks) {
+      b = static_cast<char*>(std::malloc(kBlockBytes));
+      if (b == nullptr) std::abort();
+      std::memset(b, r, kBlockBytes);
+    }
+    for (char* b : blocks) std::free(b);
+  }
+  return MinorFaults() - before;
+}
+
+TEST(Heap, FreedBlocksAreReusedWithoutNewPageFaults) {
+#if !defined(__GLIBC__)
+  GTEST_SKIP() << "the policy is glibc's mallopt";
+#else
+  constexpr int kRounds = 6;
+  // glibc's defaults: the blocks come from the heap after the first round,
+  // but freeing them leaves a top chunk above the (dynamic) trim threshold,
+  // so the heap is trimmed and every round faults its pages in again.
+  FaultsOfRounds(1);
+  const long default_faults = FaultsOfRounds(kRounds);
+  RetainFreedHeapMemory();
+  FaultsOfRounds(1);  // grows the heap once
+  const long retained_faults = FaultsOfRounds(kRounds);
+  std::printf("minor faults per round: default %ld, retained %ld (%ld pages)\n",
+              default_faults / kRounds, retained_faults / kRounds, kPagesPerRound);
+  EXPECT_GT(default_faults, kRounds * kPagesPerRound / 2);
+  EXPECT_LT(retained_faults, kPagesPerRound / 8);
+#endif
+}
+
+}  // namespace
+}  // namespace rbpsim
