@@ -123,21 +123,8 @@ void TraceAmodal16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int 
     int lanes;
   };
   std::vector<Slot> slots(kBatch);
-  RTCIntersectContext context;
-  rtcInitIntersectContext(&context);
-  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-  for (Slot& slot : slots) {
-    for (int i = 0; i < 16; ++i) {
-      slot.rh.ray.org_x[i] = 0.0f;
-      slot.rh.ray.org_y[i] = 0.0f;
-      slot.rh.ray.org_z[i] = 0.0f;
-      slot.rh.ray.dir_z[i] = 1.0f;
-      slot.rh.ray.time[i] = 0.0f;
-      slot.rh.ray.mask[i] = 0xFFFFFFFFu;
-      slot.rh.ray.id[i] = static_cast<unsigned>(i);
-      slot.rh.ray.flags[i] = 0;
-    }
-  }
+  RTCIntersectContext context = CoherentContext16();
+  for (Slot& slot : slots) InitFixedRayFields16(&slot.rh);
   int queued = 0;   // slots traced, hits not read yet
   int filling = 0;  // lanes of slots[queued] set up so far
   auto flush = [&] {

@@ -315,6 +315,30 @@ void ShadePacket16(const PacketTargets& t, int px, int py, __mmask16 in_tile, co
                 _mm512_cvtepi32_epi16(part), nocs, nx, ny, nz, inc);
 }
 
+}  // namespace
+
+RTCIntersectContext CoherentContext16() {
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  return context;
+}
+
+void InitFixedRayFields16(RTCRayHit16* rh) {
+  for (int i = 0; i < 16; ++i) {
+    rh->ray.org_x[i] = 0.0f;
+    rh->ray.org_y[i] = 0.0f;
+    rh->ray.org_z[i] = 0.0f;
+    rh->ray.dir_z[i] = 1.0f;
+    rh->ray.time[i] = 0.0f;
+    rh->ray.mask[i] = 0xFFFFFFFFu;
+    rh->ray.id[i] = static_cast<unsigned>(i);
+    rh->ray.flags[i] = 0;
+  }
+}
+
+namespace {
+
 // Copies n bytes: the whole 64-byte lines of [dst, dst + n) with streaming
 // stores (no read-for-ownership of lines that are overwritten anyway, and the
 // frame does not evict the BVH from the caches), the partial lines at the
@@ -366,23 +390,8 @@ void TraceTiles16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int b
     int px, py;
   };
   std::vector<Slot> slots(kBatch);  // ~1.6 kB each: on the heap, not the TBB task's stack
-  RTCIntersectContext context;
-  rtcInitIntersectContext(&context);
-  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-  // Embree reads these and writes only tfar and the hit, so the fields that
-  // are the same for every packet are set once.
-  for (Slot& slot : slots) {
-    for (int i = 0; i < 16; ++i) {
-      slot.rh.ray.org_x[i] = 0.0f;
-      slot.rh.ray.org_y[i] = 0.0f;
-      slot.rh.ray.org_z[i] = 0.0f;
-      slot.rh.ray.dir_z[i] = 1.0f;
-      slot.rh.ray.time[i] = 0.0f;
-      slot.rh.ray.mask[i] = 0xFFFFFFFFu;
-      slot.rh.ray.id[i] = static_cast<unsigned>(i);
-      slot.rh.ray.flags[i] = 0;
-    }
-  }
+  RTCIntersectContext context = CoherentContext16();
+  for (Slot& slot : slots) InitFixedRayFields16(&slot.rh);
   int queued = 0;
   auto flush = [&] {
     for (int j = 0; j < queued; ++j) {
@@ -443,21 +452,8 @@ void RenderTiles16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int 
     __mmask16 in_tile;
   };
   std::vector<Slot> slots(batch);
-  RTCIntersectContext context;
-  rtcInitIntersectContext(&context);
-  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-  for (Slot& slot : slots) {
-    for (int i = 0; i < 16; ++i) {
-      slot.rh.ray.org_x[i] = 0.0f;
-      slot.rh.ray.org_y[i] = 0.0f;
-      slot.rh.ray.org_z[i] = 0.0f;
-      slot.rh.ray.dir_z[i] = 1.0f;
-      slot.rh.ray.time[i] = 0.0f;
-      slot.rh.ray.mask[i] = 0xFFFFFFFFu;
-      slot.rh.ray.id[i] = static_cast<unsigned>(i);
-      slot.rh.ray.flags[i] = 0;
-    }
-  }
+  RTCIntersectContext context = CoherentContext16();
+  for (Slot& slot : slots) InitFixedRayFields16(&slot.rh);
   // The staging band: images of tw x 4 pixels.
   const size_t band = static_cast<size_t>(packets) * 4 * 4;
   std::vector<float> band_f(band * 8 + 16);

@@ -29,6 +29,14 @@ void RenderTiles16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int 
                    const PacketTargets& frame, const InstanceInfo* table, VisibleStats* local,
                    const size_t* part_offset);
 
+// A coherent intersect context (camera rays through neighbouring pixels).
+RTCIntersectContext CoherentContext16();
+
+// Sets the ray fields that no camera packet changes: origin 0, dir_z 1,
+// time 0, all mask bits, id = lane, flags 0. Embree writes only tfar and the
+// hit, so a packet buffer needs this once, not per trace.
+void InitFixedRayFields16(RTCRayHit16* rh);
+
 // The depth-only pass: depth[v * width + u] = z of the hit, 0 for a miss.
 void TraceDepth16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int begin, int end,
                   float* depth, int width);
