@@ -88,14 +88,10 @@ void NormalizeAndIncidence16(__m512 dx, __m512 dy, __m512* nx, __m512* ny, __m51
   *ny = _mm512_mul_ps(y, flip);
   *nz = _mm512_mul_ps(z, flip);
   const __m512 a = _mm512_min_ps(_mm512_abs_ps(c), one);
-  __m512 p = _mm512_set1_ps(-0.0012624911f);
-  p = _mm512_add_ps(_mm512_mul_ps(p, a), _mm512_set1_ps(0.0066700901f));
-  p = _mm512_add_ps(_mm512_mul_ps(p, a), _mm512_set1_ps(-0.0170881256f));
-  p = _mm512_add_ps(_mm512_mul_ps(p, a), _mm512_set1_ps(0.0308918810f));
-  p = _mm512_add_ps(_mm512_mul_ps(p, a), _mm512_set1_ps(-0.0501743046f));
-  p = _mm512_add_ps(_mm512_mul_ps(p, a), _mm512_set1_ps(0.0889789874f));
-  p = _mm512_add_ps(_mm512_mul_ps(p, a), _mm512_set1_ps(-0.2145988016f));
-  p = _mm512_add_ps(_mm512_mul_ps(p, a), _mm512_set1_ps(1.5707963050f));
+  __m512 p = _mm512_set1_ps(kAcosPoly[0]);
+  for (int k = 1; k < kAcosPolyTerms; ++k) {
+    p = _mm512_add_ps(_mm512_mul_ps(p, a), _mm512_set1_ps(kAcosPoly[k]));
+  }
   *inc = _mm512_mul_ps(_mm512_sqrt_ps(_mm512_max_ps(_mm512_sub_ps(one, a), zero)), p);
 }
 

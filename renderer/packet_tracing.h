@@ -74,6 +74,14 @@ struct TileGrid {
   }
 };
 
+// acos(a) = sqrt(1 - a) * poly(a) on [0, 1], |error| <= 2e-8 (Abramowitz &
+// Stegun 4.4.46), Horner coefficients from the highest power. Shared by the
+// SSE and AVX-512 shading so that both evaluate the same operations.
+constexpr int kAcosPolyTerms = 8;
+constexpr float kAcosPoly[kAcosPolyTerms] = {-0.0012624911f, 0.0066700901f, -0.0170881256f,
+                                             0.0308918810f,  -0.0501743046f, 0.0889789874f,
+                                             -0.2145988016f, 1.5707963050f};
+
 // Width in pixels of the AVX-512 full pass's tiles (RenderTiles16): the
 // whole image up to kMaxBandWidth, so that the 4 rows a packet row stages are
 // one contiguous block of every image, streamed out with partial 64-byte
@@ -202,16 +210,11 @@ void NormalizeAndIncidence(const float* dir_x, const float* dir_y, const float* 
     y = _mm_mul_ps(y, flip);
     z = _mm_mul_ps(z, flip);
     const __m128 a = _mm_min_ps(_mm_andnot_ps(sign_bit, c), one);
-    // acos(a) = sqrt(1 - a) * poly(a) on [0, 1], |error| <= 2e-8 (Abramowitz &
-    // Stegun 4.4.46); std::acos per pixel costs as much as the ray itself.
-    __m128 p = _mm_set1_ps(-0.0012624911f);
-    p = _mm_add_ps(_mm_mul_ps(p, a), _mm_set1_ps(0.0066700901f));
-    p = _mm_add_ps(_mm_mul_ps(p, a), _mm_set1_ps(-0.0170881256f));
-    p = _mm_add_ps(_mm_mul_ps(p, a), _mm_set1_ps(0.0308918810f));
-    p = _mm_add_ps(_mm_mul_ps(p, a), _mm_set1_ps(-0.0501743046f));
-    p = _mm_add_ps(_mm_mul_ps(p, a), _mm_set1_ps(0.0889789874f));
-    p = _mm_add_ps(_mm_mul_ps(p, a), _mm_set1_ps(-0.2145988016f));
-    p = _mm_add_ps(_mm_mul_ps(p, a), _mm_set1_ps(1.5707963050f));
+    // acos by kAcosPoly: std::acos per pixel costs as much as the ray itself.
+    __m128 p = _mm_set1_ps(kAcosPoly[0]);
+    for (int k = 1; k < kAcosPolyTerms; ++k) {
+      p = _mm_add_ps(_mm_mul_ps(p, a), _mm_set1_ps(kAcosPoly[k]));
+    }
     const __m128 angle = _mm_mul_ps(_mm_sqrt_ps(_mm_max_ps(_mm_sub_ps(one, a), zero)), p);
     _mm_store_ps(inc + i, _mm_mul_ps(angle, _mm_load_ps(hit + i)));
     _mm_store_ps(nx + i, x);

@@ -1,4 +1,4 @@
-// RetainFreedHeapMemory: a large block freed and allocated again is served
+// RetainFreedHeapMemory: large blocks freed and allocated again are served
 // from the heap, without new page faults (glibc only).
 #include "core/heap.h"
 
@@ -43,9 +43,8 @@ TEST(Heap, FreedBlocksAreReusedWithoutNewPageFaults) {
   GTEST_SKIP() << "the policy is glibc's mallopt";
 #else
   constexpr int kRounds = 6;
-  // glibc's defaults: the blocks come from the heap after the first round,
-  // but freeing them leaves a top chunk above the (dynamic) trim threshold,
-  // so the heap is trimmed and every round faults its pages in again.
+  // With glibc's defaults the freed blocks go back to the kernel (unmapped or
+  // trimmed off the heap), so every round faults all its pages in again.
   FaultsOfRounds(1);
   const long default_faults = FaultsOfRounds(kRounds);
   RetainFreedHeapMemory();
