@@ -1,6 +1,6 @@
 // Google Benchmark of the issue-3 frame (6 objects, ~60k triangles, 640x480,
 // on a table): the bare rtcIntersect loop, depth only and all outputs, on the
-// same scene in the same run. Not part of ctest. Run:
+// same scene in the same run, and the outputs added one at a time. Not part of ctest. Run:
 //   build/tests/renderer/renderer_raycaster_bench --benchmark_counters_tabular=true
 // Threads: RBPSIM_BENCH_THREADS (default 1, i.e. per core).
 
@@ -64,6 +64,25 @@ void BM_RenderAllOutputs(benchmark::State& state) {
   Report(state);
 }
 
+// What each output costs: the outputs added one at a time to depth only
+// (arg 0 = depth only ... 5 = all outputs with amodal masks).
+void BM_RenderOutputsUpTo(benchmark::State& state) {
+  ThreadLimit limit(Threads());
+  Fixture& f = Shared();
+  RenderOptions o = RenderOptions::DepthOnly();
+  const int64_t level = state.range(0);
+  o.labels = level >= 1;
+  o.nocs = level >= 2;
+  o.normals = level >= 3;
+  o.object_stats = level >= 4;
+  o.amodal_masks = level >= 5;
+  static const char* kNames[] = {"depth", "+labels", "+nocs", "+normals", "+stats", "+amodal masks"};
+  state.SetLabel(kNames[level]);
+  Frame frame;
+  for (auto _ : state) f.raycaster.RenderInto(f.bench.scene, f.bench.camera, o, &frame);
+  Report(state);
+}
+
 void BM_UpdateMeshVertices(benchmark::State& state) {
   ThreadLimit limit(Threads());
   Raycaster raycaster;
@@ -80,6 +99,7 @@ void BM_UpdateMeshVertices(benchmark::State& state) {
 BENCHMARK(BM_BareIntersectLoop)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_RenderDepthOnly)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_RenderAllOutputs)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_RenderOutputsUpTo)->DenseRange(0, 5)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_UpdateMeshVertices)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
