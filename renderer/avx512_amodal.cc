@@ -27,32 +27,54 @@ namespace rbpsim::renderer {
 
 // AmodalCull::Want16 (avx512_kernels.h).
 uint16_t AmodalCull::Want16(int px, int py, uint16_t in_tile, float* tnear_out) const {
-  __mmask16 hull = 0, image = 0;
-  __m512 d = _mm512_setzero_ps();
-  __m256i inst = _mm256_setzero_si256();
-  for (int r = 0; r < 4; ++r) {
-    const unsigned row_bits = (in_tile >> (4 * r)) & 0xF;
-    if (!row_bits) continue;
-    const int v = py + r;
-    const int lo = std::max(span_lo[v - by0], px), hi = std::min(span_hi[v - by0], px + 3);
-    if (lo > hi) continue;  // the row misses the hull
-    const unsigned row_hull = (((2u << (hi - px)) - 1) & ~((1u << (lo - px)) - 1)) & row_bits;
-    hull |= static_cast<__mmask16>(row_hull << (4 * r));
-    if (v < 0 || v >= h) continue;
-    const int ulo = std::max(lo, 0), uhi = std::min(hi, w - 1);
-    if (ulo > uhi) continue;
-    const unsigned row_image = (((2u << (uhi - px)) - 1) & ~((1u << (ulo - px)) - 1)) & row_hull;
-    const __mmask16 img = static_cast<__mmask16>(row_image << (4 * r));
-    image |= img;
-    // Lane 4r + c reads pixel (px + c, v): masked loads from a base moved
-    // back by 4r lanes (masked-off lanes are not read).
-    const ptrdiff_t p = static_cast<ptrdiff_t>(v) * w + px - 4 * r;
-    d = _mm512_mask_loadu_ps(d, img, depth + p);
-    inst = _mm256_mask_loadu_epi16(inst, img, inst_map + p);
-  }
+  // Lane i is pixel (px + i % 4, py + i / 4). The hull test on all 16 lanes
+  // at once: row i / 4's span [span_lo, span_hi] spread over its 4 lanes.
+  const __m512i lane_row = _mm512_setr_epi32(0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 3, 3, 3, 3);
+  const __m512i lane_u =
+      _mm512_add_epi32(_mm512_set1_epi32(px),
+                       _mm512_setr_epi32(0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3));
+  const __m512i lo16 = _mm512_permutexvar_epi32(
+      lane_row, _mm512_castsi128_si512(_mm_loadu_si128(
+                    reinterpret_cast<const __m128i*>(span_lo + (py - by0)))));
+  const __m512i hi16 = _mm512_permutexvar_epi32(
+      lane_row, _mm512_castsi128_si512(_mm_loadu_si128(
+                    reinterpret_cast<const __m128i*>(span_hi + (py - by0)))));
+  const __mmask16 hull = _mm512_mask_cmpge_epi32_mask(in_tile, lane_u, lo16) &
+                         _mm512_cmple_epi32_mask(lane_u, hi16);
   if (!hull) {
     return 0;
   }
+  // Inside the image: the columns in [0, w) of the rows in [0, h).
+  unsigned cols = 0;
+  for (int c = 0; c < 4; ++c) cols |= static_cast<unsigned>(px + c >= 0 && px + c < w) << c;
+  // Each row's 4 depths and ids by its own load, put together after, so no
+  // load waits for another. (Masked loads merged into one register made a
+  // chain, and masked 16-bit loads are slow here: ~3/4 of this function's
+  // time in perf; the pass went from ~1.05 to ~0.75 CPU ms per frame.)
+  __m128 drow[4];
+  __m128i irow[4];
+  __mmask16 image = 0;
+  for (int r = 0; r < 4; ++r) {
+    const int v = py + r;
+    const unsigned row = v >= 0 && v < h ? cols & (hull >> (4 * r)) : 0u;
+    image |= static_cast<__mmask16>(row << (4 * r));
+    const ptrdiff_t p = static_cast<ptrdiff_t>(v) * w + px;
+    if (cols == 0xF && row) {
+      // All 4 pixels lie in the image: plain loads (the lanes outside the
+      // hull are masked off below).
+      drow[r] = _mm_loadu_ps(depth + p);
+      irow[r] = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(inst_map + p));
+    } else {
+      drow[r] = _mm_maskz_loadu_ps(static_cast<__mmask8>(row), depth + p);
+      irow[r] = _mm_maskz_loadu_epi16(static_cast<__mmask8>(row), inst_map + p);
+    }
+  }
+  const __m512 d = _mm512_insertf32x8(
+      _mm512_castps256_ps512(_mm256_insertf128_ps(_mm256_castps128_ps256(drow[0]), drow[1], 1)),
+      _mm256_insertf128_ps(_mm256_castps128_ps256(drow[2]), drow[3], 1), 1);
+  const __m256i inst = _mm256_inserti128_si256(
+      _mm256_castsi128_si256(_mm_unpacklo_epi64(irow[0], irow[1])),
+      _mm_unpacklo_epi64(irow[2], irow[3]), 1);
   const __m512 tnear = _mm512_mul_ps(d, _mm512_set1_ps(1.0f - 1e-5f));
   __mmask16 seen = _mm512_cmp_ps_mask(d, _mm512_setzero_ps(), _CMP_GT_OQ) &
                    _mm256_cmpneq_epi16_mask(inst, _mm256_set1_epi16(static_cast<short>(id))) &

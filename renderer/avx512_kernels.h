@@ -57,7 +57,7 @@ struct AmodalCull {
   uint16_t id = 0;
   float z_beyond = 0.0f;
   int by0 = 0;
-  const int* span_lo = nullptr;  // per box row
+  const int* span_lo = nullptr;  // per box row, plus 4 rows of padding (read 4 at a time)
   const int* span_hi = nullptr;
   // The ray through the mesh bbox: ray directions, and the ray in mesh units
   // (origin o, direction d_mesh = m * (dx, dy, 1)) against the bbox widened
