@@ -1,8 +1,8 @@
 // The amodal pass of a frame (Raycaster::Impl::AmodalPass): each object
 // rendered alone over its projected bbox in the enlarged image (BOP's
 // px_count_all, bbox_obj, visib_fract, amodal mask, per-part counts). Most
-// pixels are answered from the full frame; only the rest are traced, against
-// a one-instance scene. The AVX-512 kernels (avx512_amodal.cc) pick, pack and
+// pixels are answered from the full frame; only the rest are traced, with a
+// ray mask that only the object answers. The AVX-512 kernels (avx512_amodal.cc) pick, pack and
 // count the same pixels as the portable code here.
 
 #include <tbb/blocked_range.h>
@@ -24,10 +24,11 @@ namespace rbpsim::renderer {
 // frame already answers most pixels: where the object is visible it is hit,
 // and where the full-frame ray missed everything it cannot be hit. Only the
 // remaining pixels (behind other geometry, or outside the image) are traced,
-// against a single-instance scene (the mesh BVH is shared).
+// with the object's ray mask (AmodalRayMask).
 template <int N>
 void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const Camera& camera,
-                                 const RenderOptions& options, Frame* frame) const {
+                                 const RenderOptions& options, RTCScene top,
+                                 Frame* frame) const {
   using RayHit = typename Packet<N>::RayHit;
   constexpr int kW = Packet<N>::kW;
   const int w = camera.width, h = camera.height;
@@ -91,7 +92,13 @@ void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const C
     const MeshRecord& mesh = *info.mesh;
     // 0 = miss, else part label + 1 (1 without parts); integer counts after.
     std::vector<uint16_t> hits(static_cast<size_t>(bw) * bh, 0);
-    const SceneHandle alone = MakeScene(infos, static_cast<int>(k));
+    // The frame's scene with the object's ray mask (only that instance
+    // answers: the same hits as a scene of it alone, without building one per
+    // object and frame); a one-instance scene past the mask bits.
+    const unsigned ray_mask = AmodalRayMask(static_cast<int>(k));
+    const SceneHandle alone =
+        ray_mask == 1u ? MakeScene(infos, static_cast<int>(k)) : SceneHandle();
+    const RTCScene scene = alone.scene ? alone.scene : top;
     // The AVX-512 pass reads the frame's depth and ids for 16 lanes at a time:
     // in tiles as wide as the box, it reads each image row front to back
     // (what the hardware prefetchers follow), and packs the lanes to trace
@@ -161,13 +168,14 @@ void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const C
                         };
                         if constexpr (N == 16) {
                           if (avx512) {
-                            TraceAmodal16(alone.scene, gen, grid, r.begin(), r.end(), want16,
+                            TraceAmodal16(scene, gen, grid, r.begin(), r.end(), want16,
                                           mesh.num_parts ? mesh.parts.data() : nullptr, hits.data(),
-                                          bx0, by0, bw);
+                                          bx0, by0, bw, alone.scene ? 0xFFFFFFFFu : ray_mask);
                             return;
                           }
                         }
-                        TraceTiles<N>(alone.scene, gen, grid, r.begin(), r.end(), want, on_packet);
+                        TraceTiles<N>(scene, gen, grid, r.begin(), r.end(), want, on_packet,
+                                      alone.scene ? 0xFFFFFFFFu : ray_mask);
                       });
     // The known hits: where the full frame sees the object (inside its
     // visible bbox); every other known pixel is a miss, as `hits` starts.
@@ -256,8 +264,8 @@ void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const C
 }
 
 template void Raycaster::Impl::AmodalPass<8>(const std::vector<InstanceInfo>&, const Camera&,
-                                             const RenderOptions&, Frame*) const;
+                                             const RenderOptions&, RTCScene, Frame*) const;
 template void Raycaster::Impl::AmodalPass<16>(const std::vector<InstanceInfo>&, const Camera&,
-                                              const RenderOptions&, Frame*) const;
+                                              const RenderOptions&, RTCScene, Frame*) const;
 
 }  // namespace rbpsim::renderer

@@ -129,7 +129,7 @@ uint16_t AmodalCull::Want16(int px, int py, uint16_t in_tile, float* tnear_out) 
 // result does not depend on how TBB splits the tiles.
 void TraceAmodal16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int begin, int end,
                    const AmodalCull& want, const uint16_t* face_parts, uint16_t* hits, int bx0,
-                   int by0, int bw) {
+                   int by0, int bw, unsigned ray_mask) {
   auto on_hit = [&](int u, int v, const RTCRayHit16& rh, int i) {
     uint16_t label = 0;
     if (rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID) {
@@ -146,7 +146,10 @@ void TraceAmodal16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int 
   };
   std::vector<Slot> slots(kBatch);
   RTCIntersectContext context = CoherentContext16();
-  for (Slot& slot : slots) InitFixedRayFields16(&slot.rh);
+  for (Slot& slot : slots) {
+    InitFixedRayFields16(&slot.rh);
+    for (unsigned& m : slot.rh.ray.mask) m = ray_mask;
+  }
   int queued = 0;   // slots traced, hits not read yet
   int filling = 0;  // lanes of slots[queued] set up so far
   auto flush = [&] {

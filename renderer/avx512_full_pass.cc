@@ -24,6 +24,7 @@
 
 #include <algorithm>
 #include <limits>
+#include <memory>
 #include <type_traits>
 #include <vector>
 
@@ -297,9 +298,19 @@ void ShadePacket16(const PacketTargets& t, int px, int py, __mmask16 in_tile, co
                     px + 31 - __builtin_clz(cols), py + row_last);
       if (mesh.num_parts) {
         int64_t* counts = &local->parts[part_offset[k]];
-        alignas(64) int labels[16];
-        _mm512_store_si512(labels, part);
-        for (unsigned b = bits; b; b &= b - 1) ++counts[labels[__builtin_ctz(b)] - 1];
+        if (mesh.num_parts <= 16) {
+          // One compare per label (the categories have 1-4 parts): a lane
+          // by lane ++counts[label] made each pixel wait for the previous
+          // pixel's store to the same counter.
+          for (int p = 0; p < mesh.num_parts; ++p) {
+            counts[p] += __builtin_popcount(
+                _mm512_mask_cmpeq_epi32_mask(m, part, _mm512_set1_epi32(p + 1)));
+          }
+        } else {
+          alignas(64) int labels[16];
+          _mm512_store_si512(labels, part);
+          for (unsigned b = bits; b; b &= b - 1) ++counts[labels[__builtin_ctz(b)] - 1];
+        }
       }
     }
   }
@@ -447,22 +458,24 @@ void RenderTiles16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int 
     int px;
     __mmask16 in_tile;
   };
-  std::vector<Slot> slots(batch);
+  // Left uninitialised (new T[n]): every field and band pixel that is read
+  // is written first, and zero-filling ~140 kB per TBB task showed in perf.
+  const std::unique_ptr<Slot[]> slots(new Slot[batch]);
   RTCIntersectContext context = CoherentContext16();
-  for (Slot& slot : slots) InitFixedRayFields16(&slot.rh);
+  for (int j = 0; j < batch; ++j) InitFixedRayFields16(&slots[j].rh);
   // The staging band: images of tw x 4 pixels.
   const size_t band = static_cast<size_t>(packets) * 4 * 4;
-  std::vector<float> band_f(band * 8 + 16);
-  std::vector<uint16_t> band_u(band * 3 + 32);
+  const std::unique_ptr<float[]> band_f(new float[band * 8 + 16]);
+  const std::unique_ptr<uint16_t[]> band_u(new uint16_t[band * 3 + 32]);
   PacketTargets st;
   st.width = tw;
-  st.depth = band_f.data();
-  st.incidence = frame.incidence ? band_f.data() + band : nullptr;
-  st.nocs = frame.nocs ? band_f.data() + 2 * band : nullptr;
-  st.normals = frame.normals ? band_f.data() + 5 * band : nullptr;
-  st.inst_map = frame.inst_map ? band_u.data() : nullptr;
-  st.cat_map = frame.inst_map ? band_u.data() + band : nullptr;
-  st.part_map = frame.part_map ? band_u.data() + 2 * band : nullptr;
+  st.depth = band_f.get();
+  st.incidence = frame.incidence ? band_f.get() + band : nullptr;
+  st.nocs = frame.nocs ? band_f.get() + 2 * band : nullptr;
+  st.normals = frame.normals ? band_f.get() + 5 * band : nullptr;
+  st.inst_map = frame.inst_map ? band_u.get() : nullptr;
+  st.cat_map = frame.inst_map ? band_u.get() + band : nullptr;
+  st.part_map = frame.part_map ? band_u.get() + 2 * band : nullptr;
   alignas(64) int in_tile_flags[16];
   for (int t = begin; t < end; ++t) {
     int tx0, ty0, tx1, ty1;

@@ -122,7 +122,7 @@ void Raycaster::Impl::RenderN(const RenderScene& scene, const Camera& camera,
 
   if (stats) {
     visible.WriteTo(scene, part_offset, &frame->objects);
-    AmodalPass<N>(infos, camera, options, frame);
+    AmodalPass<N>(infos, camera, options, top.scene, frame);
   }
   if (!options.labels) {  // computed only for the statistics
     frame->instance_ids = {};

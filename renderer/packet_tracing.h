@@ -117,12 +117,13 @@ struct PacketTargets {
 // on_packet(px, py, in_tile, valid, rayhit) sees the whole packet (lanes not
 // traced keep geomID = RTC_INVALID_GEOMETRY_ID), so it can write misses too.
 // A packet with no traced lane is skipped (on_packet is not called): the
-// caller must already know the answer for its pixels.
+// caller must already know the answer for its pixels. Rays carry `ray_mask`
+// (Embree's geometry masks: AmodalRayMask).
 // The portable tracer (SSE ray set-up, one packet at a time); the AVX-512
 // passes have their own (avx512_full_pass.cc, avx512_amodal.cc).
 template <int N, typename Want, typename OnPacket>
 void TraceTiles(RTCScene scene, const RayGen& gen, const TileGrid& grid, int begin, int end,
-                Want&& want, OnPacket&& on_packet) {
+                Want&& want, OnPacket&& on_packet, unsigned ray_mask = 0xFFFFFFFFu) {
   using P = Packet<N>;
   alignas(64) typename P::RayHit rh;
   alignas(64) int valid[N];
@@ -138,7 +139,7 @@ void TraceTiles(RTCScene scene, const RayGen& gen, const TileGrid& grid, int beg
     rh.ray.org_z[i] = 0.0f;
     rh.ray.dir_z[i] = 1.0f;
     rh.ray.time[i] = 0.0f;
-    rh.ray.mask[i] = 0xFFFFFFFFu;
+    rh.ray.mask[i] = ray_mask;
     rh.ray.id[i] = static_cast<unsigned>(i);
     rh.ray.flags[i] = 0;
   }

@@ -260,6 +260,7 @@ SceneHandle Raycaster::Impl::MakeScene(const std::vector<InstanceInfo>& infos, i
     }
     for (int r = 0; r < 3; ++r) xfm[9 + r] = info.translation[r];
     rtcSetGeometryTransform(g, 0, RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR, xfm);
+    rtcSetGeometryMask(g, AmodalRayMask(info.object_index));
     rtcCommitGeometry(g);
     rtcAttachGeometryByID(handle.scene, g, static_cast<unsigned>(i));
     rtcReleaseGeometry(g);

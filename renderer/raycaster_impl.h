@@ -97,6 +97,14 @@ struct InstanceInfo {
   Vec3f translation;
 };
 
+// Embree geometry masks: object k < kMaskedObjects has bit k + 1 alone, so a
+// ray with mask AmodalRayMask(k) hits only that object; supports and the
+// later objects share bit 0. The full pass's rays have every bit set.
+constexpr int kMaskedObjects = 31;
+inline unsigned AmodalRayMask(int object_index) {
+  return object_index >= 0 && object_index < kMaskedObjects ? 2u << object_index : 1u;
+}
+
 struct Raycaster::Impl {
   RaycasterOptions options;
   RTCDevice device = nullptr;
@@ -128,6 +136,8 @@ struct Raycaster::Impl {
   std::vector<InstanceInfo> Instances(const RenderScene& scene) const;
 
   // A top-level scene of instances: all of them, or only `only` (>= 0).
+  // Each instance carries the Embree geometry mask AmodalRayMask gives, so
+  // that a ray with that mask sees only its object.
   SceneHandle MakeScene(const std::vector<InstanceInfo>& infos, int only = -1) const;
 
   template <int N>
@@ -136,9 +146,12 @@ struct Raycaster::Impl {
   template <int N>
   int64_t TraceBareN(const RenderScene& scene, const Camera& camera,
                      const RenderOptions& options) const;
+  // `top` is the frame's scene (MakeScene(infos)): the amodal rays of the
+  // first kMaskedObjects objects are traced in it with their object's mask,
+  // the others against a one-instance scene.
   template <int N>
   void AmodalPass(const std::vector<InstanceInfo>& infos, const Camera& camera,
-                  const RenderOptions& options, Frame* frame) const;
+                  const RenderOptions& options, RTCScene top, Frame* frame) const;
 };
 
 }  // namespace rbpsim::renderer

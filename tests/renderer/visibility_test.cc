@@ -173,5 +173,34 @@ TEST_F(Visibility, PartCountsFollowAnOccludedPart) {
   EXPECT_EQ(ones, s.part_px_visib[0]);
 }
 
+// The amodal rays of the first 31 objects are traced with an Embree ray mask
+// that only their instance answers, the later ones against a scene of their
+// own: both must give each object's count and mask as rendering it alone.
+TEST_F(Visibility, AmodalCountsEqualRenderingEachObjectAlone) {
+  RenderScene scene;
+  // 34 discs in a slanted stack, each a little behind and beside the
+  // previous one, so that every box overlaps a dozen others (a ray mask that
+  // let another object answer would count its pixels).
+  for (int k = 0; k < 34; ++k) {
+    const double z = 0.6 + 0.002 * k;
+    scene.objects.push_back(Disc(disc_, Vec3d(-0.1 + 0.006 * k, 0.004 * (k % 2), z), 0.03,
+                                 static_cast<uint16_t>(k + 1)));
+  }
+  const Frame frame = raycaster_.Render(scene, camera_);
+  ASSERT_EQ(frame.objects.size(), 34u);
+  for (int k = 0; k < 34; ++k) {
+    SCOPED_TRACE(k);
+    RenderScene alone;
+    alone.objects.push_back(scene.objects[k]);
+    const Frame single = raycaster_.Render(alone, camera_);
+    const ObjectStats& s = frame.objects[k];
+    EXPECT_EQ(s.px_count_all, single.objects[0].px_count_visib);
+    EXPECT_EQ(s.px_count_all, single.objects[0].px_count_all);
+    EXPECT_EQ(s.amodal_box.x, single.objects[0].amodal_box.x);
+    EXPECT_EQ(s.amodal_mask.data, single.objects[0].amodal_mask.data);
+    if (k > 0) EXPECT_LT(s.px_count_visib, s.px_count_all);  // partly hidden
+  }
+}
+
 }  // namespace
 }  // namespace rbpsim::renderer
