@@ -440,12 +440,12 @@ void TraceTiles16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int b
 // The full-frame pass with 16-wide packets, over tiles as wide as the image
 // (or kBandWidth, see packet_tracing.h): per packet row of a tile, trace its
 // packets in batches of up to kTraceBatch16 (see TraceTiles16), shading each
-// batch into a staging band (4 rows x tile width in the images' layouts,
-// L2-resident), then copy the band to the images with CopyStreaming (one
-// block when the tile spans whole rows, else row by row). The frame's ~11 MB then cost no reads for
-// ownership and do not push the BVH out of the caches: all outputs 14.1 -> 12.4 CPU ms per frame on
-// the benchmark scene (min of 5 alternating runs). Same per-pixel values as shading straight into
-// the images.
+// batch into a staging band (4 rows x tile width in the images' layouts),
+// and copying the whole lines the batch completed to the images with
+// CopyStreaming right after. The frame's ~11 MB then cost no reads for
+// ownership and do not push the BVH out of the caches: all outputs 14.1 ->
+// 12.4 CPU ms per frame on the benchmark scene (min of 5 alternating runs).
+// Same per-pixel values as shading straight into the images.
 void RenderTiles16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int begin, int end,
                    const PacketTargets& frame, const InstanceInfo* table, VisibleStats* local,
                    const size_t* part_offset) {
@@ -476,18 +476,39 @@ void RenderTiles16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int 
   st.inst_map = frame.inst_map ? band_u.get() : nullptr;
   st.cat_map = frame.inst_map ? band_u.get() + band : nullptr;
   st.part_map = frame.part_map ? band_u.get() + 2 * band : nullptr;
+  // The band's channels: (frame image, band image, bytes per pixel).
+  struct Channel {
+    char* dst;
+    const char* src;
+    int bytes;
+  };
+  Channel channels[7];
+  int num_channels = 0;
+  auto add = [&](auto* dst, const auto* src, int per_pixel) {
+    using T = std::remove_pointer_t<decltype(dst)>;
+    if (dst) {
+      channels[num_channels++] = {reinterpret_cast<char*>(dst), reinterpret_cast<const char*>(src),
+                                  static_cast<int>(sizeof(T)) * per_pixel};
+    }
+  };
+  add(frame.depth, st.depth, 1);
+  add(frame.incidence, st.incidence, 1);
+  add(frame.nocs, st.nocs, 3);
+  add(frame.normals, st.normals, 3);
+  add(frame.inst_map, st.inst_map, 1);
+  add(frame.cat_map, st.cat_map, 1);
+  add(frame.part_map, st.part_map, 1);
   alignas(64) int in_tile_flags[16];
   for (int t = begin; t < end; ++t) {
     int tx0, ty0, tx1, ty1;
     grid.Tile(t, &tx0, &ty0, &tx1, &ty1);
-    const int width = tx1 - tx0;
-    // A tile as wide as the image: its band rows are one contiguous block in
-    // the images too, copied at once (partial lines only at its two ends).
-    const bool whole_rows = tx0 == 0 && width == frame.width && width == tw;
     st.x0 = tx0;
     for (int py = ty0; py < ty1; py += 4) {
       const int rows = std::min(ty1 - py, 4);
       st.y0 = py;
+      // Bytes of each band row already copied (the same for every channel's
+      // pixel count: copied_px pixels, rounded per channel to its lines).
+      size_t copied[7][4] = {};
       for (int cx = tx0; cx < tx1; cx += 4 * batch) {
         const int cx1 = std::min(tx1, cx + 4 * batch);
         int queued = 0;
@@ -513,26 +534,31 @@ void RenderTiles16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int 
           ShadePacket16(st, slots[j].px, py, slots[j].in_tile, slots[j].rh, table, local,
                         part_offset);
         }
-      }
-      const int copies = whole_rows ? 1 : rows;
-      const int span = whole_rows ? rows * width : width;
-      for (int r = 0; r < copies; ++r) {
-        const size_t p = static_cast<size_t>(py + r) * frame.width + tx0;
-        const size_t s = static_cast<size_t>(r) * tw;
-        auto copy = [&](auto* dst, const auto* src, int channels) {
-          if (!dst) return;
-          using T = std::remove_pointer_t<decltype(dst)>;
-          CopyStreaming(reinterpret_cast<char*>(dst + p * channels),
-                        reinterpret_cast<const char*>(src + s * channels),
-                        sizeof(T) * channels * span);
-        };
-        copy(frame.depth, st.depth, 1);
-        copy(frame.incidence, st.incidence, 1);
-        copy(frame.nocs, st.nocs, 3);
-        copy(frame.normals, st.normals, 3);
-        copy(frame.inst_map, st.inst_map, 1);
-        copy(frame.cat_map, st.cat_map, 1);
-        copy(frame.part_map, st.part_map, 1);
+        // Copy out what the batch completed while it is still in L1 (a whole
+        // band row copied at its end came back from L2/L3 after Embree's
+        // traversal had run through the caches: 0.6-0.8 of ~1 ms per frame):
+        // per channel and row, the whole 64-byte lines up to the batch's end,
+        // and at the row's end the rest.
+        const bool row_end = cx1 == tx1;
+        for (int c = 0; c < num_channels; ++c) {
+          const Channel& ch = channels[c];
+          const size_t shaded = static_cast<size_t>(cx1 - tx0) * ch.bytes;
+          for (int r = 0; r < rows; ++r) {
+            char* dst = ch.dst + (static_cast<size_t>(py + r) * frame.width + tx0) * ch.bytes;
+            const char* src = ch.src + static_cast<size_t>(r) * tw * ch.bytes;
+            size_t upto = shaded;
+            if (!row_end) {
+              const uintptr_t line_end = (reinterpret_cast<uintptr_t>(dst) + shaded) & ~uintptr_t{63};
+              upto = line_end > reinterpret_cast<uintptr_t>(dst)
+                         ? line_end - reinterpret_cast<uintptr_t>(dst)
+                         : 0;
+            }
+            if (upto > copied[c][r]) {
+              CopyStreaming(dst + copied[c][r], src + copied[c][r], upto - copied[c][r]);
+              copied[c][r] = upto;
+            }
+          }
+        }
       }
     }
   }

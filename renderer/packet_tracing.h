@@ -83,10 +83,10 @@ constexpr float kAcosPoly[kAcosPolyTerms] = {-0.0012624911f, 0.0066700901f, -0.0
                                              -0.2145988016f, 1.5707963050f};
 
 // Width in pixels of the AVX-512 full pass's tiles (RenderTiles16): the
-// whole image up to kMaxBandWidth, so that the 4 rows a packet row stages are
-// one contiguous block of every image, streamed out with partial 64-byte
-// lines only at its two ends (all outputs 12.1 -> 11.7 CPU ms per frame,
-// min of 5 alternating runs, against 128-pixel tiles); wider images use
+// whole image up to kMaxBandWidth, so that the 4 image rows of a packet row
+// are streamed out as long runs of whole 64-byte lines, partial lines only
+// at the rows' ends (all outputs 12.1 -> 11.7 CPU ms per frame, min of 5
+// alternating runs, against 128-pixel tiles); wider images use
 // kBandWidth, 128 pixels, which still makes whole lines of 64-byte aligned
 // rows (16-pixel tiles ~14.1 ms, 128 ~12.4). The staging band costs
 // 38 bytes per pixel of width times 4 rows (~155 kB at 1024, in L2).
