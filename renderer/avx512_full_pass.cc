@@ -367,10 +367,37 @@ inline void CopyStreaming(char* dst, const char* src, size_t n) {
   }
 }
 
-// Prefetches the face record of every hit of a traced packet.
+// Prefetches the face record of every hit of a traced packet that the
+// shading will gather: none for a packet wholly on a support plane (one
+// normal for all), the 16 addresses in one vector step for a packet on one
+// instance, lane by lane at silhouettes. (Looked up lane by lane for every
+// packet, this cost about what it saved.)
 inline void PrefetchFaceRecords(const RTCRayHit16& rh, const InstanceInfo* table) {
-  for (int i = 0; i < 16; ++i) {
-    if (rh.hit.geomID[i] == RTC_INVALID_GEOMETRY_ID) continue;
+  const __m512i invalid = _mm512_set1_epi32(static_cast<int>(RTC_INVALID_GEOMETRY_ID));
+  const __mmask16 hit = _mm512_cmpneq_epi32_mask(_mm512_load_si512(rh.hit.geomID), invalid);
+  if (!hit) return;
+  const __m512i inst = _mm512_load_si512(rh.hit.instID[0]);
+  const unsigned g = rh.hit.instID[0][__builtin_ctz(hit)];
+  const InstanceInfo& info = table[g];
+  const bool one_instance =
+      _mm512_mask_cmpeq_epi32_mask(hit, inst, _mm512_set1_epi32(static_cast<int>(g))) == hit;
+  if (one_instance) {
+    if (info.flat) return;
+    alignas(64) uint64_t address[16];
+    const __m512i base = _mm512_set1_epi64(reinterpret_cast<int64_t>(info.mesh->face_records));
+    const __m512i prim = _mm512_load_si512(rh.hit.primID);
+    const __m512i lo = _mm512_slli_epi64(_mm512_cvtepu32_epi64(_mm512_castsi512_si256(prim)), 6);
+    const __m512i hi =
+        _mm512_slli_epi64(_mm512_cvtepu32_epi64(_mm512_extracti64x4_epi64(prim, 1)), 6);
+    _mm512_store_si512(address, _mm512_add_epi64(base, lo));
+    _mm512_store_si512(address + 8, _mm512_add_epi64(base, hi));
+    for (unsigned b = hit; b; b &= b - 1) {
+      _mm_prefetch(reinterpret_cast<const char*>(address[__builtin_ctz(b)]), _MM_HINT_T0);
+    }
+    return;
+  }
+  for (unsigned b = hit; b; b &= b - 1) {
+    const int i = __builtin_ctz(b);
     const MeshRecord& mesh = *table[rh.hit.instID[0][i]].mesh;
     _mm_prefetch(reinterpret_cast<const char*>(mesh.face_records +
                                                MeshRecord::kRecord * size_t{rh.hit.primID[i]}),
