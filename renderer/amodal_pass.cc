@@ -108,9 +108,7 @@ void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const C
     const TileGrid grid{bx0, by0, bx1, by1, options.tile_size, avx512 ? bw : 0};
     auto in_image = [w, h](int u, int v) { return u >= 0 && v >= 0 && u < w && v < h; };
     // hull.Inside per box row as a span, [span_lo, span_hi].
-    // (4 rows of padding: the AVX-512 test reads the spans 4 rows at a time.)
-    std::vector<int> span_lo(bh + 4, std::numeric_limits<int>::max()),
-        span_hi(bh + 4, std::numeric_limits<int>::min());
+    std::vector<int> span_lo(bh), span_hi(bh);
     for (int j = 0; j < bh; ++j) hull.RowSpan(by0 + j, bx0, bx1, &span_lo[j], &span_hi[j]);
     auto in_hull = [&](int u, int v) { return u >= span_lo[v - by0] && u <= span_hi[v - by0]; };
     // Where the full frame saw other geometry at depth z, the object cannot

@@ -26,55 +26,34 @@
 namespace rbpsim::renderer {
 
 // AmodalCull::Want16 (avx512_kernels.h).
-uint16_t AmodalCull::Want16(int px, int py, uint16_t in_tile, float* tnear_out) const {
-  // Lane i is pixel (px + i % 4, py + i / 4). The hull test on all 16 lanes
-  // at once: row i / 4's span [span_lo, span_hi] spread over its 4 lanes.
-  const __m512i lane_row = _mm512_setr_epi32(0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 3, 3, 3, 3);
-  const __m512i lane_u =
-      _mm512_add_epi32(_mm512_set1_epi32(px),
-                       _mm512_setr_epi32(0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3));
-  const __m512i lo16 = _mm512_permutexvar_epi32(
-      lane_row, _mm512_castsi128_si512(_mm_loadu_si128(
-                    reinterpret_cast<const __m128i*>(span_lo + (py - by0)))));
-  const __m512i hi16 = _mm512_permutexvar_epi32(
-      lane_row, _mm512_castsi128_si512(_mm_loadu_si128(
-                    reinterpret_cast<const __m128i*>(span_hi + (py - by0)))));
-  const __mmask16 hull = _mm512_mask_cmpge_epi32_mask(in_tile, lane_u, lo16) &
-                         _mm512_cmple_epi32_mask(lane_u, hi16);
+uint16_t AmodalCull::Want16(int u, int v, uint16_t in_tile, float* tnear_out) const {
+  // Lane i is pixel (u + i, v): one row's span, and one load of depths and
+  // one of ids (a 4 x 4 block took four of each, and its masked 16-bit loads
+  // were slow here).
+  const __m512i lane_u = _mm512_add_epi32(
+      _mm512_set1_epi32(u),
+      _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15));
+  const __mmask16 hull =
+      _mm512_mask_cmpge_epi32_mask(in_tile, lane_u, _mm512_set1_epi32(span_lo[v - by0])) &
+      _mm512_cmple_epi32_mask(lane_u, _mm512_set1_epi32(span_hi[v - by0]));
   if (!hull) {
     return 0;
   }
-  // Inside the image: the columns in [0, w) of the rows in [0, h).
-  unsigned cols = 0;
-  for (int c = 0; c < 4; ++c) cols |= static_cast<unsigned>(px + c >= 0 && px + c < w) << c;
-  // Each row's 4 depths and ids by its own load, put together after, so no
-  // load waits for another. (Masked loads merged into one register made a
-  // chain, and masked 16-bit loads are slow here: ~3/4 of this function's
-  // time in perf; the pass went from ~1.05 to ~0.75 CPU ms per frame.)
-  __m128 drow[4];
-  __m128i irow[4];
   __mmask16 image = 0;
-  for (int r = 0; r < 4; ++r) {
-    const int v = py + r;
-    const unsigned row = v >= 0 && v < h ? cols & (hull >> (4 * r)) : 0u;
-    image |= static_cast<__mmask16>(row << (4 * r));
-    const ptrdiff_t p = static_cast<ptrdiff_t>(v) * w + px;
-    if (cols == 0xF && row) {
-      // All 4 pixels lie in the image: plain loads (the lanes outside the
-      // hull are masked off below).
-      drow[r] = _mm_loadu_ps(depth + p);
-      irow[r] = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(inst_map + p));
-    } else {
-      drow[r] = _mm_maskz_loadu_ps(static_cast<__mmask8>(row), depth + p);
-      irow[r] = _mm_maskz_loadu_epi16(static_cast<__mmask8>(row), inst_map + p);
+  __m512 d = _mm512_setzero_ps();
+  __m256i inst = _mm256_setzero_si256();
+  if (v >= 0 && v < h) {
+    image = hull & _mm512_cmpge_epi32_mask(lane_u, _mm512_setzero_si512()) &
+            _mm512_cmplt_epi32_mask(lane_u, _mm512_set1_epi32(w));
+    const ptrdiff_t p = static_cast<ptrdiff_t>(v) * w + u;
+    if (u >= 0 && u + 16 <= w) {  // plain loads; lanes outside the hull are masked off below
+      d = _mm512_loadu_ps(depth + p);
+      inst = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(inst_map + p));
+    } else if (image) {
+      d = _mm512_maskz_loadu_ps(image, depth + p);
+      inst = _mm256_maskz_loadu_epi16(image, inst_map + p);
     }
   }
-  const __m512 d = _mm512_insertf32x8(
-      _mm512_castps256_ps512(_mm256_insertf128_ps(_mm256_castps128_ps256(drow[0]), drow[1], 1)),
-      _mm256_insertf128_ps(_mm256_castps128_ps256(drow[2]), drow[3], 1), 1);
-  const __m256i inst = _mm256_inserti128_si256(
-      _mm256_castsi128_si256(_mm_unpacklo_epi64(irow[0], irow[1])),
-      _mm_unpacklo_epi64(irow[2], irow[3]), 1);
   const __m512 tnear = _mm512_mul_ps(d, _mm512_set1_ps(1.0f - 1e-5f));
   __mmask16 seen = _mm512_cmp_ps_mask(d, _mm512_setzero_ps(), _CMP_GT_OQ) &
                    _mm256_cmpneq_epi16_mask(inst, _mm256_set1_epi16(static_cast<short>(id))) &
@@ -88,12 +67,14 @@ uint16_t AmodalCull::Want16(int px, int py, uint16_t in_tile, float* tnear_out) 
     // have hit it first): known misses. The margins (1e-3 of the bbox
     // diagonal, 1e-4 relative on t) dwarf the float rounding of this test
     // and of Embree's instance transform, so only provable misses go.
-    const __m512 dx = _mm512_broadcast_f32x4(
-        _mm_setr_ps(gen->Dx(px), gen->Dx(px + 1), gen->Dx(px + 2), gen->Dx(px + 3)));
-    const __m512 dy =
-        _mm512_permutexvar_ps(_mm512_setr_epi32(0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 3, 3, 3, 3),
-                              _mm512_castps128_ps512(_mm_setr_ps(
-                                  gen->Dy(py), gen->Dy(py + 1), gen->Dy(py + 2), gen->Dy(py + 3))));
+    // The 16 columns' directions (lanes past the ray table's end are
+    // outside the tile, so masked off).
+    const int first = u - gen->x0;
+    const __mmask16 in_table = static_cast<int>(gen->dx.size()) - first >= 16
+                                   ? __mmask16{0xFFFF}
+                                   : static_cast<__mmask16>((1u << (gen->dx.size() - first)) - 1);
+    const __m512 dx = _mm512_maskz_loadu_ps(in_table, gen->dx.data() + first);
+    const __m512 dy = _mm512_set1_ps(gen->Dy(v));
     __m512 t_in = _mm512_setzero_ps();
     __m512 t_out = _mm512_set1_ps(std::numeric_limits<float>::infinity());
     for (int k = 0; k < 3; ++k) {
@@ -181,18 +162,16 @@ void TraceAmodal16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int 
   for (int t = begin; t < end; ++t) {
     int tx0, ty0, tx1, ty1;
     grid.Tile(t, &tx0, &ty0, &tx1, &ty1);
-    for (int py = ty0; py < ty1; py += 4) {
-      const int rows = std::min(ty1 - py, 4);
-      for (int px = tx0; px < tx1; px += 4) {
-        const int cols = std::min(tx1 - px, 4);
-        unsigned in_mask = 0;
-        for (int r = 0; r < rows; ++r) in_mask |= ((1u << cols) - 1) << (4 * r);
+    for (int v = ty0; v < ty1; ++v) {
+      for (int px = tx0; px < tx1; px += 16) {
+        const int cols = std::min(tx1 - px, 16);
+        const unsigned in_mask = cols == 16 ? 0xFFFFu : (1u << cols) - 1;
         alignas(64) float tnear[16];
-        const unsigned lanes = want.Want16(px, py, static_cast<__mmask16>(in_mask), tnear);
+        const unsigned lanes = want.Want16(px, v, static_cast<__mmask16>(in_mask), tnear);
         for (unsigned b = lanes; b; b &= b - 1) {
           const int i = __builtin_ctz(b);
           Slot& slot = slots[queued];
-          const int u = px + i % 4, v = py + i / 4;
+          const int u = px + i;
           slot.u[filling] = u;
           slot.v[filling] = v;
           slot.rh.ray.dir_x[filling] = gen.Dx(u);

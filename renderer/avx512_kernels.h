@@ -57,7 +57,7 @@ struct AmodalCull {
   uint16_t id = 0;
   float z_beyond = 0.0f;
   int by0 = 0;
-  const int* span_lo = nullptr;  // per box row, plus 4 rows of padding (read 4 at a time)
+  const int* span_lo = nullptr;  // per box row
   const int* span_hi = nullptr;
   // The ray through the mesh bbox: ray directions, and the ray in mesh units
   // (origin o, direction d_mesh = m * (dx, dy, 1)) against the bbox widened
@@ -67,11 +67,11 @@ struct AmodalCull {
   float m[3][3] = {};
   float o[3] = {}, lo[3] = {}, hi[3] = {};
 
-  // The lanes of the packet at (px, py) (in-tile lanes `in_tile`) that must
+  // Of the 16 pixels (u + i, v) (lanes i in `in_tile`), the ones that must
   // be traced, with their tnear in tnear_out[16] (one 64-byte store). Same
   // decisions and the same float product as the amodal pass's scalar
   // want(), a few vector operations instead of 16 branchy calls.
-  uint16_t Want16(int px, int py, uint16_t in_tile, float* tnear_out) const;
+  uint16_t Want16(int u, int v, uint16_t in_tile, float* tnear_out) const;
 };
 
 // Traces the lanes that cull.Want16 selects in tiles [begin, end) of `grid`
