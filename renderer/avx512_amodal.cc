@@ -193,8 +193,18 @@ void FillKnownHits16(const uint16_t* inst_row, const uint16_t* part_row, uint16_
                      int u1, uint16_t id) {
   const __m512i id_v = _mm512_set1_epi16(static_cast<short>(id));
   const __m512i one = _mm512_set1_epi16(1);
-  for (int u = u0; u < u1; u += 32) {
-    const __mmask32 range = u1 - u >= 32 ? ~__mmask32{0} : (__mmask32{1} << (u1 - u)) - 1;
+  int u = u0;
+  // Whole steps with plain loads and a blended plain store (masked 16-bit
+  // loads and stores are slow here; nothing else writes `hit_row` now).
+  for (; u + 32 <= u1; u += 32) {
+    const __mmask32 eq = _mm512_cmpeq_epi16_mask(_mm512_loadu_si512(inst_row + u), id_v);
+    if (!eq) continue;
+    const __m512i value = part_row ? _mm512_loadu_si512(part_row + u) : one;
+    _mm512_storeu_si512(hit_row + u, _mm512_mask_blend_epi16(eq, _mm512_loadu_si512(hit_row + u),
+                                                             value));
+  }
+  if (u < u1) {
+    const __mmask32 range = (__mmask32{1} << (u1 - u)) - 1;
     const __mmask32 eq =
         _mm512_mask_cmpeq_epi16_mask(range, _mm512_maskz_loadu_epi16(range, inst_row + u), id_v);
     const __m512i value = part_row ? _mm512_maskz_loadu_epi16(eq, part_row + u) : one;
@@ -211,14 +221,20 @@ void CountHitRow16(const uint16_t* row, int n, uint8_t* mask_row, int num_parts,
   *first = *last = -1;
   const __m256i ones = _mm256_set1_epi8(1);
   for (int i = 0; i < n; i += 32) {
-    const __mmask32 range = n - i >= 32 ? ~__mmask32{0} : (__mmask32{1} << (n - i)) - 1;
-    const __m512i v = _mm512_maskz_loadu_epi16(range, row + i);
+    const bool whole = n - i >= 32;  // plain loads and stores (masked ones are slow here)
+    const __mmask32 range = whole ? ~__mmask32{0} : (__mmask32{1} << (n - i)) - 1;
+    const __m512i v = whole ? _mm512_loadu_si512(row + i) : _mm512_maskz_loadu_epi16(range, row + i);
     const __mmask32 hit = _mm512_test_epi16_mask(v, v);
     if (!hit) continue;
     *count += __builtin_popcount(hit);
     if (*first < 0) *first = i + __builtin_ctz(hit);
     *last = i + 31 - __builtin_clz(hit);
-    if (mask_row) _mm256_mask_storeu_epi8(mask_row + i, hit, ones);
+    if (mask_row && whole) {  // the mask row starts as zeros
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(mask_row + i),
+                          _mm256_maskz_mov_epi8(hit, ones));
+    } else if (mask_row) {
+      _mm256_mask_storeu_epi8(mask_row + i, hit, ones);
+    }
     for (int p = 1; p <= num_parts; ++p) {
       const __m512i label = _mm512_set1_epi16(static_cast<short>(p));
       part_count[p - 1] += __builtin_popcount(_mm512_mask_cmpeq_epi16_mask(hit, v, label));

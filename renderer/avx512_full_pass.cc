@@ -69,15 +69,11 @@ __mmask16 InTileMask16(const int* in_tile) {
   return _mm512_test_epi32_mask(_mm512_load_si512(in_tile), _mm512_load_si512(in_tile));
 }
 
-// NormalizeAndIncidence on 16 lanes: the same operations as the SSE version.
-void NormalizeAndIncidence16(__m512 dx, __m512 dy, __m512* nx, __m512* ny, __m512* nz,
-                             __m512* inc) {
+// The second half of NormalizeAndIncidence16, given inv = 1 / |n|.
+void OrientAndIncidence16(__m512 dx, __m512 dy, __m512 inv, __m512* nx, __m512* ny, __m512* nz,
+                          __m512* inc) {
   const __m512 one = _mm512_set1_ps(1.0f), zero = _mm512_setzero_ps();
-  const __m512 tiny = _mm512_set1_ps(1e-30f);
-  __m512 x = *nx, y = *ny, z = *nz;
-  const __m512 len2 =
-      _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(x, x), _mm512_mul_ps(y, y)), _mm512_mul_ps(z, z));
-  const __m512 inv = _mm512_div_ps(one, _mm512_sqrt_ps(_mm512_max_ps(len2, tiny)));
+  const __m512 x = *nx, y = *ny, z = *nz;
   const __m512 dlen2 =
       _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy)), one);
   const __m512 dinv = _mm512_div_ps(one, _mm512_sqrt_ps(dlen2));
@@ -94,6 +90,17 @@ void NormalizeAndIncidence16(__m512 dx, __m512 dy, __m512* nx, __m512* ny, __m51
     p = _mm512_add_ps(_mm512_mul_ps(p, a), _mm512_set1_ps(kAcosPoly[k]));
   }
   *inc = _mm512_mul_ps(_mm512_sqrt_ps(_mm512_max_ps(_mm512_sub_ps(one, a), zero)), p);
+}
+
+// NormalizeAndIncidence on 16 lanes: the same operations as the SSE version.
+void NormalizeAndIncidence16(__m512 dx, __m512 dy, __m512* nx, __m512* ny, __m512* nz,
+                             __m512* inc) {
+  const __m512 x = *nx, y = *ny, z = *nz;
+  const __m512 len2 =
+      _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(x, x), _mm512_mul_ps(y, y)), _mm512_mul_ps(z, z));
+  const __m512 inv = _mm512_div_ps(_mm512_set1_ps(1.0f),
+                                   _mm512_sqrt_ps(_mm512_max_ps(len2, _mm512_set1_ps(1e-30f))));
+  OrientAndIncidence16(dx, dy, inv, nx, ny, nz, inc);
 }
 
 // Row r (lanes 4r..4r+3) of a 16-lane register.
@@ -230,7 +237,10 @@ void ShadePacket16(const PacketTargets& t, int px, int py, __mmask16 in_tile, co
       const Vec3f& n = table[first].flat_normal;
       __m512 nx = _mm512_set1_ps(n.x()), ny = _mm512_set1_ps(n.y()), nz = _mm512_set1_ps(n.z());
       __m512 inc;
-      NormalizeAndIncidence16(dx, dy, &nx, &ny, &nz, &inc);
+      // |n| once per frame (InstanceInfo::flat_inv_length): the same bits as
+      // normalising per packet.
+      OrientAndIncidence16(dx, dy, _mm512_set1_ps(table[first].flat_inv_length), &nx, &ny, &nz,
+                           &inc);
       const __m512 nocs[3] = {zero, zero, zero};
       StorePacket16(t, px, py, in_tile, z, zero16, zero16, zero16, nocs, nx, ny, nz, inc);
       return;

@@ -89,7 +89,8 @@ void FillKnownHits16(const uint16_t* inst_row, const uint16_t* part_row, uint16_
                      int u1, uint16_t id);
 
 // Over a row of n hit labels (0 = miss): the count, first and last hit
-// (-1 when none), 1 in mask_row (null = none) at the hits, and per label
+// (-1 when none), 1 in mask_row (null = none; zeros on entry, since whole
+// 32-pixel steps are stored with their zeros) at the hits, and per label
 // p in [1, num_parts] ++part_count[p - 1].
 void CountHitRow16(const uint16_t* row, int n, uint8_t* mask_row, int num_parts,
                    int64_t* part_count, int* count, int* first, int* last);

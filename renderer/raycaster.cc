@@ -238,6 +238,10 @@ std::vector<InstanceInfo> Raycaster::Impl::Instances(const RenderScene& scene) c
       info.flat_normal =
           info.normal_from_mesh *
           Vec3f(info.mesh->face_normals[0], info.mesh->face_normals[1], info.mesh->face_normals[2]);
+      // The shading's float operations in its order (no FMA in this library).
+      const Vec3f& n = info.flat_normal;
+      const float len2 = (n.x() * n.x() + n.y() * n.y()) + n.z() * n.z();
+      info.flat_inv_length = 1.0f / std::sqrt(std::max(len2, 1e-30f));
     }
     info.translation = s.camera_from_primitive.t.cast<float>();
     infos.push_back(info);

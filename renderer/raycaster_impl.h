@@ -93,6 +93,7 @@ struct InstanceInfo {
   Mat3f normal_from_mesh;  // inverse transpose of the linear part (up to scale)
   bool flat = false;       // support plane: one normal for every face
   Vec3f flat_normal = Vec3f::Zero();
+  float flat_inv_length = 0.0f;  // 1 / |flat_normal| as the shading computes it
   Mat3f linear;  // camera_from_mesh linear part (R * scale)
   Vec3f translation;
 };
