@@ -23,6 +23,7 @@
 #pragma GCC diagnostic pop
 
 #include <algorithm>
+#include <cstring>
 #include <limits>
 #include <memory>
 #include <type_traits>
@@ -359,22 +360,17 @@ namespace {
 // Copies n bytes: the whole 64-byte lines of [dst, dst + n) with streaming
 // stores (no read-for-ownership of lines that are overwritten anyway, and the
 // frame does not evict the BVH from the caches), the partial lines at the
-// two ends with masked ordinary stores.
+// two ends with ordinary stores.
 inline void CopyStreaming(char* dst, const char* src, size_t n) {
   const uintptr_t a = reinterpret_cast<uintptr_t>(dst);
   const size_t head = std::min<size_t>(((a + 63) & ~uintptr_t{63}) - a, n);
-  if (head) {
-    const __mmask64 m = _cvtu64_mask64((head == 64 ? 0 : (uint64_t{1} << head)) - 1);
-    _mm512_mask_storeu_epi8(dst, m, _mm512_maskz_loadu_epi8(m, src));
-  }
+  // The partial lines by memcpy (masked byte stores are slow here).
+  if (head) std::memcpy(dst, src, head);
   size_t i = head;
   for (; i + 64 <= n; i += 64) {
     _mm512_stream_si512(reinterpret_cast<__m512i*>(dst + i), _mm512_loadu_si512(src + i));
   }
-  if (i < n) {
-    const __mmask64 m = _cvtu64_mask64((uint64_t{1} << (n - i)) - 1);
-    _mm512_mask_storeu_epi8(dst + i, m, _mm512_maskz_loadu_epi8(m, src + i));
-  }
+  if (i < n) std::memcpy(dst + i, src + i, n - i);
 }
 
 // Prefetches the face record of every hit of a traced packet that the
