@@ -19,6 +19,56 @@
 
 namespace rbpsim::renderer {
 
+namespace {
+
+// A support plane in the camera frame: n . p = c on it, n unit and towards
+// the camera (the camera's side has n . p > c).
+struct SupportPlane {
+  Vec3d n;
+  double c;
+};
+
+// The frame's support planes (flat support instances) that the camera does
+// not lie on.
+std::vector<SupportPlane> SupportPlanes(const std::vector<InstanceInfo>& infos) {
+  std::vector<SupportPlane> planes;
+  for (const InstanceInfo& info : infos) {
+    if (!info.flat) continue;
+    const Vec3d n = info.flat_normal.cast<double>().normalized();
+    const double c = n.dot(info.translation.cast<double>());
+    if (!n.allFinite() || std::abs(c) < 1e-9) continue;
+    planes.push_back(c < 0 ? SupportPlane{n, c} : SupportPlane{-n, -c});
+  }
+  return planes;
+}
+
+// Of `planes`, those that every corner (camera frame) of an object's bbox
+// lies in front of, up to rounding (2 um): beyond such a plane the object is
+// nowhere, so a ray whose frame hit lies on the plane cannot meet it later.
+// An object resting on the table qualifies; one sunk into it does not.
+void AddPlanesInFront(const std::vector<SupportPlane>& planes, const std::vector<Vec3d>& corners,
+                      AmodalCull* cull) {
+  for (const SupportPlane& plane : planes) {
+    if (cull->num_planes == AmodalCull::kMaxPlanes) break;
+    double lowest = 1e300;
+    for (const Vec3d& p : corners) lowest = std::min(lowest, plane.n.dot(p) - plane.c);
+    if (lowest < -(2e-6 + 1e-6 * std::abs(plane.c))) continue;
+    float* q = cull->plane[cull->num_planes++];
+    for (int a = 0; a < 3; ++a) q[a] = static_cast<float>(plane.n[a]);
+    q[3] = static_cast<float>(plane.c);
+  }
+}
+
+// Whether the frame's point at depth d along (dx, dy, 1) lies on plane q of
+// `cull` (the scalar form of AmodalCull::Want16's test).
+bool OnPlane(const AmodalCull& cull, int q, float d, float dx, float dy) {
+  const float* p = cull.plane[q];
+  const float dist = (p[0] * dx + p[1] * dy + p[2]) * d - p[3];
+  return std::abs(dist) <= d * AmodalCull::kOnPlaneRelative + AmodalCull::kOnPlaneAbsolute;
+}
+
+}  // namespace
+
 // Each object rendered alone over its projected bbox, in enlarged-image
 // coordinates (BOP counts the truncated part too). Inside the image the full
 // frame already answers most pixels: where the object is visible it is hit,
@@ -39,6 +89,7 @@ void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const C
   const float* depth = frame->depth.data.data();
   const uint16_t* inst_map = frame->instance_ids.data.data();
   const uint16_t* part_map = frame->part_ids.empty() ? nullptr : frame->part_ids.data.data();
+  const std::vector<SupportPlane> planes = SupportPlanes(infos);
   for (size_t k = 0; k < frame->objects.size(); ++k) {
     const InstanceInfo& info = infos[k];
     ObjectStats& stats = frame->objects[k];
@@ -48,11 +99,13 @@ void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const C
     bool bounded = true;
     double umin = 1e300, umax = -1e300, vmin = 1e300, vmax = -1e300, zmax = -1e300;
     std::vector<Vec2d> corners;
+    std::vector<Vec3d> corners_3d;
     for (int c = 0; c < 8; ++c) {
       const Vec3f corner((c & 1) ? info.mesh->hi.x() : info.mesh->lo.x(),
                          (c & 2) ? info.mesh->hi.y() : info.mesh->lo.y(),
                          (c & 4) ? info.mesh->hi.z() : info.mesh->lo.z());
       const Vec3d p = (info.linear * corner + info.translation).cast<double>();
+      corners_3d.push_back(p);
       if (!(p.z() > 1e-6)) {
         bounded = false;
         break;
@@ -111,19 +164,6 @@ void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const C
     std::vector<int> span_lo(bh), span_hi(bh);
     for (int j = 0; j < bh; ++j) hull.RowSpan(by0 + j, bx0, bx1, &span_lo[j], &span_hi[j]);
     auto in_hull = [&](int u, int v) { return u >= span_lo[v - by0] && u <= span_hi[v - by0]; };
-    // Where the full frame saw other geometry at depth z, the object cannot
-    // be hit before z (the frame would have seen it), so the ray starts just
-    // short of z: BVH nodes in front, i.e. most of an object standing on the
-    // table, are culled at once. Negative = known answer, not traced.
-    auto want = [&](int u, int v) -> float {
-      // The known answers first: they are cheaper than the hull test.
-      if (!in_image(u, v)) return in_hull(u, v) ? 0.0f : -1.0f;
-      const size_t p = static_cast<size_t>(v) * w + u;
-      if (!(depth[p] > 0.0f) || inst_map[p] == id) return -1.0f;
-      const float tnear = depth[p] * (1.0f - 1e-5f);
-      if (tnear > z_beyond) return -1.0f;  // the frame saw something behind the object
-      return in_hull(u, v) ? tnear : -1.0f;
-    };
     AmodalCull want16;
     want16.w = w;
     want16.h = h;
@@ -137,6 +177,7 @@ void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const C
     want16.gen = &gen;
     want16.bounded = bounded;
     if (bounded) {
+      AddPlanesInFront(planes, corners_3d, &want16);
       // The ray in mesh units: p_mesh = L^-1 (p_cam - t), L = R * scale.
       const Mat3d inv = info.linear.cast<double>().inverse();
       const Vec3d o = -(inv * info.translation.cast<double>());
@@ -149,6 +190,25 @@ void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const C
         want16.hi[a] = static_cast<float>(hi[a] + margin);
       }
     }
+    // Where the full frame saw other geometry at depth z, the object cannot
+    // be hit before z (the frame would have seen it), so the ray starts just
+    // short of z: BVH nodes in front, i.e. most of an object standing on the
+    // table, are culled at once. Negative = known answer, not traced.
+    auto want = [&](int u, int v) -> float {
+      // The known answers first: they are cheaper than the hull test.
+      if (!in_image(u, v)) return in_hull(u, v) ? 0.0f : -1.0f;
+      const size_t p = static_cast<size_t>(v) * w + u;
+      if (!(depth[p] > 0.0f) || inst_map[p] == id) return -1.0f;
+      const float tnear = depth[p] * (1.0f - 1e-5f);
+      if (tnear > z_beyond) return -1.0f;  // the frame saw something behind the object
+      if (!in_hull(u, v)) return -1.0f;
+      if (inst_map[p] == 0) {  // a support: on a plane the object lies in front of?
+        for (int q = 0; q < want16.num_planes; ++q) {
+          if (OnPlane(want16, q, depth[p], gen.Dx(u), gen.Dy(v))) return -1.0f;
+        }
+      }
+      return tnear;
+    };
     tbb::parallel_for(tbb::blocked_range<int>(0, grid.count()),
                       [&](const tbb::blocked_range<int>& r) {
                         FlushDenormalsScope ftz;

@@ -58,6 +58,28 @@ uint16_t AmodalCull::Want16(int u, int v, uint16_t in_tile, float* tnear_out) co
   __mmask16 seen = _mm512_cmp_ps_mask(d, _mm512_setzero_ps(), _CMP_GT_OQ) &
                    _mm256_cmpneq_epi16_mask(inst, _mm256_set1_epi16(static_cast<short>(id))) &
                    _mm512_cmp_ps_mask(tnear, _mm512_set1_ps(z_beyond), _CMP_NGT_UQ);
+  // The 16 columns' directions (lanes past the ray table's end are outside
+  // the tile, so masked off).
+  const int first = u - gen->x0;
+  const __mmask16 in_table = static_cast<int>(gen->dx.size()) - first >= 16
+                                 ? __mmask16{0xFFFF}
+                                 : static_cast<__mmask16>((1u << (gen->dx.size() - first)) - 1);
+  const __m512 dx = _mm512_maskz_loadu_ps(in_table, gen->dx.data() + first);
+  const __m512 dy = _mm512_set1_ps(gen->Dy(v));
+  const __mmask16 on_support = seen & _mm256_cmpeq_epi16_mask(inst, _mm256_setzero_si256());
+  if (on_support) {
+    for (int q = 0; q < num_planes; ++q) {
+      // Signed distance of the frame's point d * (dx, dy, 1) from plane q.
+      const __m512 nd = _mm512_add_ps(
+          _mm512_add_ps(_mm512_mul_ps(_mm512_set1_ps(plane[q][0]), dx),
+                        _mm512_mul_ps(_mm512_set1_ps(plane[q][1]), dy)),
+          _mm512_set1_ps(plane[q][2]));
+      const __m512 dist = _mm512_sub_ps(_mm512_mul_ps(nd, d), _mm512_set1_ps(plane[q][3]));
+      const __m512 tol = _mm512_add_ps(_mm512_mul_ps(d, _mm512_set1_ps(kOnPlaneRelative)),
+                                       _mm512_set1_ps(kOnPlaneAbsolute));
+      seen &= ~(on_support & _mm512_cmp_ps_mask(_mm512_abs_ps(dist), tol, _CMP_LE_OQ));
+    }
+  }
   __mmask16 box = hull;
   if (bounded && (hull & (seen | ~image))) {
     // Ray parameter t (= depth z) where the ray is inside the widened
@@ -67,14 +89,6 @@ uint16_t AmodalCull::Want16(int u, int v, uint16_t in_tile, float* tnear_out) co
     // have hit it first): known misses. The margins (1e-3 of the bbox
     // diagonal, 1e-4 relative on t) dwarf the float rounding of this test
     // and of Embree's instance transform, so only provable misses go.
-    // The 16 columns' directions (lanes past the ray table's end are
-    // outside the tile, so masked off).
-    const int first = u - gen->x0;
-    const __mmask16 in_table = static_cast<int>(gen->dx.size()) - first >= 16
-                                   ? __mmask16{0xFFFF}
-                                   : static_cast<__mmask16>((1u << (gen->dx.size() - first)) - 1);
-    const __m512 dx = _mm512_maskz_loadu_ps(in_table, gen->dx.data() + first);
-    const __m512 dy = _mm512_set1_ps(gen->Dy(v));
     __m512 t_in = _mm512_setzero_ps();
     __m512 t_out = _mm512_set1_ps(std::numeric_limits<float>::infinity());
     for (int k = 0; k < 3; ++k) {

@@ -66,6 +66,16 @@ struct AmodalCull {
   bool bounded = false;
   float m[3][3] = {};
   float o[3] = {}, lo[3] = {}, hi[3] = {};
+  // Support planes the object lies wholly in front of (AmodalPlanes): where
+  // the frame saw such a plane (a support pixel whose point lies on it) the
+  // ray goes behind the plane, away from the object: a known miss.
+  static constexpr int kMaxPlanes = 4;
+  int num_planes = 0;
+  float plane[kMaxPlanes][4] = {};  // (n, c): n . p = c on the plane, n towards the camera
+  // A frame point at depth d is on a plane when |n . p - c| <= this (10 um
+  // at 1 m: ~100 x the float rounding of Embree's plane hit and of the test).
+  static constexpr float kOnPlaneRelative = 1e-5f;
+  static constexpr float kOnPlaneAbsolute = 1e-7f;
 
   // Of the 16 pixels (u + i, v) (lanes i in `in_tile`), the ones that must
   // be traced, with their tnear in tnear_out[16] (one 64-byte store). Same

@@ -202,5 +202,52 @@ TEST_F(Visibility, AmodalCountsEqualRenderingEachObjectAlone) {
   }
 }
 
+// The amodal pass skips rays whose frame hit lies on a support plane that the
+// object lies wholly in front of. A ball resting on a table: its counts equal
+// rendering it alone; a ball sunk to its centre (not in front of the plane):
+// the table hides its lower half, which the amodal count must still include.
+TEST_F(Visibility, AmodalCountsAtATablePlaneEqualRenderingAlone) {
+  TriangleMesh sphere = MakeUvSphere(1.0, 96, 48);
+  NormalizeToNocsFrame(&sphere);
+  RaycasterOptions portable_options;
+  portable_options.avx512 = false;  // the portable pass culls the same way
+  Raycaster portable(portable_options);
+  // Camera at (0, 0.6, -0.6) in a y-up world, looking at the origin.
+  Pose camera_from_world;
+  const double a = std::sqrt(0.5);
+  camera_from_world.R << -1, 0, 0, 0, -a, -a, 0, -a, a;
+  camera_from_world.t = -camera_from_world.R * Vec3d(0.0, 0.6, -0.6);
+  const double scale = 0.2;
+  for (Raycaster* r : {&raycaster_, &portable}) {
+    const MeshId ball = r->AddMesh(sphere);
+    Vec3f lo, hi;
+    r->MeshBounds(ball, &lo, &hi);
+    for (const double lift : {1.0, 0.0}) {  // resting on the table, sunk to its centre
+      SCOPED_TRACE(lift);
+      RenderScene scene;
+      Pose world_from_ball;
+      world_from_ball.t = Vec3d(0.0, -lift * scale * lo.y(), 0.0);
+      ObjectInstance o;
+      o.mesh = ball;
+      o.camera_from_object = camera_from_world * world_from_ball;
+      o.scale = scale;
+      o.instance_id = 1;
+      scene.objects.push_back(o);
+      const RenderScene alone = scene;
+      scene.supports.push_back(SupportPrimitive::Plane(camera_from_world, 3.0, 3.0));
+      const Frame frame = r->Render(scene, camera_);
+      const Frame single = r->Render(alone, camera_);
+      const ObjectStats& s = frame.objects[0];
+      EXPECT_EQ(s.px_count_all, single.objects[0].px_count_visib);
+      EXPECT_EQ(s.amodal_mask.data, single.objects[0].amodal_mask.data);
+      if (lift == 0.0) {
+        EXPECT_LT(s.px_count_visib, 0.95 * s.px_count_all);  // the table hides its lower part
+      } else {
+        EXPECT_EQ(s.px_count_visib, s.px_count_all);
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace rbpsim::renderer
