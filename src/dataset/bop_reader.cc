@@ -61,7 +61,10 @@ BopReader::BopReader(fs::path root, BopReaderOptions options)
     const fs::path gt = split / scene / "scene_gt.json";
     if (!fs::exists(gt)) continue;  // unfinished scene
     std::vector<int> ids;
-    for (const auto& [key, value] : ParseJson(gt).items()) ids.push_back(std::stoi(key));
+    // Named: a range-for over ParseJson(gt).items() would iterate a
+    // destroyed temporary (only the items() proxy lives on; it crashed ~1 in 30 runs).
+    const json scene_gt = ParseJson(gt);
+    for (const auto& [key, value] : scene_gt.items()) ids.push_back(std::stoi(key));
     std::sort(ids.begin(), ids.end());
     for (int id : ids) images_.emplace_back(scene, id);
   }
