@@ -2,8 +2,9 @@
 // rendered alone over its projected bbox in the enlarged image (BOP's
 // px_count_all, bbox_obj, visib_fract, amodal mask, per-part counts). Most
 // pixels are answered from the full frame; only the rest are traced, with a
-// ray mask that only the object answers. The AVX-512 kernels (avx512_amodal.cc) pick, pack and
-// count the same pixels as the portable code here.
+// ray mask that only the object answers. The AVX-512 kernels
+// (avx512_amodal.cc) pick, pack and count the same pixels as the portable
+// code here.
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>

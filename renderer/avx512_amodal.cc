@@ -237,7 +237,8 @@ void CountHitRow16(const uint16_t* row, int n, uint8_t* mask_row, int num_parts,
   for (int i = 0; i < n; i += 32) {
     const bool whole = n - i >= 32;  // plain loads and stores (masked ones are slow here)
     const __mmask32 range = whole ? ~__mmask32{0} : (__mmask32{1} << (n - i)) - 1;
-    const __m512i v = whole ? _mm512_loadu_si512(row + i) : _mm512_maskz_loadu_epi16(range, row + i);
+    const __m512i v =
+        whole ? _mm512_loadu_si512(row + i) : _mm512_maskz_loadu_epi16(range, row + i);
     const __mmask32 hit = _mm512_test_epi16_mask(v, v);
     if (!hit) continue;
     *count += __builtin_popcount(hit);

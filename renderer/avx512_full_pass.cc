@@ -539,8 +539,7 @@ void RenderTiles16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int 
     for (int py = ty0; py < ty1; py += 4) {
       const int rows = std::min(ty1 - py, 4);
       st.y0 = py;
-      // Bytes of each band row already copied (the same for every channel's
-      // pixel count: copied_px pixels, rounded per channel to its lines).
+      // Bytes of each channel's band rows already copied to the images.
       size_t copied[7][4] = {};
       for (int cx = tx0; cx < tx1; cx += 4 * batch) {
         const int cx1 = std::min(tx1, cx + 4 * batch);
@@ -580,11 +579,10 @@ void RenderTiles16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int 
             char* dst = ch.dst + (static_cast<size_t>(py + r) * frame.width + tx0) * ch.bytes;
             const char* src = ch.src + static_cast<size_t>(r) * tw * ch.bytes;
             size_t upto = shaded;
-            if (!row_end) {
-              const uintptr_t line_end = (reinterpret_cast<uintptr_t>(dst) + shaded) & ~uintptr_t{63};
-              upto = line_end > reinterpret_cast<uintptr_t>(dst)
-                         ? line_end - reinterpret_cast<uintptr_t>(dst)
-                         : 0;
+            if (!row_end) {  // up to the last line boundary
+              const uintptr_t start = reinterpret_cast<uintptr_t>(dst);
+              const uintptr_t line_end = (start + shaded) & ~uintptr_t{63};
+              upto = line_end > start ? line_end - start : 0;
             }
             if (upto > copied[c][r]) {
               CopyStreaming(dst + copied[c][r], src + copied[c][r], upto - copied[c][r]);

@@ -66,7 +66,7 @@ struct AmodalCull {
   bool bounded = false;
   float m[3][3] = {};
   float o[3] = {}, lo[3] = {}, hi[3] = {};
-  // Support planes the object lies wholly in front of (AmodalPlanes): where
+  // Support planes the object lies wholly in front of (AddPlanesInFront): where
   // the frame saw such a plane (a support pixel whose point lies on it) the
   // ray goes behind the plane, away from the object: a known miss.
   static constexpr int kMaxPlanes = 4;
@@ -85,9 +85,9 @@ struct AmodalCull {
 };
 
 // Traces the lanes that cull.Want16 selects in tiles [begin, end) of `grid`
-// (an object's box, against a scene where ray_mask sees only it) and writes, for each
-// traced pixel (u, v), hits[(v - by0) * bw + (u - bx0)] = 0 for a miss, else
-// face_parts[face] + 1 (1 when face_parts is null). Rays carry `ray_mask`.
+// (an object's box, in a scene where rays with `ray_mask` see only it) and
+// writes, for each traced pixel (u, v), hits[(v - by0) * bw + (u - bx0)] = 0
+// for a miss, else face_parts[face] + 1 (1 when face_parts is null).
 void TraceAmodal16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int begin, int end,
                    const AmodalCull& cull, const uint16_t* face_parts, uint16_t* hits, int bx0,
                    int by0, int bw, unsigned ray_mask);
