@@ -49,6 +49,7 @@ struct TrainCliOptions {
   std::string priors = "assets/priors";
   bool no_prefetch = false;
   int64_t warmup = 1000;
+  double lr = 1e-4;  ///< Ranger's peak learning rate (released: 1e-4)
 };
 
 // The paper's Tab. 3 rows as (face branch, consistency, shape augmentation).
@@ -88,6 +89,7 @@ void RunTrain(TrainCliOptions o) {
   t.threads = limit.threads();
   t.prefetch = !o.no_prefetch;
   t.warmup_iters = o.warmup;
+  t.lr = o.lr;
   t.init_weights = o.init;
   // Stage 1: pose + shape (Sec. 4); stage 2 adds SPRV and the consistency term.
   t.loss.face = o.stage == 2 ? "sprv" : "none";
@@ -131,9 +133,12 @@ void RunTrain(TrainCliOptions o) {
 
 }  // namespace
 
-TrainBenchResult MeasureTraining(const std::string& suite_path, int stage, int batch, int steps) {
+TrainBenchResult MeasureTraining(const std::string& suite_path, int stage, int batch, int steps,
+                                 int threads) {
   using Clock = std::chrono::steady_clock;
+  ThreadLimit limit(threads);  // the scene source's TBB workers
   TrainBenchResult r;
+  r.threads = limit.threads();
   const scene::Suite suite = scene::LoadSuite(suite_path);
   SceneSampleSource source(suite, 0, 1024);
   const auto t0 = Clock::now();
@@ -144,6 +149,7 @@ TrainBenchResult MeasureTraining(const std::string& suite_path, int stage, int b
 
   pose::TrainOptions t;
   t.stage = stage;
+  t.threads = limit.threads();  // LibTorch intra-op threads of the step
   t.iters = steps + 1;
   t.batch_size = batch;
   t.loss.face = stage == 2 ? "sprv" : "none";
@@ -190,6 +196,10 @@ void AddTrainCommand(CLI::App& app) {
       ->check(CLI::PositiveNumber);
   cmd->add_option("--val-size", o->val_size, "Validation samples")->capture_default_str()->check(CLI::Range(1, 4096));
   cmd->add_option("--warmup", o->warmup, "Warm-up steps (released: 1000)")->capture_default_str()->check(CLI::NonNegativeNumber);
+  // A short CPU schedule (thousands of steps, not the released 225k) can take a higher peak.
+  cmd->add_option("--lr", o->lr, "Peak learning rate (released: 1e-4)")
+      ->capture_default_str()
+      ->check(CLI::Range(1e-7, 1.0));
   cmd->add_option("--init", o->init, "Stage 2: the stage-1 model.ckpt (face branch re-initialised)")
       ->check(CLI::ExistingFile);
   cmd->add_option("--ablation", o->ablation, "Paper Tab. 3 row E1..E7 (face branch, consistency, shape aug.)");
