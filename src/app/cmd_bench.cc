@@ -213,11 +213,12 @@ void PoseSection(const BenchContext& context, BenchTable* table) {
 void TrainSection(const BenchContext& context, BenchTable* table) {
   const int steps = std::max(2, std::min(context.repeats, 5));
   for (int stage : {1, 2}) {
-    const TrainBenchResult r = MeasureTraining("scenes/train.yaml", stage, 32, steps);
-    table->Add("train", fmt::format("stage {} step B=32 cpu preset", stage), context.threads, r.step_s, "s",
+    const TrainBenchResult r =
+        MeasureTraining("scenes/train.yaml", stage, 32, steps, context.threads);
+    table->Add("train", fmt::format("stage {} step B=32 cpu preset", stage), r.threads, r.step_s, "s",
                fmt::format("median of {} (min {:.3f}); forward + backward + Ranger", steps, r.step_s_min));
     if (stage == 1) {
-      table->Add("train", "scene source (train.yaml)", context.threads, r.samples_per_s, "samples/s",
+      table->Add("train", "scene source (train.yaml)", r.threads, r.samples_per_s, "samples/s",
                  fmt::format("{:.2f} frames/s; keeps up if >= {:.1f}", r.frames_per_s, 32 / r.step_s));
     }
   }

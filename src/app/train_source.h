@@ -55,7 +55,11 @@ struct TrainBenchResult {
   double frames_per_s = 0;
   double step_s = 0;         ///< median forward + backward + step
   double step_s_min = 0;
+  int threads = 0;           ///< the workers both ran on (TBB and LibTorch intra-op)
 };
-TrainBenchResult MeasureTraining(const std::string& suite_path, int stage, int batch, int steps);
+/// Times `steps` trainer steps of `stage` at `batch` and the scene source's data
+/// rate, both on `threads` workers (0 = all cores).
+TrainBenchResult MeasureTraining(const std::string& suite_path, int stage, int batch, int steps,
+                                 int threads);
 
 }  // namespace rbpsim::app
