@@ -122,6 +122,7 @@ Image<uint16_t> DepthToU16(const DepthImage& depth, double depth_scale_mm) {
 }
 
 DepthImage U16ToDepth(const Image<uint16_t>& image, double depth_scale_mm) {
+  RBPSIM_CHECK_EQ(image.channels, 1);
   DepthImage out(image.width, image.height, 1, 0.0f);
   for (size_t i = 0; i < image.data.size(); ++i) {
     out.data[i] = static_cast<float>(image.data[i] * depth_scale_mm / 1000.0);

@@ -3,11 +3,13 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
 #include "core/fs.h"
 #include "dataset/bop_png.h"
+#include "dataset/reader_checks.h"
 
 namespace rbpsim::dataset {
 namespace {
@@ -27,20 +29,10 @@ struct SceneFiles {
   json camera, gt, info, extras;
 };
 
-Mat3d Mat3(const json& v, const std::string& what) {
-  if (!v.is_array() || v.size() != 9) ThrowInputError("{}: expected 9 numbers", what);
-  Mat3d m;
-  for (int i = 0; i < 9; ++i) m(i / 3, i % 3) = v[i].get<double>();
-  return m;
-}
-
-Vec3d Vec3(const json& v, const std::string& what) {
-  if (!v.is_array() || v.size() != 3) ThrowInputError("{}: expected 3 numbers", what);
-  return {v[0].get<double>(), v[1].get<double>(), v[2].get<double>()};
-}
-
-MaskImage LoadMask(const fs::path& path) {
+// A visible or predicted mask, 0/1; it must cover the frame's camera image.
+MaskImage LoadMask(const fs::path& path, const Camera& camera) {
   const Image<uint8_t> raw = DecodePng8(ReadFile(path), path.string());
+  CheckImageMatchesCamera(raw, camera, 0, path.string());
   MaskImage mask(raw.width, raw.height, 1, 0);
   for (size_t p = 0; p < mask.data.size(); ++p) mask.data[p] = raw.data[p * raw.channels] > 127;
   return mask;
@@ -64,7 +56,9 @@ BopReader::BopReader(fs::path root, BopReaderOptions options)
     // Named: a range-for over ParseJson(gt).items() would iterate a
     // destroyed temporary (only the items() proxy lives on; it crashed ~1 in 30 runs).
     const json scene_gt = ParseJson(gt);
-    for (const auto& [key, value] : scene_gt.items()) ids.push_back(std::stoi(key));
+    if (!scene_gt.is_object()) ThrowInputError("{}: expected an object of image ids", gt.string());
+    for (const auto& [key, value] : scene_gt.items())
+      ids.push_back(ParseIndex(key, gt.string() + ": image id"));
     std::sort(ids.begin(), ids.end());
     for (int id : ids) images_.emplace_back(scene, id);
   }
@@ -91,45 +85,58 @@ DatasetFrame BopReader::Read(const std::string& scene, int im_id) const {
   frame.image_id = im_id;
   try {
     const json& cam = camera_all.at(key);
-    const Mat3d K = Mat3(cam.at("cam_K"), where + " cam_K");
+    const Mat3d K = Mat3RowMajor(cam.at("cam_K"), where + " cam_K");
     frame.camera.fx = K(0, 0);
     frame.camera.fy = K(1, 1);
     frame.camera.cx = K(0, 2);
     frame.camera.cy = K(1, 2);
     frame.camera.width = cam_json.at("width").get<int>();
     frame.camera.height = cam_json.at("height").get<int>();
+    CheckCamera(frame.camera, where + " (K from scene_camera.json, size from camera.json)");
     const double depth_scale = cam.value("depth_scale", cam_json.value("depth_scale", 1.0));
+    if (!(std::isfinite(depth_scale) && depth_scale > 0))
+      ThrowInputError("{}: depth_scale must be positive, got {}", where, depth_scale);
     const fs::path depth_path = dir / "depth" / fmt::format("{:06d}.png", im_id);
-    frame.depth = U16ToDepth(DecodePng16(ReadFile(depth_path), depth_path.string()), depth_scale);
-    if (frame.depth.width != frame.camera.width || frame.depth.height != frame.camera.height)
-      ThrowInputError("{}: depth is {}x{}, camera.json says {}x{}", depth_path.string(),
-                      frame.depth.width, frame.depth.height, frame.camera.width,
-                      frame.camera.height);
+    const Image<uint16_t> depth_png = DecodePng16(ReadFile(depth_path), depth_path.string());
+    CheckImageMatchesCamera(depth_png, frame.camera, 1, depth_path.string());
+    frame.depth = U16ToDepth(depth_png, depth_scale);
     const json& gts = gt_all.at(key);
+    if (!gts.is_array()) ThrowInputError("{}: scene_gt.json entry is not a list", where);
+    const json& infos = info_all.contains(key) ? info_all.at(key) : json::array();
+    const json& extras = extras_all.contains(key) ? extras_all.at(key) : json::array();
+    if (!infos.is_array() || !extras.is_array())
+      ThrowInputError("{}: scene_gt_info.json / scene_gt_rbpsim.json entry is not a list", where);
     for (size_t i = 0; i < gts.size(); ++i) {
+      const std::string what = fmt::format("{} object {}", where, i);
       DatasetObject o;
       o.instance_id = static_cast<int>(i) + 1;
       o.obj_id = gts[i].at("obj_id").get<int>();
-      const Mat3d R = Mat3(gts[i].at("cam_R_m2c"), where + " cam_R_m2c");
-      const Vec3d t = Vec3(gts[i].at("cam_t_m2c"), where + " cam_t_m2c") / 1000.0;
+      if (o.obj_id < 1) ThrowInputError("{}: obj_id {} (BOP ids start at 1)", what, o.obj_id);
+      const Mat3d R = Mat3RowMajor(gts[i].at("cam_R_m2c"), what + " cam_R_m2c");
+      const Vec3d t = Vec3(gts[i].at("cam_t_m2c"), what + " cam_t_m2c") / 1000.0;
       Box9D box;
       const std::string obj = std::to_string(o.obj_id);
       Vec3d centre = Vec3d::Zero();
       if (models.contains(obj)) {
         const json& m = models.at(obj);
-        box.size = Vec3d(m.at("size_x"), m.at("size_y"), m.at("size_z")) / 1000.0;
-        centre = Vec3d(m.at("min_x"), m.at("min_y"), m.at("min_z")) / 1000.0 + 0.5 * box.size;
+        const std::string model = fmt::format("{}: obj_id {}", models_path.string(), obj);
+        box.size = PositiveSize(Vec3d(m.at("size_x"), m.at("size_y"), m.at("size_z")), model) /
+                   1000.0;
+        const Vec3d lo(m.at("min_x"), m.at("min_y"), m.at("min_z"));
+        if (!lo.allFinite()) ThrowInputError("{}: min_x/y/z must be finite", model);
+        centre = lo / 1000.0 + 0.5 * box.size;
         if (m.contains("category")) o.category = ParseCategory(m.at("category").get<std::string>());
       }
-      const bool has_extras = extras_all.contains(key) && i < extras_all.at(key).size();
+      const bool has_extras = i < extras.size();
       if (has_extras) centre.setZero();  // rbpsim models are centred on their NOCS box
       box.camera_from_object = Pose::FromRt(R, R * centre + t);
-      if (info_all.contains(key) && i < info_all.at(key).size())
-        o.visib_fract = info_all.at(key)[i].at("visib_fract").get<double>();
+      if (i < infos.size()) o.visib_fract = infos[i].at("visib_fract").get<double>();
       if (has_extras) {
-        const json& e = extras_all.at(key)[i];
-        o.category = CategoryFromId(e.at("category_id").get<int>());
-        box.size = Vec3(e.at("size"), where + " size");
+        const json& e = extras[i];
+        const std::string extra = fmt::format("{}: image {} object {}",
+                                              extras_path.string(), im_id, i);
+        o.category = CategoryAt(e.at("category_id").get<int>(), extra);
+        box.size = PositiveSize(Vec3(e.at("size"), extra + " size"), extra + " size");
         o.scale = e.at("scale").get<double>();
         o.handle_visible = e.at("handle_visible").get<bool>();
         o.factors = e.at("factors").get<std::map<std::string, std::string>>();
@@ -141,8 +148,9 @@ DatasetFrame BopReader::Read(const std::string& scene, int im_id) const {
       if (options_.load_masks) {
         const std::string name = fmt::format("{:06d}_{:06d}.png", im_id, i);
         if (fs::exists(dir / "mask_visib" / name))
-          o.mask_visib = LoadMask(dir / "mask_visib" / name);
-        if (fs::exists(dir / "mask_pred" / name)) o.mask_pred = LoadMask(dir / "mask_pred" / name);
+          o.mask_visib = LoadMask(dir / "mask_visib" / name, frame.camera);
+        if (fs::exists(dir / "mask_pred" / name))
+          o.mask_pred = LoadMask(dir / "mask_pred" / name, frame.camera);
       }
       frame.objects.push_back(std::move(o));
     }
@@ -156,9 +164,17 @@ std::vector<ObjectSample> ToObjectSamples(const DatasetFrame& frame, bool use_pr
                                           int min_points) {
   std::vector<ObjectSample> out;
   const Camera& camera = frame.camera;
+  // The readers check every image against the camera (InputError); here a
+  // mismatch is a bug, and would read past the buffers.
+  RBPSIM_CHECK_EQ(frame.depth.width, camera.width);
+  RBPSIM_CHECK_EQ(frame.depth.height, camera.height);
+  RBPSIM_CHECK_EQ(frame.depth.channels, 1);
   for (const DatasetObject& o : frame.objects) {
     const MaskImage& mask = use_pred_masks ? o.mask_pred : o.mask_visib;
     if (mask.empty() || !o.category) continue;
+    RBPSIM_CHECK_EQ(mask.width, camera.width);
+    RBPSIM_CHECK_EQ(mask.height, camera.height);
+    RBPSIM_CHECK_EQ(mask.channels, 1);
     ObjectSample s;
     s.frame = frame.frame >= 0 ? frame.frame : frame.image_id;
     s.instance = o.instance_id;

@@ -9,10 +9,92 @@
 #include "core/error.h"
 #include "core/fs.h"
 #include "dataset/bop_png.h"
+#include "dataset/reader_checks.h"
 
 namespace rbpsim::dataset {
 
 using nlohmann::json;
+
+namespace {
+
+// NOCS instance ids are mask values: 1-based, and 255 is the background.
+constexpr int kMaxInstanceId = 254;
+
+// "<4 digits>_meta.txt" -> the image id; other names are not NOCS frames.
+int MetaImageId(const fs::path& file) {
+  const std::string name = file.filename().string();
+  return ParseIndex(name.substr(0, 4), file.string() + ": expected NNNN_meta.txt, image id");
+}
+
+// The bit depth in a PNG's IHDR (byte 24), 0 when `bytes` is not a PNG.
+int PngBitDepth(const std::string& bytes) {
+  if (bytes.size() < 25 || bytes.compare(0, 8, "\x89PNG\r\n\x1a\n", 8) != 0) return 0;
+  return static_cast<unsigned char>(bytes[24]);
+}
+
+// This tool's <stem>_gt.json: intrinsics, image size and frame into `frame`;
+// returns the parsed document (null when the file is absent).
+json ReadGtJson(const std::string& path, DatasetFrame* frame) {
+  if (!fs::exists(path)) return nullptr;
+  json gt;
+  try {
+    gt = json::parse(ReadFile(path));
+    const std::vector<double> k = Numbers(gt.at("K"), 9, path + ": K");
+    frame->camera.fx = k[0], frame->camera.cx = k[2], frame->camera.fy = k[4],
+    frame->camera.cy = k[5];
+    frame->camera.width = gt.at("width").get<int>();
+    frame->camera.height = gt.at("height").get<int>();
+    frame->frame = gt.value("frame", -1);
+    if (!gt.at("objects").is_array()) ThrowInputError("{}: objects: expected a list", path);
+  } catch (const json::exception& e) {
+    ThrowInputError("{}: malformed ground truth: {}", path, e.what());
+  }
+  CheckCamera(frame->camera, path);
+  return gt;
+}
+
+// Depth: 16-bit mm, or CAMERA's 8-bit 3-channel split (cv2 [1]*256 + [2], 32001 -> 0).
+DepthImage ReadDepth(const std::string& path, const Camera& camera) {
+  const std::string bytes = ReadFile(path);
+  if (PngBitDepth(bytes) != 8) {
+    const Image<uint16_t> mm = DecodePng16(bytes, path);
+    CheckImageMatchesCamera(mm, camera, 1, path);
+    return U16ToDepth(mm, 1.0);
+  }
+  const Image<uint8_t> rgb = DecodePng8(bytes, path);
+  if (rgb.channels != 3) ThrowInputError("{}: expected 16-bit or 3-channel 8-bit depth", path);
+  CheckImageMatchesCamera(rgb, camera, 3, path);
+  Image<uint16_t> mm(rgb.width, rgb.height, 1, 0);
+  for (size_t p = 0; p < mm.data.size(); ++p) {
+    // cv2 BGR index [1] is G, [2] is R (file order R, G, B = our indices 0, 1, 2).
+    const int v = rgb.data[3 * p + 1] * 256 + rgb.data[3 * p + 0];
+    mm.data[p] = v == 32001 ? 0 : static_cast<uint16_t>(v);
+  }
+  return U16ToDepth(mm, 1.0);
+}
+
+// Pose, size and the rest of the object `o.instance_id` from the parsed _gt.json.
+void ApplyGroundTruth(const json& gt, const std::string& path, DatasetObject* o) {
+  try {
+    for (const json& g : gt.at("objects")) {
+      if (g.at("inst_id").get<int>() != o->instance_id) continue;
+      const std::string what = fmt::format("{}: inst_id {}", path, o->instance_id);
+      Box9D box;
+      box.camera_from_object = Pose::FromRt(Mat3RowMajor(g.at("rotation"), what + " rotation"),
+                                            Vec3(g.at("translation"), what + " translation"));
+      box.size = PositiveSize(Vec3(g.at("size"), what + " size"), what + " size");
+      o->gt = box;
+      o->scale = g.at("scale").get<double>();
+      o->handle_visible = g.at("handle_visibility").get<int>() != 0;
+      o->visib_fract = g.at("visib_fract").get<double>();
+      o->factors = g.at("factors").get<std::map<std::string, std::string>>();
+    }
+  } catch (const json::exception& e) {
+    ThrowInputError("{}: malformed ground truth: {}", path, e.what());
+  }
+}
+
+}  // namespace
 
 NocsReader::NocsReader(fs::path root, NocsReaderOptions options)
     : root_(std::move(root)), options_(std::move(options)) {
@@ -24,9 +106,8 @@ NocsReader::NocsReader(fs::path root, NocsReaderOptions options)
     if (!folder.is_directory()) continue;
     for (const auto& file : fs::directory_iterator(folder.path())) {
       const std::string name = file.path().filename().string();
-      if (name.size() == 13 && name.substr(4) == "_meta.txt") {
-        images_.emplace_back(folder.path().filename().string(), std::stoi(name.substr(0, 4)));
-      }
+      if (name.size() == 13 && name.substr(4) == "_meta.txt")
+        images_.emplace_back(folder.path().filename().string(), MetaImageId(file.path()));
     }
   }
   std::sort(images_.begin(), images_.end());
@@ -40,68 +121,41 @@ NocsFrame NocsReader::Read(const std::string& folder, int im_id) const {
   frame.scene = folder;
   frame.image_id = im_id;
   frame.camera = options_.camera;
-  json gt;
   const std::string gt_path = stem + "_gt.json";
-  if (fs::exists(gt_path)) {
-    try {
-      gt = json::parse(ReadFile(gt_path));
-      const auto& k = gt.at("K");
-      frame.camera.fx = k[0], frame.camera.cx = k[2], frame.camera.fy = k[4],
-      frame.camera.cy = k[5];
-      frame.camera.width = gt.at("width");
-      frame.camera.height = gt.at("height");
-      frame.frame = gt.value("frame", -1);
-    } catch (const json::exception& e) {
-      ThrowInputError("{}: malformed ground truth: {}", gt_path, e.what());
-    }
-  }
-  // Depth: 16-bit mm, or CAMERA's 8-bit 3-channel split.
-  const std::string depth_path = stem + "_depth.png";
-  const std::string depth_bytes = ReadFile(depth_path);
-  try {
-    frame.depth = U16ToDepth(DecodePng16(depth_bytes, depth_path), 1.0);
-  } catch (const InputError&) {
-    const Image<uint8_t> rgb = DecodePng8(depth_bytes, depth_path);
-    if (rgb.channels != 3)
-      ThrowInputError("{}: expected 16-bit or 3-channel 8-bit depth", depth_path);
-    Image<uint16_t> mm(rgb.width, rgb.height, 1, 0);
-    for (size_t p = 0; p < mm.data.size(); ++p) {
-      // cv2 BGR index [1] is G, [2] is R (file order R, G, B = our indices 0, 1, 2).
-      const int v = rgb.data[3 * p + 1] * 256 + rgb.data[3 * p + 0];
-      mm.data[p] = v == 32001 ? 0 : static_cast<uint16_t>(v);
-    }
-    frame.depth = U16ToDepth(mm, 1.0);
-  }
+  const json gt = ReadGtJson(gt_path, &frame);
+  // Every image must have the camera's size (from _gt.json, else the options').
+  frame.depth = ReadDepth(stem + "_depth.png", frame.camera);
   const std::string mask_path = stem + "_mask.png";
   const Image<uint8_t> mask_raw = DecodePng8(ReadFile(mask_path), mask_path);
+  CheckImageMatchesCamera(mask_raw, frame.camera, 0, mask_path);
   // cv2.imread(p)[:, :, 2] is the R channel (our index 0), or the gray value.
   auto mask_at = [&](size_t p) { return mask_raw.data[p * mask_raw.channels]; };
   if (options_.load_coord) {
     const std::string coord_path = stem + "_coord.png";
-    out.coord = DecodeNocsCoord(DecodePng8(ReadFile(coord_path), coord_path));
+    const Image<uint8_t> coord = DecodePng8(ReadFile(coord_path), coord_path);
+    CheckImageMatchesCamera(coord, frame.camera, 3, coord_path);
+    out.coord = DecodeNocsCoord(coord);
   }
   std::istringstream meta(ReadFile(stem + "_meta.txt"));
   std::string line;
   int line_no = 0;
   while (std::getline(meta, line)) {
     ++line_no;
+    const std::string where = fmt::format("{}_meta.txt:{}", stem, line_no);
     std::istringstream ls(line);
     std::vector<std::string> tokens;
     for (std::string t; ls >> t;) tokens.push_back(t);
     if (tokens.empty()) continue;
     if (tokens.size() < 3 || tokens.size() > 4)
-      ThrowInputError("{}_meta.txt:{}: expected \"inst_id cls_id [synset] model\"", stem, line_no);
+      ThrowInputError("{}: expected \"inst_id cls_id [synset] model\"", where);
     DatasetObject o;
-    int cls_id;
-    try {
-      o.instance_id = std::stoi(tokens[0]);
-      cls_id = std::stoi(tokens[1]);
-    } catch (const std::exception&) {
-      ThrowInputError("{}_meta.txt:{}: ids must be integers", stem, line_no);
-    }
+    o.instance_id = ParseIndex(tokens[0], where + ": inst_id");
+    const int cls_id = ParseIndex(tokens[1], where + ": cls_id");
     if (cls_id == 0) continue;  // distractor
-    if (cls_id < 1 || cls_id > 6)
-      ThrowInputError("{}_meta.txt:{}: cls_id {} not in 0-6", stem, line_no, cls_id);
+    if (cls_id > 6) ThrowInputError("{}: cls_id {} not in 0-6", where, cls_id);
+    if (o.instance_id < 1 || o.instance_id > kMaxInstanceId)
+      ThrowInputError("{}: inst_id {} not in 1-{} (mask values; 255 is background)", where,
+                      o.instance_id, kMaxInstanceId);
     o.category = CategoryFromId(cls_id - 1);
     o.mask_visib = MaskImage(mask_raw.width, mask_raw.height, 1, 0);
     for (size_t p = 0; p < o.mask_visib.data.size(); ++p)
@@ -109,32 +163,12 @@ NocsFrame NocsReader::Read(const std::string& folder, int im_id) const {
     const std::string pred_path = fmt::format("{}_pred_{}.png", stem, o.instance_id);
     if (fs::exists(pred_path)) {
       const Image<uint8_t> pred = DecodePng8(ReadFile(pred_path), pred_path);
+      CheckImageMatchesCamera(pred, frame.camera, 0, pred_path);
       o.mask_pred = MaskImage(pred.width, pred.height, 1, 0);
       for (size_t p = 0; p < pred.PixelCount(); ++p)
         o.mask_pred.data[p] = pred.data[p * pred.channels] > 127;
     }
-    if (gt.is_object()) {
-      try {
-        for (const json& g : gt.at("objects")) {
-          if (g.at("inst_id").get<int>() != o.instance_id) continue;
-          const auto& r = g.at("rotation");
-          Mat3d R;
-          for (int i = 0; i < 9; ++i) R(i / 3, i % 3) = r[i].get<double>();
-          const auto& t = g.at("translation");
-          const auto& s = g.at("size");
-          Box9D box;
-          box.camera_from_object = Pose::FromRt(R, Vec3d(t[0], t[1], t[2]));
-          box.size = Vec3d(s[0], s[1], s[2]);
-          o.gt = box;
-          o.scale = g.at("scale").get<double>();
-          o.handle_visible = g.at("handle_visibility").get<int>() != 0;
-          o.visib_fract = g.at("visib_fract").get<double>();
-          o.factors = g.at("factors").get<std::map<std::string, std::string>>();
-        }
-      } catch (const json::exception& e) {
-        ThrowInputError("{}: malformed ground truth: {}", gt_path, e.what());
-      }
-    }
+    if (gt.is_object()) ApplyGroundTruth(gt, gt_path, &o);
     frame.objects.push_back(std::move(o));
   }
   return out;

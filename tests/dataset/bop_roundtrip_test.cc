@@ -1,3 +1,4 @@
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
@@ -158,6 +159,146 @@ TEST_F(BopRoundTrip, MissingOrBrokenFilesAreInputErrors) {
   EXPECT_THROW(BopReader{root_}, InputError);
   EXPECT_THROW(DecodePly("ply\nformat ascii 1.0\n", "x.ply"), InputError);
   EXPECT_THROW(DecodePng8("not a png", "x.png"), InputError);
+}
+
+// Hostile files, written over one good frame: every one is an InputError that
+// names the file, never a read past a buffer (ToObjectSamples loops over the
+// camera's pixels and indexes the depth and every mask with them).
+class BopHostile : public BopRoundTrip {
+ protected:
+  void SetUp() override {
+    BopRoundTrip::SetUp();
+    const scene::Suite suite = SmallSuite();
+    const scene::FrameSynthesizer synth(suite);
+    BopWriter writer(root_, suite.camera);
+    writer.WriteCamera();
+    writer.WriteFrame(synth.Synthesize(0), 0, 0);
+    ASSERT_TRUE(writer.FinalizeScene(0, 1));
+    ASSERT_TRUE(writer.FinalizeModels({{0, 1}}));
+    dir_ = root_ / "test/000000";
+    ASSERT_NO_THROW(BopReader(root_).Read("000000", 0));
+  }
+  json Load(const fs::path& path) const { return json::parse(ReadFile(path)); }
+  void Save(const fs::path& path, const json& j) const { WriteFileAtomic(path, j.dump()); }
+  // The message of the InputError that reading image 0 throws ("no error" if none).
+  std::string ReadError() const {
+    try {
+      BopReader(root_).Read("000000", 0);
+    } catch (const InputError& e) {
+      return e.what();
+    }
+    return "no error";
+  }
+  fs::path dir_;
+};
+
+TEST_F(BopHostile, MaskOfAnotherSizeThanTheCamera) {
+  const fs::path mask = dir_ / "mask_visib/000000_000000.png";
+  ASSERT_TRUE(fs::exists(mask));
+  WriteFileAtomic(mask, EncodePng8(Image<uint8_t>(2, 2, 1, 255), 1));
+  EXPECT_THAT(ReadError(), ::testing::AllOf(::testing::HasSubstr(mask.string()),
+                                            ::testing::HasSubstr("image is 2x2")));
+  WriteFileAtomic(mask, EncodePng8(Image<uint8_t>(320, 241, 1, 255), 1));  // one row too many
+  EXPECT_THAT(ReadError(), ::testing::HasSubstr(mask.string()));
+}
+
+TEST_F(BopHostile, PredictedMaskOfAnotherSize) {
+  fs::path pred;
+  for (const auto& e : fs::directory_iterator(dir_ / "mask_pred")) pred = e.path();
+  ASSERT_FALSE(pred.empty());
+  WriteFileAtomic(pred, EncodePng8(Image<uint8_t>(640, 480, 1, 255), 1));
+  EXPECT_THAT(ReadError(), ::testing::HasSubstr(pred.string()));
+}
+
+TEST_F(BopHostile, DepthOfAnotherSizeOrWithThreeChannels) {
+  const fs::path depth = dir_ / "depth/000000.png";
+  WriteFileAtomic(depth, EncodePng16(Image<uint16_t>(320, 240, 3, 500), 1));
+  EXPECT_THAT(ReadError(), ::testing::AllOf(::testing::HasSubstr(depth.string()),
+                                            ::testing::HasSubstr("channel")));
+  // camera.json says 4000 wide: the depth (and every mask) disagree.
+  WriteFileAtomic(depth, EncodePng16(Image<uint16_t>(320, 240, 1, 500), 1));
+  json camera = Load(root_ / "camera.json");
+  camera["width"] = 4000;
+  Save(root_ / "camera.json", camera);
+  EXPECT_THAT(ReadError(), ::testing::HasSubstr(depth.string()));
+  camera["width"] = -320;
+  Save(root_ / "camera.json", camera);
+  EXPECT_THAT(ReadError(), ::testing::HasSubstr("image size must be positive"));
+}
+
+TEST_F(BopHostile, ArraysOfTheWrongLength) {
+  const fs::path gt_path = dir_ / "scene_gt.json", cam_path = dir_ / "scene_camera.json";
+  const json gt = Load(gt_path), cam = Load(cam_path);
+  json bad = cam;
+  bad["0"]["cam_K"].erase(8);
+  Save(cam_path, bad);
+  EXPECT_THAT(ReadError(), ::testing::HasSubstr("cam_K: expected 9 numbers"));
+  Save(cam_path, cam);
+  for (const char* key : {"cam_R_m2c", "cam_t_m2c"}) {
+    bad = gt;
+    bad["0"][0][key].erase(0);
+    Save(gt_path, bad);
+    EXPECT_THAT(ReadError(), ::testing::HasSubstr(key));
+  }
+  bad = gt;
+  bad["0"][0]["cam_t_m2c"][1] = "far";
+  Save(gt_path, bad);
+  EXPECT_THAT(ReadError(), ::testing::HasSubstr("finite numbers"));
+  bad = gt;
+  bad["0"] = {{"obj_id", 1}};  // an object, not a list
+  Save(gt_path, bad);
+  EXPECT_THAT(ReadError(), ::testing::HasSubstr("not a list"));
+  const fs::path extras_path = dir_ / "scene_gt_rbpsim.json";
+  const json extras = Load(extras_path);
+  bad = extras;
+  bad["0"][0]["size"] = {0.1, 0.2};
+  Save(extras_path, bad);
+  Save(gt_path, gt);
+  EXPECT_THAT(ReadError(), ::testing::HasSubstr("scene_gt_rbpsim.json: image 0 object 0 size"));
+}
+
+TEST_F(BopHostile, IdsAndSizesOutOfRange) {
+  const fs::path gt_path = dir_ / "scene_gt.json", extras_path = dir_ / "scene_gt_rbpsim.json";
+  const fs::path models_path = root_ / "models/models_info.json";
+  const json gt = Load(gt_path), extras = Load(extras_path), models = Load(models_path);
+  json bad = extras;
+  bad["0"][0]["category_id"] = 6;
+  Save(extras_path, bad);
+  EXPECT_THAT(ReadError(), ::testing::AllOf(::testing::HasSubstr(extras_path.string()),
+                                            ::testing::HasSubstr("category id 6 out of range")));
+  bad["0"][0]["category_id"] = 0;
+  bad["0"][0]["size"] = {0.1, -0.2, 0.1};
+  Save(extras_path, bad);
+  EXPECT_THAT(ReadError(), ::testing::HasSubstr("three positive numbers"));
+  Save(extras_path, extras);
+  bad = gt;
+  bad["0"][0]["obj_id"] = 0;
+  Save(gt_path, bad);
+  EXPECT_THAT(ReadError(), ::testing::HasSubstr("obj_id 0"));
+  Save(gt_path, gt);
+  bad = models;
+  bad[std::to_string(gt["0"][0]["obj_id"].get<int>())]["size_y"] = -5.0;
+  Save(models_path, bad);
+  EXPECT_THAT(ReadError(), ::testing::AllOf(::testing::HasSubstr(models_path.string()),
+                                            ::testing::HasSubstr("three positive numbers")));
+  Save(models_path, models);
+  json info = Load(dir_ / "scene_camera.json");
+  info["0"]["depth_scale"] = 0.0;
+  Save(dir_ / "scene_camera.json", info);
+  EXPECT_THAT(ReadError(), ::testing::HasSubstr("depth_scale must be positive"));
+}
+
+TEST_F(BopHostile, ImageIdsThatAreNotIntegers) {
+  for (const char* key : {"zero", "1x", "-1", "99999999999", ""}) {
+    SCOPED_TRACE(key);
+    WriteFileAtomic(dir_ / "scene_gt.json", json{{key, json::array()}}.dump());
+    try {
+      BopReader reader(root_);
+      ADD_FAILURE() << "no error";
+    } catch (const InputError& e) {
+      EXPECT_THAT(e.what(), ::testing::HasSubstr("scene_gt.json: image id"));
+    }
+  }
 }
 
 }  // namespace

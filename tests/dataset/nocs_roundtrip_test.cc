@@ -1,3 +1,4 @@
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
@@ -12,6 +13,8 @@
 
 namespace rbpsim::dataset {
 namespace {
+
+using nlohmann::json;
 
 class NocsRoundTrip : public ::testing::Test {
  protected:
@@ -143,6 +146,10 @@ TEST_F(NocsRoundTrip, ReadsCameraStyleFrames) {
   NocsReaderOptions o;
   o.split = "val";
   o.camera = Camera::Camera25();
+  // No _gt.json: the images must have the size of the options' camera.
+  EXPECT_THROW(NocsReader(root_, o).Read("00007", 3), InputError);
+  o.camera.width = 4;
+  o.camera.height = 2;
   const NocsReader reader(root_, o);
   ASSERT_EQ(reader.Images().size(), 1u);
   const DatasetFrame f = reader.Read("00007", 3).frame;
@@ -160,6 +167,112 @@ TEST_F(NocsRoundTrip, ReadsCameraStyleFrames) {
   WriteFileAtomic(dir / "0004_depth.png", EncodePng8(depth, 1));
   WriteFileAtomic(dir / "0004_mask.png", EncodePng8(mask, 1));
   EXPECT_THROW(NocsReader(root_, o).Read("00007", 4), InputError);
+}
+
+// Hostile files over one good frame: each is an InputError naming the file,
+// never a read past a buffer.
+class NocsHostile : public NocsRoundTrip {
+ protected:
+  void SetUp() override {
+    NocsRoundTrip::SetUp();
+    const scene::Suite suite = scene::ParseSuite(R"(
+seed: 4
+frames: 1
+camera: {K: [295.5, 295.1, 161.3, 122.1], width: 320, height: 240}
+objects: {count: [3, 3], triangles: 800}
+segmentation: {miss_prob: 0}
+)",
+                                                 "nocs_hostile.yaml");
+    NocsWriter(root_, {}).WriteFrame(scene::FrameSynthesizer(suite).Synthesize(0), 0, 0);
+    stem_ = (root_ / "test/00000/0000").string();
+    options_.load_coord = true;
+    ASSERT_NO_THROW(NocsReader(root_, options_).Read("00000", 0));
+    gt_ = json::parse(ReadFile(stem_ + "_gt.json"));
+  }
+  std::string ReadError() const {
+    try {
+      NocsReader(root_, options_).Read("00000", 0);
+    } catch (const InputError& e) {
+      return e.what();
+    }
+    return "no error";
+  }
+  void SaveGt(const json& gt) const { WriteFileAtomic(stem_ + "_gt.json", gt.dump()); }
+  std::string stem_;
+  NocsReaderOptions options_;
+  json gt_;
+};
+
+TEST_F(NocsHostile, GtJsonSizeDisagreesWithTheImages) {
+  json bad = gt_;
+  bad["width"] = 4000;
+  bad["height"] = 4000;
+  SaveGt(bad);
+  EXPECT_THAT(ReadError(), ::testing::AllOf(::testing::HasSubstr(stem_ + "_depth.png"),
+                                            ::testing::HasSubstr("the frame's camera is 4000x4000")));
+  bad["width"] = 0;
+  SaveGt(bad);
+  EXPECT_THAT(ReadError(), ::testing::HasSubstr("image size must be positive"));
+}
+
+TEST_F(NocsHostile, ImagesOfAnotherSize) {
+  for (const char* suffix : {"_mask.png", "_pred_1.png", "_coord.png"}) {
+    SCOPED_TRACE(suffix);
+    const std::string path = stem_ + suffix;
+    ASSERT_TRUE(fs::exists(path));
+    const std::string good = ReadFile(path);
+    WriteFileAtomic(path, EncodePng8(Image<uint8_t>(2, 2, 1, 255), 1));
+    EXPECT_THAT(ReadError(), ::testing::AllOf(::testing::HasSubstr(path),
+                                              ::testing::HasSubstr("image is 2x2")));
+    WriteFileAtomic(path, good);
+  }
+  // A grey coord map of the right size: the decoder needs 3 channels.
+  WriteFileAtomic(stem_ + "_coord.png", EncodePng8(Image<uint8_t>(320, 240, 1, 7), 1));
+  EXPECT_THAT(ReadError(), ::testing::HasSubstr("expected 3 channel(s)"));
+  // 16-bit depth with 3 channels (U16ToDepth would write 3x past its image).
+  WriteFileAtomic(stem_ + "_depth.png", EncodePng16(Image<uint16_t>(320, 240, 3, 9), 1));
+  EXPECT_THAT(ReadError(), ::testing::HasSubstr("_depth.png: expected 1 channel(s)"));
+}
+
+TEST_F(NocsHostile, ArraysOfTheWrongLengthAndBadSizes) {
+  json bad = gt_;
+  bad["K"] = {577.5, 0.0, 319.5};
+  SaveGt(bad);
+  EXPECT_THAT(ReadError(), ::testing::HasSubstr("_gt.json: K: expected 9 numbers"));
+  const int inst = gt_["objects"][0]["inst_id"];
+  for (const char* key : {"rotation", "translation", "size"}) {
+    SCOPED_TRACE(key);
+    bad = gt_;
+    bad["objects"][0][key].erase(0);
+    SaveGt(bad);
+    EXPECT_THAT(ReadError(), ::testing::HasSubstr(fmt::format("inst_id {} {}", inst, key)));
+  }
+  bad = gt_;
+  bad["objects"][0]["size"][2] = -0.1;
+  SaveGt(bad);
+  EXPECT_THAT(ReadError(), ::testing::HasSubstr("three positive numbers"));
+  bad = gt_;
+  bad["objects"] = 3;
+  SaveGt(bad);
+  EXPECT_THAT(ReadError(), ::testing::HasSubstr("objects: expected a list"));
+}
+
+TEST_F(NocsHostile, MetaIdsAndFileNames) {
+  const std::string meta = ReadFile(stem_ + "_meta.txt");
+  for (const char* line : {"1x 1 m\n", "255 1 m\n", "0 1 m\n", "1 -1 m\n", "1 7 m\n",
+                           "99999999999 1 m\n"}) {
+    SCOPED_TRACE(line);
+    WriteFileAtomic(stem_ + "_meta.txt", line);
+    EXPECT_THAT(ReadError(), ::testing::HasSubstr("_meta.txt:1: "));
+  }
+  WriteFileAtomic(stem_ + "_meta.txt", meta);
+  WriteFileAtomic(root_ / "test/00000/abcd_meta.txt", meta);
+  try {
+    NocsReader reader(root_, options_);
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("abcd_meta.txt: expected NNNN_meta.txt"));
+  }
 }
 
 }  // namespace
