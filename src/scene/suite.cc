@@ -1,5 +1,7 @@
 #include "scene/suite.h"
 
+#include <algorithm>
+
 #include "core/error.h"
 
 namespace rbpsim::scene {
@@ -46,55 +48,74 @@ const char* DeformModeName(DeformMode mode) {
   }
 }
 
-int Suite::NumCells() const {
+int64_t Suite::CountCells() const {
   if (axes.empty()) return 1;
-  int n = sweep_mode == SweepMode::kGrid ? 1 : 0;
+  int64_t n = sweep_mode == SweepMode::kGrid ? 1 : 0;
   for (const SweepAxis& axis : axes) {
-    n = sweep_mode == SweepMode::kGrid ? n * static_cast<int>(axis.size())
-                                       : n + static_cast<int>(axis.size());
+    const int64_t size = static_cast<int64_t>(axis.size());
+    // n stays <= kMaxFrames + 1 (< 2^27) and a YAML list is far shorter than
+    // 2^36 values, so neither step overflows.
+    n = sweep_mode == SweepMode::kGrid ? n * size : n + size;
+    n = std::min(n, kMaxFrames + 1);
   }
   return n;
 }
 
-std::vector<CellSpec> Suite::Cells() const {
-  CellSpec base;
-  base.noise_level = sensor.level;
-  base.mask_level = segmentation.level;
-  base.occluders = occluders;
-  base.family = objects.family;
-  base.deformation = objects.deformation;
-  std::vector<CellSpec> cells;
-  if (axes.empty()) {
-    cells.push_back(base);
-  } else if (sweep_mode == SweepMode::kEach) {
-    for (const SweepAxis& axis : axes) {
-      for (size_t i = 0; i < axis.size(); ++i) {
-        CellSpec cell = base;
-        cell.factors["axis"] = axis.name;
-        ApplyAxisValue(axis, i, &cell);
-        cells.push_back(cell);
-      }
-    }
-  } else {
-    // Odometer over the axes, the last axis fastest.
-    std::vector<size_t> index(axes.size(), 0);
-    while (true) {
-      CellSpec cell = base;
-      for (size_t a = 0; a < axes.size(); ++a) ApplyAxisValue(axes[a], index[a], &cell);
-      cells.push_back(cell);
-      int a = static_cast<int>(axes.size()) - 1;
-      while (a >= 0 && ++index[a] == axes[a].size()) index[a--] = 0;
-      if (a < 0) break;
-    }
+int Suite::NumCells() const {
+  const int64_t n = CountCells();
+  RBPSIM_CHECK_LE(n, kMaxFrames);
+  return static_cast<int>(n);
+}
+
+int Suite::NumFrames() const {
+  const int64_t n = static_cast<int64_t>(frames) * CountCells();
+  RBPSIM_CHECK_LE(n, kMaxFrames);
+  return static_cast<int>(n);
+}
+
+CellSpec Suite::Cell(int index) const {
+  RBPSIM_CHECK_GE(index, 0);
+  RBPSIM_CHECK_LT(index, NumCells());
+  CellSpec cell;
+  cell.index = index;
+  cell.noise_level = sensor.level;
+  cell.mask_level = segmentation.level;
+  cell.occluders = occluders;
+  cell.family = objects.family;
+  cell.deformation = objects.deformation;
+  if (axes.empty()) return cell;
+  if (sweep_mode == SweepMode::kEach) {
+    // One axis at a time, in axis order.
+    size_t i = static_cast<size_t>(index);
+    size_t a = 0;
+    while (i >= axes[a].size()) i -= axes[a++].size();
+    cell.factors["axis"] = axes[a].name;
+    ApplyAxisValue(axes[a], i, &cell);
+    return cell;
   }
-  for (size_t i = 0; i < cells.size(); ++i) cells[i].index = static_cast<int>(i);
+  // Grid: an odometer over the axes, the last axis fastest.
+  std::vector<size_t> digit(axes.size());
+  size_t rest = static_cast<size_t>(index);
+  for (size_t a = axes.size(); a-- > 0;) {
+    digit[a] = rest % axes[a].size();
+    rest /= axes[a].size();
+  }
+  for (size_t a = 0; a < axes.size(); ++a) ApplyAxisValue(axes[a], digit[a], &cell);
+  return cell;
+}
+
+std::vector<CellSpec> Suite::Cells() const {
+  std::vector<CellSpec> cells;
+  const int n = NumCells();
+  cells.reserve(n);
+  for (int i = 0; i < n; ++i) cells.push_back(Cell(i));
   return cells;
 }
 
 CellSpec Suite::CellOfFrame(int frame) const {
   RBPSIM_CHECK_GE(frame, 0);
   RBPSIM_CHECK_LT(frame, NumFrames());
-  return Cells()[frame / frames];
+  return Cell(frame / frames);
 }
 
 }  // namespace rbpsim::scene

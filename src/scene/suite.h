@@ -144,10 +144,20 @@ struct Suite {
   SweepMode sweep_mode = SweepMode::kGrid;
   std::vector<SweepAxis> axes;
 
+  /// The most frames (frames per cell x cells) a suite may have; ParseSuite
+  /// rejects more, so NumCells() and NumFrames() fit an int.
+  static constexpr int64_t kMaxFrames = 100000000;
+
   /// The sweep cells in order (one cell, the suite itself, without axes).
   std::vector<CellSpec> Cells() const;
+  /// The number of cells, saturated at kMaxFrames + 1: the product of a grid's
+  /// axis sizes never overflows.
+  int64_t CountCells() const;
+  /// CountCells() and frames x CountCells(); both check that they are at most kMaxFrames.
   int NumCells() const;
-  int NumFrames() const { return frames * NumCells(); }
+  int NumFrames() const;
+  /// Cell `index` (0 <= index < NumCells()), built alone (not the whole list).
+  CellSpec Cell(int index) const;
   /// The cell of global frame k (0 <= k < NumFrames()).
   CellSpec CellOfFrame(int frame) const;
 };

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 
@@ -340,8 +341,12 @@ Suite ParseSuite(const std::string& yaml_text, const std::string& path) {
   suite.segmentation = ParseSegmentation(m.Map("segmentation"));
   ParseSweep(m.Map("sweep"), &suite);
   m.Finish();
-  if (static_cast<int64_t>(suite.frames) * suite.NumCells() > 100000000)
-    ThrowInputError("{}: frames x sweep cells exceeds 1e8 frames", path);
+  // CountCells saturates past the limit, so the product cannot overflow either.
+  const int64_t cells = suite.CountCells();
+  if (cells > Suite::kMaxFrames || suite.frames * cells > Suite::kMaxFrames)
+    ThrowInputError("{}: {} frames per cell x {}{} sweep cells is more than the limit of {} frames",
+                    path, suite.frames, cells > Suite::kMaxFrames ? "more than " : "",
+                    std::min(cells, Suite::kMaxFrames), Suite::kMaxFrames);
   return suite;
 }
 

@@ -180,6 +180,39 @@ sweep:
   EXPECT_FALSE(cells[0].deformation.has_lid_angle);
 }
 
+// A grid of 4 axes with n values each has n^4 cells. In 32-bit arithmetic
+// 257^4 = 4,362,470,401 wraps to 67,503,105 (under the 1e8-frame limit) and
+// 256^4 = 2^32 wraps to 0: the limit must see the true count.
+std::string GridOf(int values_per_axis, int frames) {
+  std::string zeros = "[0", nones = "[none";
+  for (int i = 1; i < values_per_axis; ++i) zeros += ", 0", nones += ", none";
+  zeros += "]", nones += "]";
+  return "frames: " + std::to_string(frames) + "\nsweep:\n  axes:\n    noise_level: " + zeros +
+         "\n    mask_error: " + zeros + "\n    deform_strength: " + zeros +
+         "\n    occlusion: " + nones + "\n";
+}
+
+TEST(Sweep, GridsPastTheFrameLimitAreRejectedWithoutOverflow) {
+  for (int n : {257, 256, 1000}) {
+    SCOPED_TRACE(n);
+    EXPECT_THAT(ErrorOfText(GridOf(n, 1)),
+                HasSubstr("sweep cells is more than the limit of 100000000 frames"));
+  }
+  EXPECT_EQ(ErrorOfText(GridOf(100, 1)), "no error");  // 100^4 = 1e8 cells: at the limit
+  EXPECT_THAT(ErrorOfText(GridOf(100, 2)),
+              HasSubstr("2 frames per cell x 100000000 sweep cells is more than the limit"));
+  EXPECT_EQ(ErrorOfText(GridOf(10, 10000)), "no error");  // 10^4 cells x 10^4 = 1e8 frames
+  EXPECT_THAT(ErrorOfText(GridOf(10, 10001)),
+              HasSubstr("10001 frames per cell x 10000 sweep cells is more than the limit"));
+  const Suite s = ParseSuite(GridOf(10, 10000), "grid.yaml");
+  EXPECT_EQ(s.NumCells(), 10000);
+  EXPECT_EQ(s.NumFrames(), 100000000);
+  // One cell is built alone, equal to the same entry of the whole list.
+  const CellSpec last = s.CellOfFrame(s.NumFrames() - 1);
+  EXPECT_EQ(last.index, 9999);
+  EXPECT_EQ(last.factors, s.Cells().back().factors);
+}
+
 TEST(Sweep, RobustnessSuiteCoversEveryAxis) {
   const Suite s = LoadSuite(std::string(RBPSIM_SOURCE_DIR) + "/scenes/robustness.yaml");
   EXPECT_EQ(s.sweep_mode, SweepMode::kEach);
