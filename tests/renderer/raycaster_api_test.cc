@@ -203,6 +203,11 @@ TEST(RaycasterApi, PacketWidthsAgree) {
 // size that leaves ragged packets and tiles, and an image too wide for
 // whole-row bands.
 TEST(RaycasterApi, Avx512PathEqualsPortablePath) {
+  // The condition Raycaster uses to take the AVX-512 path: without it both
+  // runs below would take the portable path and compare it with itself.
+  if (!(__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+        __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl")))
+    GTEST_SKIP() << "this CPU lacks AVX-512 F/BW/DQ/VL: only the portable path can run";
   RaycasterOptions simd, portable;
   simd.packet_width = portable.packet_width = 16;
   portable.avx512 = false;
