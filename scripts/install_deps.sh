@@ -14,7 +14,8 @@ PACKAGES=(
   nlohmann-json3-dev libyaml-cpp-dev libcli11-dev libspdlog-dev libfmt-dev libtbb-dev
 )
 # Optional helpers: python3-torch builds the official-layout checkpoint fixture,
-# npm runs the Khronos glTF validator in a test. Neither is a runtime dependency.
+# python3-numpy runs tools/official_agreement.py, npm (below) runs the Khronos
+# glTF validator in a test. None is a runtime dependency.
 OPTIONAL=(python3-torch python3-numpy)
 
 missing=()
@@ -46,13 +47,27 @@ esac
 # Node.js/npm may come from outside Debian (it conflicts with Debian's npm); only
 # install Debian's when there is none.
 if ! command -v npm >/dev/null 2>&1; then
-  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends npm || true
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends npm || \
+    echo "install_deps: WARNING: apt-get could not install npm (see above)" >&2
 fi
 
-# gltf-validator (npm, pinned in tools/package.json) for the glTF export test;
-# without npm or the registry the test skips.
+# gltf-validator (npm, pinned in tools/package.json and package-lock.json) for
+# the glTF export test, shapes/gltf_io_test Glb.PassesTheKhronosValidator. The
+# test skips without it, so a failure here is reported loudly, with npm's reason.
 tools_dir="$(cd "$(dirname "$0")/../tools" && pwd)"
-if command -v npm >/dev/null 2>&1 && [ ! -f "$tools_dir/node_modules/gltf-validator/index.js" ]; then
-  (cd "$tools_dir" && npm install --no-audit --no-fund --silent >/dev/null 2>&1) || \
-    echo "install_deps: gltf-validator not installed (its test will skip)"
+if [ -f "$tools_dir/node_modules/gltf-validator/index.js" ]; then
+  :
+elif ! command -v npm >/dev/null 2>&1; then
+  echo "install_deps: WARNING: npm not found: gltf-validator not installed," \
+       "Glb.PassesTheKhronosValidator will SKIP" >&2
+else
+  npm_log="$(mktemp)"
+  if (cd "$tools_dir" && npm ci --no-audit --no-fund) >"$npm_log" 2>&1; then
+    echo "install_deps: gltf-validator installed under tools/node_modules"
+  else
+    echo "install_deps: WARNING: 'npm ci' in tools/ failed: gltf-validator not installed," \
+         "Glb.PassesTheKhronosValidator will SKIP. npm said:" >&2
+    tail -n 20 "$npm_log" >&2
+  fi
+  rm -f "$npm_log"
 fi

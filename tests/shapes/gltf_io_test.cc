@@ -1,9 +1,12 @@
 #include "shapes/gltf_io.h"
 
 #include <gtest/gtest.h>
+
 #include <sys/wait.h>
 
+#include <cstdio>
 #include <cstdlib>
+#include <sstream>
 
 #include "core/error.h"
 #include "shapes/deform.h"
@@ -114,8 +117,21 @@ TEST(Glb, PassesTheKhronosValidator) {
   fs::remove_all(dir);
   if (code == 3) GTEST_SKIP() << "gltf-validator not installed: " << report;
   EXPECT_EQ(code, 0) << report;
-  EXPECT_NE(report.find("errors=0"), std::string::npos) << report;
-  EXPECT_EQ(report.find("errors=1"), std::string::npos) << report;
+  // One line per file: "FILE: errors=E warnings=W infos=I hints=H ...". The
+  // README promises 0 errors and 0 warnings for every file.
+  std::istringstream lines(report);
+  int files_checked = 0;
+  for (std::string line; std::getline(lines, line);) {
+    const size_t at = line.find(": errors=");
+    if (at == std::string::npos) continue;
+    ++files_checked;
+    int errors = -1, warnings = -1;
+    ASSERT_EQ(std::sscanf(line.c_str() + at, ": errors=%d warnings=%d", &errors, &warnings), 2)
+        << line;
+    EXPECT_EQ(errors, 0) << line;
+    EXPECT_EQ(warnings, 0) << line;
+  }
+  EXPECT_EQ(files_checked, 2 * kNumCategories) << report;
   std::printf("%s", report.c_str());
 }
 
