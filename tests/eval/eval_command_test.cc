@@ -56,7 +56,15 @@ TEST(EvalCommand, IcpOnOneSmokeFrame) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto doc = nlohmann::json::parse(ReadFile(out / "metrics.json"));
   EXPECT_EQ(doc["run"]["estimator"], "icp");
-  EXPECT_GT(doc["overall"]["counts"]["predictions"].get<int>(), 0);
+  const auto& overall = doc["overall"];
+  EXPECT_GT(overall["counts"]["predictions"].get<int>(), 0);
+  // A smoke bound on accuracy, far below what icp gives on this frame (3 objects,
+  // measured 2026-12-17: IoU25 100, 10deg10cm 50, median errors 11.8 deg and
+  // 1.7 cm): a broken estimator (identity rotation, wrong frame, lost scale)
+  // fails it, ordinary changes to icp do not.
+  EXPECT_GE(overall["percent"]["IoU25"].get<double>(), 50.0);
+  EXPECT_LE(overall["errors"]["rotation_deg"]["median"].get<double>(), 40.0);
+  EXPECT_LE(overall["errors"]["translation_cm"]["median"].get<double>(), 5.0);
 }
 
 TEST(EvalCommand, BadInputExitsTwoAndWritesNothing) {
@@ -137,6 +145,42 @@ TEST(EvalCommand, MalformedDatasetNamesTheFile) {
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find("neither a BOP nor a NOCS-layout dataset"), std::string::npos)
       << r.output;
+}
+
+// A 2x2 mask_visib PNG in a 640x480 frame made ToObjectSamples read past the
+// mask, and eval exited 0 with 100 % metrics; a non-integer image id in
+// scene_gt.json was an internal error (exit 1). Both are input errors (exit 2).
+TEST(EvalCommand, HostileDatasetFilesExitTwo) {
+  const fs::path dir = TempDir("hostile_data");
+  ASSERT_EQ(RunRbpsim("render --scene scenes/smoke.yaml --frames 1 --format bop --out " +
+                      (dir / "render").string())
+                .exit_code,
+            0);
+  fs::path mask, gt;
+  for (const auto& e : fs::recursive_directory_iterator(dir / "render" / "bop")) {
+    if (e.path().parent_path().filename() == "mask_visib" && mask.empty()) mask = e.path();
+    if (e.path().filename() == "scene_gt.json") gt = e.path();
+  }
+  ASSERT_FALSE(mask.empty());
+  const std::string eval = "eval --estimator oracle --gt-masks --data " +
+                           (dir / "render" / "bop").string() + " --out " + (dir / "run").string();
+  const std::string good_mask = ReadFile(mask);
+  // An 8-bit grey 2x2 PNG, all 255 (made with Python's zlib and struct).
+  const char kMask2x2[] =
+      "\x89PNG\r\n\x1a\n\x00\x00\x00\x0dIHDR\x00\x00\x00\x02\x00\x00\x00\x02\x08\x00\x00"
+      "\x00\x00\x57\xdd\x52\xf8\x00\x00\x00\x0eIDAT\x78\x9c\x63\xf8\xff\x9f\xe1\xff\x7f\x00"
+      "\x0b\xfa\x03\xfd\xe0\x25\x8a\x10\x00\x00\x00\x00IEND\xae\x42\x60\x82";
+  WriteFileAtomic(mask, std::string(kMask2x2, sizeof(kMask2x2) - 1));
+  RunResult r = RunRbpsim(eval);
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find(mask.filename().string() + ": image is 2x2"), std::string::npos)
+      << r.output;
+  EXPECT_FALSE(fs::exists(dir / "run"));
+  WriteFileAtomic(mask, good_mask);
+  WriteFileAtomic(gt, "{\"first\": []}");
+  r = RunRbpsim(eval);
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("scene_gt.json: image id: \"first\""), std::string::npos) << r.output;
 }
 #endif
 
