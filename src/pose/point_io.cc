@@ -1,5 +1,7 @@
 #include "pose/point_io.h"
 
+#include <charconv>
+#include <cstdint>
 #include <cstring>
 #include <regex>
 #include <sstream>
@@ -11,9 +13,11 @@
 namespace rbpsim::pose {
 namespace {
 
-Points3f FromRows(const std::vector<float>& v) {
-  Points3f p(static_cast<Eigen::Index>(v.size() / 3), 3);
-  std::memcpy(p.data(), v.data(), v.size() * sizeof(float));
+// `v` holds `rows` x 3 floats, row-major.
+Points3f FromRows(const std::vector<float>& v, size_t rows) {
+  RBPSIM_CHECK(v.size() == 3 * rows);
+  Points3f p(static_cast<Eigen::Index>(rows), 3);
+  if (rows > 0) std::memcpy(p.data(), v.data(), v.size() * sizeof(float));
   return p;
 }
 
@@ -45,18 +49,31 @@ NpyArray ParseNpy(const std::string& path, const std::string& bytes) {
   if (!std::regex_search(header, m, std::regex("'shape':\\s*\\(([0-9, ]*)\\)"))) {
     ThrowInputError("{}: .npy header without shape ({})", path, header);
   }
+  // Every dimension and the element count must fit the file's real size: a
+  // header's shape is checked, overflow-safe, before anything is allocated.
   NpyArray a;
+  const size_t data = start + header_len;
+  const size_t available = bytes.size() - data;
+  const size_t item = f8 ? 8 : 4;
   size_t n = 1;
   const std::string dims = m[1].str();
   const std::regex number("[0-9]+");
   for (std::sregex_iterator it(dims.begin(), dims.end(), number), end; it != end; ++it) {
-    a.shape.push_back(std::stoll(it->str()));
-    n *= static_cast<size_t>(a.shape.back());
+    const std::string digits = it->str();
+    uint64_t dim = 0;
+    const auto [ptr, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), dim);
+    if (ec != std::errc() || dim > static_cast<uint64_t>(INT64_MAX) ||
+        __builtin_mul_overflow(n, static_cast<size_t>(dim), &n)) {
+      ThrowInputError("{}: .npy shape ({}) is too large for the file's {} data bytes", path, dims,
+                      available);
+    }
+    a.shape.push_back(static_cast<int64_t>(dim));
   }
-  const size_t data = start + header_len;
-  const size_t need = n * (f8 ? 8 : 4);
-  if (bytes.size() - data < need)
-    ThrowInputError("{}: truncated .npy data ({} of {} bytes)", path, bytes.size() - data, need);
+  size_t need = 0;
+  if (__builtin_mul_overflow(n, item, &need) || available < need) {
+    ThrowInputError("{}: truncated .npy data: shape ({}) needs {} x {} bytes, the file has {}",
+                    path, dims, n, item, available);
+  }
   a.data.resize(n);
   for (size_t i = 0; i < n; ++i) {
     if (f8) {
@@ -81,7 +98,7 @@ Points3f LoadPointCloud(const std::string& path) {
     const NpyArray a = ParseNpy(path, bytes);
     if (a.shape.size() != 2 || a.shape[1] != 3)
       ThrowInputError("{}: .npy shape must be (N, 3)", path);
-    points = FromRows(a.data);
+    points = FromRows(a.data, static_cast<size_t>(a.shape[0]));
   } else {
     std::istringstream in(bytes);
     std::string line;
@@ -110,7 +127,7 @@ Points3f LoadPointCloud(const std::string& path) {
         ThrowInputError("{}:{}: expected 3 numbers (x y z), got {}", path, line_no, row.size());
       v.insert(v.end(), row.begin(), row.end());
     }
-    points = FromRows(v);
+    points = FromRows(v, v.size() / 3);
   }
   if (points.rows() == 0) ThrowInputError("{}: no points", path);
   if (!points.allFinite()) ThrowInputError("{}: non-finite coordinates", path);

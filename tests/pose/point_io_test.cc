@@ -5,7 +5,6 @@
 #include "core/error.h"
 #include "core/fs.h"
 #include "pose/net_config.h"
-#include "pose/pickle_reader.h"
 
 namespace rbpsim::pose {
 namespace {
@@ -48,11 +47,50 @@ TEST(PointIo, BadFilesNameTheFileAndLine) {
   EXPECT_THROW(LoadPointCloud(Tmp("missing.npy")), InputError);
 }
 
-TEST(PickleReader, TruncatedPickleIsAnInputError) {
-  // PROTO 2, EMPTY_DICT, then the stream ends without STOP.
-  EXPECT_THROW(ParseStateDictPickle(std::string("\x80\x02}", 3), "x.pth"), InputError);
-  // PROTO 2, EMPTY_DICT, STOP: a valid empty dict.
-  EXPECT_TRUE(ParseStateDictPickle(std::string("\x80\x02}.", 4), "x.pth").empty());
+// A version 1.0 .npy file with header dict `dict` followed by `data_bytes` bytes of data.
+std::string NpyBytes(const std::string& dict, size_t data_bytes) {
+  std::string header = dict;
+  while ((10 + header.size() + 1) % 64 != 0) header += ' ';
+  header += '\n';
+  std::string out = "\x93NUMPY\x01";
+  out += '\0';
+  out += static_cast<char>(header.size() & 0xff);
+  out += static_cast<char>(header.size() >> 8);
+  return out + header + std::string(data_bytes, '\0');
+}
+
+void ExpectInputErrorNamingFile(const fs::path& file, const std::string& what) {
+  try {
+    LoadPointCloud(file);
+    FAIL() << file << " loaded";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(file.string()), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+  }
+}
+
+TEST(PointIo, NpyShapeMustFitTheFileSize) {
+  // 6148914691236517206 * 3 = 2^64 + 2: the element count wrapped to 2 and the
+  // 8 data bytes passed the size check (then a segfault copying into 0 rows).
+  // ...207 * 3 wraps to 5 (an 8-byte overflow of a 12-byte buffer, exit 0).
+  for (const std::string rows : {"6148914691236517206", "6148914691236517207",
+                                 "4611686018427387904", "99999999999999999999999"}) {
+    const fs::path file = Tmp("huge_" + rows.substr(0, 4) + ".npy");
+    WriteFileAtomic(file, NpyBytes("{'descr': '<f4', 'fortran_order': False, 'shape': (" + rows +
+                                       ", 3), }",
+                                   8));
+    ExpectInputErrorNamingFile(file, ".npy");
+  }
+  // float64 sizes count 8 bytes per element.
+  const fs::path f8 = Tmp("short_f8.npy");
+  WriteFileAtomic(f8, NpyBytes("{'descr': '<f8', 'fortran_order': False, 'shape': (2, 3), }", 24));
+  ExpectInputErrorNamingFile(f8, "truncated");
+  // The same header with all 48 bytes loads; (0, 3) is "no points".
+  WriteFileAtomic(f8, NpyBytes("{'descr': '<f8', 'fortran_order': False, 'shape': (2, 3), }", 48));
+  EXPECT_EQ(LoadPointCloud(f8).rows(), 2);
+  const fs::path empty = Tmp("empty.npy");
+  WriteFileAtomic(empty, NpyBytes("{'descr': '<f4', 'fortran_order': False, 'shape': (0, 3), }", 0));
+  ExpectInputErrorNamingFile(empty, "no points");
 }
 
 TEST(NetConfig, PresetsAndJsonRoundTrip) {
