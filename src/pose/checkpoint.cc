@@ -36,6 +36,22 @@ torch::ScalarType StorageDtype(const std::string& type, const std::string& where
   ThrowInputError("{}: unsupported tensor storage type {}", where, type);
 }
 
+// Whether every element of `t` (offset + sum of (size - 1) * stride) lies in a
+// storage of `elements` elements: lengths checked, no int64 overflow, no negative
+// offset or stride. Only for tensors with at least one element.
+bool FitsStorage(const PickledTensor& t, int64_t elements) {
+  if (t.stride.size() != t.shape.size() || t.storage_offset < 0) return false;
+  int64_t last = t.storage_offset;
+  for (size_t d = 0; d < t.shape.size(); ++d) {
+    int64_t step = 0;
+    if (t.shape[d] <= 0 || t.stride[d] < 0 ||
+        __builtin_mul_overflow(t.shape[d] - 1, t.stride[d], &step) ||
+        __builtin_add_overflow(last, step, &last))
+      return false;
+  }
+  return last < elements;
+}
+
 std::string List(const std::vector<std::string>& keys) {
   const size_t show = std::min<size_t>(keys.size(), 12);
   std::string s = fmt::format("{}", fmt::join(keys.begin(), keys.begin() + show, ", "));
@@ -80,7 +96,12 @@ LoadReport LoadOfficialStateDict(PoseNet9D& net, const std::string& path, bool s
 
   auto state = NamedState(net);
   LoadReport report;
-  std::vector<std::pair<torch::Tensor, const PickledTensor*>> to_copy;
+  struct ToCopy {
+    torch::Tensor dst;
+    const PickledTensor* t;
+    std::string name;
+  };
+  std::vector<ToCopy> to_copy;
   std::set<std::string> seen;
   for (const auto& [raw_name, t] : entries) {
     std::string name = StartsWith(raw_name, "module.") ? raw_name.substr(7) : raw_name;
@@ -101,7 +122,7 @@ LoadReport LoadOfficialStateDict(PoseNet9D& net, const std::string& path, bool s
                                               ShapeString(it->second.sizes())));
       continue;
     }
-    to_copy.emplace_back(it->second, &t);
+    to_copy.push_back({it->second, &t, name});
     report.loaded.push_back(name);
   }
   for (const auto& [key, tensor] : state) {
@@ -113,7 +134,7 @@ LoadReport LoadOfficialStateDict(PoseNet9D& net, const std::string& path, bool s
   torch::NoGradGuard no_grad;
   try {
     std::map<std::string, std::pair<at::DataPtr, size_t>> storages;
-    for (auto& [dst, t] : to_copy) {
+    for (auto& [dst, t, name] : to_copy) {
       const auto dtype = StorageDtype(t->storage_type, path);
       const std::string record = "data/" + t->storage_key;
       auto sit = storages.find(t->storage_key);
@@ -125,11 +146,12 @@ LoadReport LoadOfficialStateDict(PoseNet9D& net, const std::string& path, bool s
       }
       const size_t bytes = sit->second.second;
       const int64_t elements = static_cast<int64_t>(bytes / c10::elementSize(dtype));
-      int64_t last = t->storage_offset;
-      for (size_t d = 0; d < t->shape.size(); ++d) last += (t->shape[d] - 1) * t->stride[d];
-      if (dst.numel() > 0 && last >= elements) {
-        ThrowInputError("{}: tensor {} lies outside its storage (truncated file?)", path,
-                        t->storage_key);
+      if (dst.numel() > 0 && !FitsStorage(*t, elements)) {
+        ThrowInputError(
+            "{}: tensor {} (storage {}, offset {}, size {}, stride {}) lies outside its storage "
+            "of {} elements (truncated file?)",
+            path, name, t->storage_key, t->storage_offset, ShapeString(t->shape),
+            ShapeString(t->stride), elements);
       }
       const auto storage = torch::from_blob(sit->second.first.get(), {elements},
                                             torch::TensorOptions().dtype(dtype));

@@ -1,17 +1,26 @@
 #include "pose/pickle_reader.h"
 
 #include <cstring>
+#include <deque>
 #include <map>
-#include <memory>
-#include <variant>
+#include <set>
 
 #include "core/error.h"
 
 namespace rbpsim::pose {
 namespace {
 
+// Limits far above any state_dict (an official checkpoint has ~10^3 tensors, ~10^4
+// values and 2 levels of dicts) that keep a hostile pickle from exhausting memory.
+constexpr size_t kMaxValues = size_t{1} << 20;
+constexpr int kMaxDictDepth = 16;
+constexpr size_t kMaxNameLength = 4096;
+constexpr size_t kMaxTensorDims = 64;
+
 struct Value;
-using ValuePtr = std::shared_ptr<Value>;
+// Values live in the parser's arena: a pickle can build cycles (a dict holding
+// itself) and deep nesting, which reference counting would leak or free recursively.
+using ValuePtr = Value*;
 
 // A pickled object, reduced to what a state_dict needs.
 struct Value {
@@ -38,12 +47,6 @@ struct Value {
   PickledTensor tensor;
   std::string storage_key;
 };
-
-ValuePtr Make(Value::Kind kind) {
-  auto v = std::make_shared<Value>();
-  v->kind = kind;
-  return v;
-}
 
 class Parser {
  public:
@@ -85,6 +88,7 @@ class Parser {
           break;
         case 0x8a: {  // LONG1
           const int n = U8();
+          if (n > 8) Fail(fmt::format("LONG1 of {} bytes does not fit 64 bits", n));
           std::string_view d = Take(n);
           int64_t v = 0;
           for (int k = n - 1; k >= 0; --k) v = (v << 8) | static_cast<uint8_t>(d[k]);
@@ -268,6 +272,12 @@ class Parser {
     pos_ = end + 1;
     return v;
   }
+  ValuePtr Make(Value::Kind kind) {
+    if (arena_.size() >= kMaxValues) Fail(fmt::format("more than {} values", kMaxValues));
+    arena_.emplace_back();
+    arena_.back().kind = kind;
+    return &arena_.back();
+  }
   void PushInt(int64_t i) {
     auto v = Make(Value::kInt);
     v->i = i;
@@ -306,9 +316,16 @@ class Parser {
     if (d->kind != Value::kDict) Fail("SETITEM on a non-dict");
     d->dict.emplace_back(key, value);
   }
-  static std::vector<int64_t> Ints(const ValuePtr& tuple) {
+  // A tensor's size or stride tuple: up to kMaxTensorDims ints.
+  std::vector<int64_t> Ints(const ValuePtr& tuple, const char* what) const {
+    if (tuple->kind != Value::kTuple || tuple->items.size() > kMaxTensorDims)
+      Fail(fmt::format("bad tensor record: {} is not a tuple of at most {} ints", what,
+                       kMaxTensorDims));
     std::vector<int64_t> v;
-    for (const auto& item : tuple->items) v.push_back(item->i);
+    for (const auto& item : tuple->items) {
+      if (item->kind != Value::kInt) Fail(fmt::format("bad tensor record: {} holds a non-int", what));
+      v.push_back(item->i);
+    }
     return v;
   }
   ValuePtr Reduce(const ValuePtr& fn, const ValuePtr& args) {
@@ -316,14 +333,18 @@ class Parser {
     if (fn->s == "collections.OrderedDict") return Make(Value::kDict);
     if (fn->s == "torch._utils._rebuild_tensor_v2" || fn->s == "torch._utils._rebuild_tensor") {
       // (storage, storage_offset, size, stride, ...)
-      if (args->items.size() < 4 || args->items[0]->kind != Value::kStorage)
+      if (args->kind != Value::kTuple || args->items.size() < 4 ||
+          args->items[0]->kind != Value::kStorage || args->items[1]->kind != Value::kInt)
         Fail("bad tensor record");
       auto t = Make(Value::kTensor);
       t->tensor.storage_key = args->items[0]->storage_key;
       t->tensor.storage_type = args->items[0]->s;
       t->tensor.storage_offset = args->items[1]->i;
-      t->tensor.shape = Ints(args->items[2]);
-      t->tensor.stride = Ints(args->items[3]);
+      t->tensor.shape = Ints(args->items[2], "size");
+      t->tensor.stride = Ints(args->items[3], "stride");
+      if (t->tensor.shape.size() != t->tensor.stride.size())
+        Fail(fmt::format("bad tensor record: {} sizes but {} strides", t->tensor.shape.size(),
+                         t->tensor.stride.size()));
       return t;
     }
     if (fn->s == "torch._utils._rebuild_parameter") {
@@ -334,7 +355,9 @@ class Parser {
   }
   ValuePtr PersistentLoad(const ValuePtr& pid) {
     // ('storage', torch.<Type>Storage, key, location, numel)
-    if (pid->kind != Value::kTuple || pid->items.size() < 3 || pid->items[0]->s != "storage") {
+    if (pid->kind != Value::kTuple || pid->items.size() < 3 ||
+        pid->items[0]->kind != Value::kString || pid->items[0]->s != "storage" ||
+        pid->items[1]->kind != Value::kGlobal || pid->items[2]->kind != Value::kString) {
       Fail("unsupported persistent id");
     }
     auto v = Make(Value::kStorage);
@@ -347,17 +370,34 @@ class Parser {
   std::string_view b_;
   std::string where_;
   size_t pos_ = 0;
+  std::deque<Value> arena_;
   std::vector<ValuePtr> stack_;
   std::map<int64_t, ValuePtr> memo_;
 };
 
-void Flatten(const ValuePtr& d, const std::string& prefix,
-             std::vector<std::pair<std::string, PickledTensor>>& out) {
+// Appends the tensors of dict `d` (and of the dicts nested in it) to `out`. A
+// state_dict is a tree: a dict met twice (a cycle, or shared) or nested deeper
+// than kMaxDictDepth is an error, so a 15-byte self-referencing dict cannot
+// recurse forever and shared sub-dicts cannot multiply the output.
+void Flatten(const Value* d, const std::string& prefix, int depth, std::set<const Value*>& seen,
+             std::vector<std::pair<std::string, PickledTensor>>& out, const std::string& where) {
+  if (!seen.insert(d).second) {
+    ThrowInputError("{}: checkpoint pickle: the dict at \"{}\" is reached twice (a cycle?)",
+                    where, prefix);
+  }
+  if (depth > kMaxDictDepth) {
+    ThrowInputError("{}: checkpoint pickle: dicts nested deeper than {} at \"{}\"", where,
+                    kMaxDictDepth, prefix.substr(0, 200));
+  }
   for (const auto& [key, value] : d->dict) {
     if (key->kind != Value::kString) continue;
     const std::string name = prefix.empty() ? key->s : prefix + "." + key->s;
+    if (name.size() > kMaxNameLength) {
+      ThrowInputError("{}: checkpoint pickle: a key longer than {} characters", where,
+                      kMaxNameLength);
+    }
     if (value->kind == Value::kTensor) out.emplace_back(name, value->tensor);
-    if (value->kind == Value::kDict) Flatten(value, name, out);
+    if (value->kind == Value::kDict) Flatten(value, name, depth + 1, seen, out, where);
   }
 }
 
@@ -369,7 +409,8 @@ std::vector<std::pair<std::string, PickledTensor>> ParseStateDictPickle(std::str
   ValuePtr root = parser.Run();
   if (root->kind != Value::kDict) ThrowInputError("{}: checkpoint is not a dict of tensors", where);
   std::vector<std::pair<std::string, PickledTensor>> out;
-  Flatten(root, "", out);
+  std::set<const Value*> seen;
+  Flatten(root, "", 0, seen, out, where);
   return out;
 }
 

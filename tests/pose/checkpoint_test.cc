@@ -1,12 +1,17 @@
-// rbpsim's own checkpoint format: round trip and clear errors.
+// rbpsim's own checkpoint format: round trip and clear errors; the official
+// .pth loader on hostile archives.
 
 #include "pose/checkpoint.h"
 
 #include <gtest/gtest.h>
+
+#include <functional>
 #include <torch/csrc/jit/serialization/pickle.h>
 
 #include "core/error.h"
 #include "core/fs.h"
+#include "pickle_bytes.h"
+#include "torch_archive.h"
 
 namespace rbpsim::pose {
 namespace {
@@ -93,6 +98,60 @@ TEST(Checkpoint, WrongShapeNamesTheKey) {
     EXPECT_NE(std::string(e.what()).find("lacks tensor \"ts.conv4.bias\""), std::string::npos)
         << e.what();
   }
+}
+
+// An official-layout archive holding one tensor "posenet.ts.conv4.bias" (6 floats
+// in the Small network) with the given storage offset and strides.
+std::string BiasArchive(const std::string& name, int64_t offset, std::vector<int64_t> stride) {
+  testing::PickleBytes p;
+  p.Proto().EmptyDict().Str("posenet.ts.conv4.bias").Tensor("0", offset, {6}, stride);
+  p.SetItem().Stop();
+  const std::string path = Tmp(name).string();
+  testing::WriteTorchArchive(path, p.bytes, {{"0", std::string(6 * sizeof(float), '\0')}});
+  return path;
+}
+
+void ExpectInputError(const std::function<void()>& load, const std::string& path,
+                      const std::string& what) {
+  try {
+    load();
+    FAIL() << path << " loaded";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+  }
+}
+
+TEST(OfficialLoader, SelfReferencingDictIsAnInputError) {
+  // d = {}; d["a"] = d (the pickle reader's Flatten used to recurse on it forever).
+  const std::string path = Tmp("cycle.pth").string();
+  testing::WriteTorchArchive(path, std::string("\x80\x02}q\x00X\x01\x00\x00\x00\x61h\x00s.", 15));
+  PoseNet9D net(Small());
+  ExpectInputError([&] { LoadOfficialStateDict(net, path); }, path, "reached twice");
+  ExpectInputError([&] { LoadWeights(path, Small()); }, path, "reached twice");
+}
+
+TEST(OfficialLoader, TensorRecordsMustFitTheirStorage) {
+  PoseNet9D net(Small());
+  const auto lax = [&](const std::string& path) {
+    return [&net, path] { LoadOfficialStateDict(net, path, /*strict=*/false); };
+  };
+  // No strides for a 1-D tensor: the loader indexed stride[0] of an empty list.
+  std::string path = BiasArchive("no_stride.pth", 0, {});
+  ExpectInputError(lax(path), path, "1 sizes but 0 strides");
+  // (6 - 1) * 0x3333333333333334 wraps to 4 in int64: inside a 6-element storage
+  // by the old unchecked sum, far outside it really.
+  path = BiasArchive("wrapping_stride.pth", 0, {0x3333333333333334});
+  ExpectInputError(lax(path), path, "lies outside its storage");
+  path = BiasArchive("negative_offset.pth", -1, {1});
+  ExpectInputError(lax(path), path, "lies outside its storage");
+  path = BiasArchive("negative_stride.pth", 5, {-1});
+  ExpectInputError(lax(path), path, "lies outside its storage");
+  path = BiasArchive("past_the_end.pth", 1, {1});
+  ExpectInputError(lax(path), path, "lies outside its storage");
+  // The same record in bounds loads.
+  path = BiasArchive("fits.pth", 0, {1});
+  EXPECT_EQ(LoadOfficialStateDict(net, path, /*strict=*/false).loaded.size(), 1u);
 }
 
 }  // namespace
