@@ -23,6 +23,7 @@ Image<uint16_t> DecodePng16(const std::string& bytes, const std::string& what);
 /// Metric depth to uint16 at `mm_per_unit` (BOP depth_scale): round(z·1000 / scale),
 /// clipped to 65535 (bop_toolkit does not clip; we must).
 Image<uint16_t> DepthToU16(const DepthImage& depth, double depth_scale_mm);
+/// `image` must have 1 channel (the readers check decoded PNGs first).
 DepthImage U16ToDepth(const Image<uint16_t>& image, double depth_scale_mm);
 
 }  // namespace rbpsim::dataset
