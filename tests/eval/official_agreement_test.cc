@@ -1,23 +1,25 @@
 // Reproduces the official RBP-Pose evaluation's numbers stored in
-// tests/eval/data/official_agreement.json (192 objects in 60 images, all six
-// classes, mugs with and without visible handle, 6% failures, predictions swapped
-// between same-class objects so matching must cross objects).
+// tests/eval/data/official_agreement.json (all six classes, mugs with and
+// without visible handle, some failures, predictions swapped between
+// same-class objects so matching must cross objects), or in the fixture named
+// by $RBPSIM_AGREEMENT_FIXTURE.
 //
-// How the fixture was made (the harness is not committed, since it runs fetched
-// code): objects were drawn by a numpy script (seeded; rotation noise |N(0, 6 deg
-// x {0.3, 1, 3})|, translation N(0, 1.2 cm x level), log-size N(0, 0.06 x level),
-// coordinates rounded to 1e-7), given to the official compute_degree_cm_mAP
-// (lolrudy/RBP_Pose adf0741 evaluation/eval_utils_cass.py, imports of cv2 /
-// matplotlib / scipy / skimage / tqdm stubbed) with GT as sRT + NOCS scales and
-// predictions as RT + metric sizes, the eval_precise grids, iou_pose_thres=0.1 and
-// use_matches_for_pose=True. For "official_true" the official matching ran again
-// with compute_3d_iou_new replaced by rbpsim's exact IoUs in the official call
-// order. Command: make_fixture.sh 60 11 (gen_and_eval.py --frames 60 --seed 11
-// --fixture; agreement dump; gen_and_eval.py ... --true-ious; agreement compare).
+// Both are written by tools/official_agreement.py, which draws the objects
+// (numpy, seeded), runs the official compute_degree_cm_mAP of a user-fetched
+// copy of lolrudy/RBP_Pose on them (eval_precise grids, iou_pose_thres=0.1,
+// use_matches_for_pose=True) and, for "official_true", the same official
+// matching with an exact oriented-box IoU in place of the legacy one. With
+// --test it runs this binary on its fixture and reports the largest
+// difference, which every test here prints. The committed fixture:
+//   /usr/bin/python3 tools/official_agreement.py --official RBP_Pose --frames 60
+//       --seed 11 --out tests/eval/data/official_agreement.json
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <nlohmann/json.hpp>
 
 #include "core/fs.h"
@@ -27,6 +29,9 @@ namespace rbpsim::eval {
 namespace {
 
 using json = nlohmann::json;
+
+// Objects in the committed fixture.
+constexpr size_t kCommittedObjects = 185;
 
 Mat3d ToMat(const json& j) {
   Mat3d m;
@@ -38,11 +43,16 @@ Vec3d ToVec(const json& j) {
   return Vec3d(j[0].get<double>(), j[1].get<double>(), j[2].get<double>());
 }
 
+fs::path FixturePath() {
+  const char* env = std::getenv("RBPSIM_AGREEMENT_FIXTURE");
+  if (env && *env) return env;
+  return fs::path(RBPSIM_SOURCE_DIR) / "tests/eval/data/official_agreement.json";
+}
+
 class OfficialAgreement : public ::testing::Test {
  protected:
   void SetUp() override {
-    doc_ = json::parse(
-        ReadFile(fs::path(RBPSIM_SOURCE_DIR) / "tests/eval/data/official_agreement.json"));
+    doc_ = json::parse(ReadFile(FixturePath()));
     for (const json& o : doc_["objects"]) {
       Record r;
       r.suite = "agreement";
@@ -66,8 +76,29 @@ class OfficialAgreement : public ::testing::Test {
     summary_ = Summarize(records_);
   }
 
+  void TearDown() override {
+    std::printf("official_agreement: %d values compared, largest difference %.3g points\n",
+                compared_, largest_);
+  }
+
   // The issue asks for 0.1 points; the implementation matches to rounding.
   static constexpr double kTolerancePoints = 1e-6;
+
+  // EXPECT_NEAR to kTolerancePoints, keeping the largest difference.
+  void ExpectNear(double ours, double theirs, const std::string& what) {
+    EXPECT_NEAR(ours, theirs, kTolerancePoints) << what;
+    largest_ = std::max(largest_, std::abs(ours - theirs));
+    ++compared_;
+  }
+  // Points on a curve of APs in [0, 1].
+  void ExpectCurve(const std::vector<double>& ours, const json& theirs, const std::string& what) {
+    ASSERT_EQ(ours.size(), theirs.size()) << what;
+    for (size_t i = 0; i < ours.size(); ++i)
+      ExpectNear(100 * ours[i], 100 * theirs[i].get<double>(), what + " " + std::to_string(i));
+  }
+
+  int compared_ = 0;
+  double largest_ = 0.0;
 
   json doc_;
   std::vector<Record> records_;
@@ -75,7 +106,9 @@ class OfficialAgreement : public ::testing::Test {
 };
 
 TEST_F(OfficialAgreement, FixtureCoversAllClasses) {
-  EXPECT_EQ(records_.size(), 192u);
+  if (FixturePath() == fs::path(RBPSIM_SOURCE_DIR) / "tests/eval/data/official_agreement.json") {
+    EXPECT_EQ(records_.size(), kCommittedObjects);
+  }
   EXPECT_EQ(summary_.per_class.size(), 6u);
   EXPECT_GT(summary_.mean.num_failures, 0);
 }
@@ -87,32 +120,30 @@ TEST_F(OfficialAgreement, ReportedMetricsPerClassAndMean) {
     const json& legacy = doc_["official_legacy"][name]["reported"];
     const json& truth = doc_["official_true"][name]["reported"];
     SCOPED_TRACE(name);
-    EXPECT_NEAR(m.iou25, legacy["iou25"].get<double>(), kTolerancePoints);
-    EXPECT_NEAR(m.iou50, legacy["iou50"].get<double>(), kTolerancePoints);
-    EXPECT_NEAR(m.iou75, legacy["iou75"].get<double>(), kTolerancePoints);
-    EXPECT_NEAR(m.deg5_cm2, legacy["deg5_cm2"].get<double>(), kTolerancePoints);
-    EXPECT_NEAR(m.deg5_cm5, legacy["deg5_cm5"].get<double>(), kTolerancePoints);
-    EXPECT_NEAR(m.deg10_cm2, legacy["deg10_cm2"].get<double>(), kTolerancePoints);
-    EXPECT_NEAR(m.deg10_cm5, legacy["deg10_cm5"].get<double>(), kTolerancePoints);
-    EXPECT_NEAR(m.deg10_cm10, legacy["deg10_cm10"].get<double>(), kTolerancePoints);
-    EXPECT_NEAR(m.iou25_true, truth["iou25"].get<double>(), kTolerancePoints);
-    EXPECT_NEAR(m.iou50_true, truth["iou50"].get<double>(), kTolerancePoints);
-    EXPECT_NEAR(m.iou75_true, truth["iou75"].get<double>(), kTolerancePoints);
+    const std::pair<const char*, double> ours[] = {
+        {"iou25", m.iou25},         {"iou50", m.iou50},           {"iou75", m.iou75},
+        {"deg5_cm2", m.deg5_cm2},   {"deg5_cm5", m.deg5_cm5},     {"deg10_cm2", m.deg10_cm2},
+        {"deg10_cm5", m.deg10_cm5}, {"deg10_cm10", m.deg10_cm10}};
+    for (const auto& [key, value] : ours) ExpectNear(value, legacy[key].get<double>(), key);
+    ExpectNear(m.iou25_true, truth["iou25"].get<double>(), "iou25_true");
+    ExpectNear(m.iou50_true, truth["iou50"].get<double>(), "iou50_true");
+    ExpectNear(m.iou75_true, truth["iou75"].get<double>(), "iou75_true");
   }
 }
 
-TEST_F(OfficialAgreement, MeanCurvesOnThePreciseGrids) {
-  auto expect_curve = [](const std::vector<double>& ours, const json& theirs, const char* what) {
-    ASSERT_EQ(ours.size(), theirs.size()) << what;
-    for (size_t i = 0; i < ours.size(); ++i)
-      EXPECT_NEAR(100 * ours[i], 100 * theirs[i].get<double>(), kTolerancePoints)
-          << what << " " << i;
-  };
-  const json& legacy = doc_["official_legacy"]["mean"];
-  expect_curve(summary_.mean.ap_iou_legacy, legacy["ap_iou"], "IoU legacy");
-  expect_curve(summary_.mean.ap_iou_true, doc_["official_true"]["mean"]["ap_iou"], "IoU true");
-  expect_curve(summary_.mean.ap_degree, legacy["ap_degree"], "degree at 100 cm");
-  expect_curve(summary_.mean.ap_shift, legacy["ap_shift"], "shift at 360 deg");
+// The mean curves; per class too where the fixture has them.
+TEST_F(OfficialAgreement, CurvesOnThePreciseGrids) {
+  for (int c = -1; c < kNumCategories; ++c) {
+    const std::string name = c < 0 ? "mean" : std::string(CategoryName(CategoryFromId(c)));
+    const Metrics& m = c < 0 ? summary_.mean : summary_.per_class.at(CategoryFromId(c));
+    const json& legacy = doc_["official_legacy"][name];
+    if (!legacy.contains("ap_iou")) continue;
+    SCOPED_TRACE(name);
+    ExpectCurve(m.ap_iou_legacy, legacy["ap_iou"], "IoU legacy");
+    ExpectCurve(m.ap_iou_true, doc_["official_true"][name]["ap_iou"], "IoU true");
+    ExpectCurve(m.ap_degree, legacy["ap_degree"], "degree at 100 cm");
+    ExpectCurve(m.ap_shift, legacy["ap_shift"], "shift at 360 deg");
+  }
 }
 
 }  // namespace
