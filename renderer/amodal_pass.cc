@@ -294,7 +294,8 @@ void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const C
             job.hits[static_cast<size_t>(v - job.by0) * job.bw + (u - job.bx0)] = label;
           }
         };
-        TraceTiles<N>(job.scene, gen, job.grid, t, t + 1, want, on_packet, job.ray_mask);
+        TraceTiles<N>(job.scene, gen, job.grid, t, t + 1, want, on_packet, job.ray_mask,
+                      packet_width == 1);
       }
       // The known hits: where the full frame sees the object (inside its
       // visible bbox); every other known pixel is a miss, as `hits` starts.
@@ -374,6 +375,8 @@ void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const C
   }
 }
 
+template void Raycaster::Impl::AmodalPass<4>(const std::vector<InstanceInfo>&, const Camera&,
+                                             const RenderOptions&, RTCScene, Frame*) const;
 template void Raycaster::Impl::AmodalPass<8>(const std::vector<InstanceInfo>&, const Camera&,
                                              const RenderOptions&, RTCScene, Frame*) const;
 template void Raycaster::Impl::AmodalPass<16>(const std::vector<InstanceInfo>&, const Camera&,

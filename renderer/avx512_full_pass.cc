@@ -30,6 +30,7 @@
 #include <vector>
 
 #include "renderer/avx512_kernels.h"
+#include "renderer/hit_geometry.h"
 
 #ifndef __AVX512BW__
 #error "avx512_full_pass.cc must be compiled with -mavx512f -mavx512bw -mavx512dq -mavx512vl"
@@ -68,6 +69,113 @@ void SetupRays16AndInTile(RTCRayHit16* rh, int* valid_out, int* in_tile_out, __m
 // The lanes whose in_tile flag (written by SetupRays16AndInTile) is set.
 __mmask16 InTileMask16(const int* in_tile) {
   return _mm512_test_epi32_mask(_mm512_load_si512(in_tile), _mm512_load_si512(in_tile));
+}
+
+// 8 of the 16 float lanes as doubles: the low (H = 0) or high half.
+template <int H>
+__m512d Half(__m512 v) {
+  return _mm512_cvtps_pd(H == 0 ? _mm512_castps512_ps256(v) : _mm512_extractf32x8_ps(v, 1));
+}
+
+// The float lanes of two halves.
+__m512 Floats(__m512d lo, __m512d hi) {
+  return _mm512_insertf32x8(_mm512_castps256_ps512(_mm512_cvtpd_ps(lo)), _mm512_cvtpd_ps(hi), 1);
+}
+
+// The hit formula of hit_geometry.h on 8 lanes, the operations of RefineHit
+// and CameraPlane (portable_shading.cc) in their order. The face plane in
+// camera coordinates, w . p = c, from the lanes' face normals n and plane
+// offsets k:
+void CameraPlaneHalf(const InstanceInfo& info, __m512d n0, __m512d n1, __m512d n2, __m512d k,
+                     __m512d* w, __m512d* c) {
+  const double* m = info.mesh_from_camera;
+  const double* o = info.camera_in_mesh;
+  for (int j = 0; j < 3; ++j) {
+    w[j] = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(_mm512_set1_pd(m[j]), n0),
+                                       _mm512_mul_pd(_mm512_set1_pd(m[3 + j]), n1)),
+                         _mm512_mul_pd(_mm512_set1_pd(m[6 + j]), n2));
+  }
+  const __m512d no = _mm512_add_pd(
+      _mm512_add_pd(_mm512_mul_pd(n0, _mm512_set1_pd(o[0])), _mm512_mul_pd(n1, _mm512_set1_pd(o[1]))),
+      _mm512_mul_pd(n2, _mm512_set1_pd(o[2])));
+  *c = _mm512_sub_pd(k, no);
+}
+
+// t of the rays (x, y, 1) against the planes (w, c), Embree's tf where the
+// plane gives none.
+__m512d PlaneT(const __m512d* w, __m512d c, __m512d x, __m512d y, __m512d tf) {
+  const __m512d nd =
+      _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(w[0], x), _mm512_mul_pd(w[1], y)), w[2]);
+  const __m512d t = _mm512_div_pd(c, nd);
+  const __mmask8 ok =
+      _mm512_cmp_pd_mask(t, _mm512_setzero_pd(), _CMP_GT_OQ) &
+      _mm512_cmp_pd_mask(_mm512_abs_pd(_mm512_sub_pd(t, tf)),
+                         _mm512_mul_pd(tf, _mm512_set1_pd(kRefineTolerance)), _CMP_LE_OQ);
+  return _mm512_mask_mov_pd(tf, ok, t);
+}
+
+// NOCS component r of the hit points at t along (x, y, 1).
+__m512d NocsHalf(const InstanceInfo& info, int r, __m512d t, __m512d x, __m512d y) {
+  const double* m = info.mesh_from_camera;
+  const __m512d dm = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(_mm512_set1_pd(m[3 * r]), x),
+                                                 _mm512_mul_pd(_mm512_set1_pd(m[3 * r + 1]), y)),
+                                   _mm512_set1_pd(m[3 * r + 2]));
+  return _mm512_add_pd(
+      _mm512_add_pd(_mm512_set1_pd(info.camera_in_mesh[r]), _mm512_mul_pd(t, dm)),
+      _mm512_set1_pd(0.5));
+}
+
+// The face normals (*fx, *fy, *fz) and the hit formula's depth (into *z)
+// and, with nocs non-null, NOCS values (into nocs[3]) of the lanes m of a
+// packet whose hits lie on instance `info`; other lanes are kept. The
+// normals and plane offsets are gathered from the face records (prim16 = 16
+// * prim id per lane); a mesh whose faces share one plane needs none.
+void ShadeGeometry16(const InstanceInfo& info, __mmask16 m, __m512i prim16, __m512 dx, __m512 dy,
+                     __m512 tfar, __m512* fx, __m512* fy, __m512* fz, __m512* z, __m512* nocs) {
+  const MeshRecord& mesh = *info.mesh;
+  const float* rec = mesh.face_records;
+  const __m512d x[2] = {Half<0>(dx), Half<1>(dx)};
+  const __m512d y[2] = {Half<0>(dy), Half<1>(dy)};
+  const __m512d tf[2] = {Half<0>(tfar), Half<1>(tfar)};
+  __m512d t[2];
+  if (mesh.one_plane) {
+    *fx = _mm512_set1_ps(rec[MeshRecord::kRecordNormal]);
+    *fy = _mm512_set1_ps(rec[MeshRecord::kRecordNormal + 1]);
+    *fz = _mm512_set1_ps(rec[MeshRecord::kRecordNormal + 2]);
+    const double* p = info.plane_in_camera;
+    const __m512d w[3] = {_mm512_set1_pd(p[0]), _mm512_set1_pd(p[1]), _mm512_set1_pd(p[2])};
+    for (int h = 0; h < 2; ++h) t[h] = PlaneT(w, _mm512_set1_pd(p[3]), x[h], y[h], tf[h]);
+  } else {
+    const __m512 zero = _mm512_setzero_ps();
+    auto field = [&](int f) {
+      return _mm512_mask_i32gather_ps(zero, m, _mm512_add_epi32(prim16, _mm512_set1_epi32(f)), rec,
+                                      4);
+    };
+    *fx = field(MeshRecord::kRecordNormal);
+    *fy = field(MeshRecord::kRecordNormal + 1);
+    *fz = field(MeshRecord::kRecordNormal + 2);
+    const __m512i k_index =
+        _mm512_add_epi32(prim16, _mm512_set1_epi32(MeshRecord::kRecordPlaneOffset));
+    const __m512d k[2] = {
+        _mm512_mask_i32gather_pd(_mm512_setzero_pd(), static_cast<__mmask8>(m),
+                                 _mm512_castsi512_si256(k_index), rec, 4),
+        _mm512_mask_i32gather_pd(_mm512_setzero_pd(), static_cast<__mmask8>(m >> 8),
+                                 _mm512_extracti64x4_epi64(k_index, 1), rec, 4)};
+    const __m512d n0[2] = {Half<0>(*fx), Half<1>(*fx)};
+    const __m512d n1[2] = {Half<0>(*fy), Half<1>(*fy)};
+    const __m512d n2[2] = {Half<0>(*fz), Half<1>(*fz)};
+    for (int h = 0; h < 2; ++h) {
+      __m512d w[3], c;
+      CameraPlaneHalf(info, n0[h], n1[h], n2[h], k[h], w, &c);
+      t[h] = PlaneT(w, c, x[h], y[h], tf[h]);
+    }
+  }
+  *z = _mm512_mask_mov_ps(*z, m, Floats(t[0], t[1]));
+  if (!nocs) return;
+  for (int r = 0; r < 3; ++r) {
+    nocs[r] = _mm512_mask_mov_ps(
+        nocs[r], m, Floats(NocsHalf(info, r, t[0], x[0], y[0]), NocsHalf(info, r, t[1], x[1], y[1])));
+  }
 }
 
 // The second half of NormalizeAndIncidence16, given inv = 1 / |n|.
@@ -192,13 +300,25 @@ void StorePacket16(const PacketTargets& t, int px, int py, __mmask16 in_tile, __
   }
 }
 
-// Depth only: z where hit, else 0.
+// Depth only: z of the hit (hit_geometry.h) where hit, else 0.
 void StoreDepth16(float* depth, int width, int px, int py, __mmask16 in_tile,
-                  const RTCRayHit16& rh) {
+                  const RTCRayHit16& rh, const InstanceInfo* table) {
   const __m512i invalid = _mm512_set1_epi32(static_cast<int>(RTC_INVALID_GEOMETRY_ID));
   const __mmask16 hit =
       in_tile & _mm512_cmpneq_epi32_mask(_mm512_load_si512(rh.hit.geomID), invalid);
-  const __m512 z = _mm512_maskz_mov_ps(hit, _mm512_load_ps(rh.ray.tfar));
+  const __m512i inst_v = _mm512_load_si512(rh.hit.instID[0]);
+  const __m512i prim16 = _mm512_slli_epi32(_mm512_load_si512(rh.hit.primID), 4);
+  const __m512 dx = _mm512_load_ps(rh.ray.dir_x), dy = _mm512_load_ps(rh.ray.dir_y);
+  const __m512 tfar = _mm512_load_ps(rh.ray.tfar);
+  __m512 z = _mm512_setzero_ps();
+  for (__mmask16 remaining = hit; remaining;) {
+    const unsigned g = rh.hit.instID[0][__builtin_ctz(remaining)];
+    const __mmask16 m =
+        remaining & _mm512_cmpeq_epi32_mask(inst_v, _mm512_set1_epi32(static_cast<int>(g)));
+    remaining &= static_cast<__mmask16>(~m);
+    __m512 fx, fy, fz;
+    ShadeGeometry16(table[g], m, prim16, dx, dy, tfar, &fx, &fy, &fz, &z, nullptr);
+  }
   if (in_tile == 0xFFFF) {
     const size_t p0 = static_cast<size_t>(py) * width + px;
     _mm_storeu_ps(depth + p0, Row<0>(z));
@@ -225,9 +345,12 @@ void ShadePacket16(const PacketTargets& t, int px, int py, __mmask16 in_tile, co
   const __m512i inst_v = _mm512_load_si512(rh.hit.instID[0]);
   const __mmask16 hit =
       in_tile & _mm512_cmpneq_epi32_mask(_mm512_load_si512(rh.hit.geomID), invalid);
-  const __m512 z = _mm512_maskz_mov_ps(hit, _mm512_load_ps(rh.ray.tfar));
+  const __m512 tfar = _mm512_load_ps(rh.ray.tfar);
   const __m512 dx = _mm512_load_ps(rh.ray.dir_x), dy = _mm512_load_ps(rh.ray.dir_y);
   const __m512 zero = _mm512_setzero_ps();
+  const __m512i prim = _mm512_load_si512(rh.hit.primID);
+  const __m512i prim16 = _mm512_slli_epi32(prim, 4);  // MeshRecord::kRecord floats per face
+  __m512 z = zero;
   const __m256i zero16 = _mm256_setzero_si256();
   const bool normals = t.normals != nullptr;
   // A whole packet on one support plane (most of a table scene): one normal.
@@ -235,6 +358,8 @@ void ShadePacket16(const PacketTargets& t, int px, int py, __mmask16 in_tile, co
     const unsigned first = rh.hit.instID[0][0];
     if (table[first].flat &&
         _mm512_cmpeq_epi32_mask(inst_v, _mm512_set1_epi32(static_cast<int>(first))) == 0xFFFF) {
+      __m512 fx, fy, fz;
+      ShadeGeometry16(table[first], hit, prim16, dx, dy, tfar, &fx, &fy, &fz, &z, nullptr);
       const Vec3f& n = table[first].flat_normal;
       __m512 nx = _mm512_set1_ps(n.x()), ny = _mm512_set1_ps(n.y()), nz = _mm512_set1_ps(n.z());
       __m512 inc;
@@ -250,8 +375,6 @@ void ShadePacket16(const PacketTargets& t, int px, int py, __mmask16 in_tile, co
   __m512 nx = zero, ny = zero, nz = zero;
   __m512 nocs[3] = {zero, zero, zero};
   __m512i inst = _mm512_setzero_si512(), cat = inst, part = inst;
-  const __m512i prim = _mm512_load_si512(rh.hit.primID);
-  const __m512i prim16 = _mm512_slli_epi32(prim, 4);  // MeshRecord::kRecord floats per face
   __mmask16 remaining = hit;
   while (remaining) {
     const unsigned g = rh.hit.instID[0][__builtin_ctz(remaining)];
@@ -265,8 +388,10 @@ void ShadePacket16(const PacketTargets& t, int px, int py, __mmask16 in_tile, co
       return _mm512_mask_i32gather_ps(zero, m, _mm512_add_epi32(prim16, _mm512_set1_epi32(k)), rec,
                                       4);
     };
+    __m512 fx, fy, fz;
+    ShadeGeometry16(info, m, prim16, dx, dy, tfar, &fx, &fy, &fz, &z,
+                    t.nocs && info.object_index >= 0 ? nocs : nullptr);
     if (normals) {
-      const __m512 fx = field(9), fy = field(10), fz = field(11);
       const Mat3f& r = info.normal_from_mesh;
       auto rot = [&](int row) {
         return _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(_mm512_set1_ps(r(row, 0)), fx),
@@ -280,18 +405,8 @@ void ShadePacket16(const PacketTargets& t, int px, int py, __mmask16 in_tile, co
     if (info.object_index < 0) continue;  // support geometry: no labels
     inst = _mm512_mask_mov_epi32(inst, m, _mm512_set1_epi32(info.instance_id));
     cat = _mm512_mask_mov_epi32(cat, m, _mm512_set1_epi32(info.category_id));
-    if (mesh.num_parts) part = _mm512_mask_mov_epi32(part, m, _mm512_castps_si512(field(12)));
-    if (t.nocs) {
-      // Barycentric interpolation in mesh units, as the SSE path:
-      // ((a + u (b - a)) + v (c - a)) + 0.5.
-      const __m512 bu = _mm512_load_ps(rh.hit.u), bv = _mm512_load_ps(rh.hit.v);
-      const __m512 half = _mm512_set1_ps(0.5f);
-      for (int k = 0; k < 3; ++k) {
-        const __m512 a = field(k), ba = field(3 + k), ca = field(6 + k);
-        const __m512 v = _mm512_add_ps(
-            _mm512_add_ps(_mm512_add_ps(a, _mm512_mul_ps(bu, ba)), _mm512_mul_ps(bv, ca)), half);
-        nocs[k] = _mm512_mask_mov_ps(nocs[k], m, v);
-      }
+    if (mesh.num_parts) {
+      part = _mm512_mask_mov_epi32(part, m, _mm512_castps_si512(field(MeshRecord::kRecordPart)));
     }
     if (local) {
       // Pixel count and bbox from the lane mask: lane i is (px + i % 4, py + i / 4).
@@ -419,9 +534,11 @@ inline void PrefetchFaceRecords(const RTCRayHit16& rh, const InstanceInfo* table
 // the trace, each such load waited until every older store, including the
 // previous packet's cache-missing image stores, had reached the cache. A
 // batch later those stores have long drained.
+// With `prefetch` (the frame's instance table), the face records of each
+// packet's hits are prefetched while the rest of the batch is traced.
 template <typename OnPacket>
 void TraceTiles16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int begin, int end,
-                  OnPacket&& on_packet) {
+                  OnPacket&& on_packet, const InstanceInfo* prefetch = nullptr) {
   constexpr int kBatch = kTraceBatch16;
   struct alignas(64) Slot {
     RTCRayHit16 rh;
@@ -461,10 +578,16 @@ void TraceTiles16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int b
             _mm_setr_ps(gen.Dx(px), gen.Dx(px + 1), gen.Dx(px + 2), gen.Dx(px + 3)), dy0, dy1, dy2,
             dy3, nullptr);
         rtcIntersect16(slot.valid, scene, &context, &slot.rh);
-        if (queued == kBatch) flush();
+        // A packet late, as RenderTiles16 does.
+        if (prefetch && queued >= 2) PrefetchFaceRecords(slots[queued - 2].rh, prefetch);
+        if (queued == kBatch) {
+          if (prefetch) PrefetchFaceRecords(slots[queued - 1].rh, prefetch);
+          flush();
+        }
       }
     }
   }
+  if (prefetch && queued >= 1) PrefetchFaceRecords(slots[queued - 1].rh, prefetch);
   flush();
 }
 
@@ -597,11 +720,12 @@ void RenderTiles16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int 
 }
 
 void TraceDepth16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int begin, int end,
-                  float* depth, int width) {
+                  const InstanceInfo* table, float* depth, int width) {
   TraceTiles16(scene, gen, grid, begin, end,
                [&](int px, int py, const int* in_tile, const int*, const RTCRayHit16& rh) {
-                 StoreDepth16(depth, width, px, py, InTileMask16(in_tile), rh);
-               });
+                 StoreDepth16(depth, width, px, py, InTileMask16(in_tile), rh, table);
+               },
+               table);
 }
 
 int64_t TraceBare16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int begin, int end) {

@@ -37,9 +37,10 @@ RTCIntersectContext CoherentContext16();
 // hit, so a packet buffer needs this once, not per trace.
 void InitFixedRayFields16(RTCRayHit16* rh);
 
-// The depth-only pass: depth[v * width + u] = z of the hit, 0 for a miss.
+// The depth-only pass: depth[v * width + u] = z of the hit (hit_geometry.h;
+// table = what each instance geomID means), 0 for a miss.
 void TraceDepth16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int begin, int end,
-                  float* depth, int width);
+                  const InstanceInfo* table, float* depth, int width);
 
 // The benchmark's bare loop: the same packets, nothing written.
 // \return the number of rays that hit.

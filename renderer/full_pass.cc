@@ -72,6 +72,7 @@ void Raycaster::Impl::RenderN(const RenderScene& scene, const Camera& camera,
   float* incidence = options.normals ? frame->incidence.data.data() : nullptr;
   const bool depth_only = !labels && !nocs && !normals;
   const InstanceInfo* info_table = infos.data();
+  const bool single_rays = packet_width == 1;
   PacketTargets targets;
   targets.width = w;
   targets.depth = depth;
@@ -91,7 +92,7 @@ void Raycaster::Impl::RenderN(const RenderScene& scene, const Camera& camera,
         if (depth_only) {
           if constexpr (N == 16) {
             if (avx512) {
-              TraceDepth16(top.scene, gen, grid, r.begin(), r.end(), depth, w);
+              TraceDepth16(top.scene, gen, grid, r.begin(), r.end(), info_table, depth, w);
               return;
             }
           }
@@ -99,11 +100,18 @@ void Raycaster::Impl::RenderN(const RenderScene& scene, const Camera& camera,
                         [&](int px, int py, const int* in_tile, const int*, const RayHit& rh) {
                           for (int i = 0; i < N; ++i) {
                             if (!in_tile[i]) continue;
-                            const bool hit = rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID;
-                            depth[static_cast<size_t>(py + i / kW) * w + px + i % kW] =
-                                hit ? rh.ray.tfar[i] : 0.0f;
+                            float z = 0.0f;
+                            if (rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID) {
+                              const InstanceInfo& info = info_table[rh.hit.instID[0][i]];
+                              RefineHit(info,
+                                        info.mesh->face_records +
+                                            MeshRecord::kRecord * size_t{rh.hit.primID[i]},
+                                        rh.ray.dir_x[i], rh.ray.dir_y[i], rh.ray.tfar[i], &z,
+                                        nullptr);
+                            }
+                            depth[static_cast<size_t>(py + i / kW) * w + px + i % kW] = z;
                           }
-                        });
+                        }, 0xFFFFFFFFu, single_rays);
         } else if (staged) {
           RenderTiles16(top.scene, gen, grid, r.begin(), r.end(), targets, info_table,
                         stats ? &local : nullptr, part_offset.data());
@@ -112,7 +120,7 @@ void Raycaster::Impl::RenderN(const RenderScene& scene, const Camera& camera,
                         [&](int px, int py, const int* in_tile, const int*, const RayHit& rh) {
                           ShadePacketPortable<N>(targets, px, py, in_tile, rh, info_table,
                                                  stats ? &local : nullptr, part_offset.data());
-                        });
+                        }, 0xFFFFFFFFu, single_rays);
         }
         if (stats) {
           std::lock_guard<std::mutex> lock(merge);
@@ -139,6 +147,7 @@ int64_t Raycaster::Impl::TraceBareN(const RenderScene& scene, const Camera& came
   const SceneHandle top = MakeScene(infos);
   const RayGen gen(camera, 0, camera.width, 0, camera.height);
   const TileGrid grid{0, 0, camera.width, camera.height, options.tile_size};
+  const bool single_rays = packet_width == 1;
   std::atomic<int64_t> total{0};
   tbb::parallel_for(
       tbb::blocked_range<int>(0, grid.count()), [&](const tbb::blocked_range<int>& r) {
@@ -155,16 +164,20 @@ int64_t Raycaster::Impl::TraceBareN(const RenderScene& scene, const Camera& came
                         for (int i = 0; i < N; ++i) {
                           hits += in_tile[i] && rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID;
                         }
-                      });
+                      }, 0xFFFFFFFFu, single_rays);
         total += hits;
       });
   return total.load();
 }
 
+template void Raycaster::Impl::RenderN<4>(const RenderScene&, const Camera&, const RenderOptions&,
+                                          Frame*) const;
 template void Raycaster::Impl::RenderN<8>(const RenderScene&, const Camera&, const RenderOptions&,
                                           Frame*) const;
 template void Raycaster::Impl::RenderN<16>(const RenderScene&, const Camera&, const RenderOptions&,
                                            Frame*) const;
+template int64_t Raycaster::Impl::TraceBareN<4>(const RenderScene&, const Camera&,
+                                                const RenderOptions&) const;
 template int64_t Raycaster::Impl::TraceBareN<8>(const RenderScene&, const Camera&,
                                                 const RenderOptions&) const;
 template int64_t Raycaster::Impl::TraceBareN<16>(const RenderScene&, const Camera&,

@@ -17,7 +17,7 @@
 
 namespace rbpsim::renderer {
 
-// 16-wide (4x4 pixels) or 8-wide (4x2) packets.
+// 16-wide (4x4 pixels), 8-wide (4x2) or 4-wide (4x1) packets.
 template <int N>
 struct Packet;
 template <>
@@ -36,6 +36,49 @@ struct Packet<8> {
     rtcIntersect8(valid, s, c, rh);
   }
 };
+template <>
+struct Packet<4> {
+  using RayHit = RTCRayHit4;
+  static constexpr int kW = 4, kH = 1;
+  static void Intersect(const int* valid, RTCScene s, RTCIntersectContext* c, RayHit* rh) {
+    rtcIntersect4(valid, s, c, rh);
+  }
+};
+
+// The valid lanes of a packet traced one by one with rtcIntersect1 (the
+// single-ray kernels: RaycasterOptions::packet_width 1).
+template <typename RayHitN>
+void IntersectLanesSingly(int n, const int* valid, RTCScene s, RTCIntersectContext* c,
+                          RayHitN* rh) {
+  for (int i = 0; i < n; ++i) {
+    if (!valid[i]) continue;
+    RTCRayHit r;
+    r.ray.org_x = rh->ray.org_x[i];
+    r.ray.org_y = rh->ray.org_y[i];
+    r.ray.org_z = rh->ray.org_z[i];
+    r.ray.tnear = rh->ray.tnear[i];
+    r.ray.dir_x = rh->ray.dir_x[i];
+    r.ray.dir_y = rh->ray.dir_y[i];
+    r.ray.dir_z = rh->ray.dir_z[i];
+    r.ray.time = rh->ray.time[i];
+    r.ray.tfar = rh->ray.tfar[i];
+    r.ray.mask = rh->ray.mask[i];
+    r.ray.id = rh->ray.id[i];
+    r.ray.flags = rh->ray.flags[i];
+    r.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    r.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+    rtcIntersect1(s, c, &r);
+    rh->ray.tfar[i] = r.ray.tfar;
+    rh->hit.Ng_x[i] = r.hit.Ng_x;
+    rh->hit.Ng_y[i] = r.hit.Ng_y;
+    rh->hit.Ng_z[i] = r.hit.Ng_z;
+    rh->hit.u[i] = r.hit.u;
+    rh->hit.v[i] = r.hit.v;
+    rh->hit.primID[i] = r.hit.primID;
+    rh->hit.geomID[i] = r.hit.geomID;
+    rh->hit.instID[0][i] = r.hit.instID[0];
+  }
+}
 
 // Ray directions ((u - cx)/fx, (v - cy)/fy, 1): with dz = 1 the hit distance
 // tfar IS the depth z. Computed the same way in every pass so that a pixel
@@ -118,12 +161,14 @@ struct PacketTargets {
 // traced keep geomID = RTC_INVALID_GEOMETRY_ID), so it can write misses too.
 // A packet with no traced lane is skipped (on_packet is not called): the
 // caller must already know the answer for its pixels. Rays carry `ray_mask`
-// (Embree's geometry masks: AmodalRayMask).
+// (Embree's geometry masks: AmodalRayMask); `single_rays` traces the lanes
+// one by one (rtcIntersect1) instead of as a packet.
 // The portable tracer (SSE ray set-up, one packet at a time); the AVX-512
 // passes have their own (avx512_full_pass.cc, avx512_amodal.cc).
 template <int N, typename Want, typename OnPacket>
 void TraceTiles(RTCScene scene, const RayGen& gen, const TileGrid& grid, int begin, int end,
-                Want&& want, OnPacket&& on_packet, unsigned ray_mask = 0xFFFFFFFFu) {
+                Want&& want, OnPacket&& on_packet, unsigned ray_mask = 0xFFFFFFFFu,
+                bool single_rays = false) {
   using P = Packet<N>;
   alignas(64) typename P::RayHit rh;
   alignas(64) int valid[N];
@@ -178,7 +223,11 @@ void TraceTiles(RTCScene scene, const RayGen& gen, const TileGrid& grid, int beg
           _mm_store_si128(reinterpret_cast<__m128i*>(rh.hit.geomID + i), invalid4);
           _mm_store_si128(reinterpret_cast<__m128i*>(rh.hit.instID[0] + i), invalid4);
         }
-        P::Intersect(valid, scene, &context, &rh);
+        if (single_rays) {
+          IntersectLanesSingly(N, valid, scene, &context, &rh);
+        } else {
+          P::Intersect(valid, scene, &context, &rh);
+        }
         on_packet(px, py, in_tile, valid, rh);
       }
     }

@@ -5,9 +5,56 @@
 
 #include "renderer/portable_shading.h"
 
+#include <cmath>
 #include <cstring>
 
+#include "renderer/hit_geometry.h"
+
 namespace rbpsim::renderer {
+
+void CameraPlane(const InstanceInfo& info, const float* record, double* w, double* c) {
+  const double* m = info.mesh_from_camera;
+  const double* o = info.camera_in_mesh;
+  const double n0 = record[MeshRecord::kRecordNormal];
+  const double n1 = record[MeshRecord::kRecordNormal + 1];
+  const double n2 = record[MeshRecord::kRecordNormal + 2];
+  double k;
+  std::memcpy(&k, record + MeshRecord::kRecordPlaneOffset, sizeof(k));
+  for (int j = 0; j < 3; ++j) w[j] = (m[j] * n0 + m[3 + j] * n1) + m[6 + j] * n2;
+  *c = k - ((n0 * o[0] + n1 * o[1]) + n2 * o[2]);
+}
+
+void RefineHit(const InstanceInfo& info, const float* record, float dx, float dy, float tfar,
+               float* depth, float* nocs) {
+  double w[3], c;
+  if (info.mesh->one_plane) {  // CameraPlane's result, computed once per frame
+    for (int j = 0; j < 3; ++j) w[j] = info.plane_in_camera[j];
+    c = info.plane_in_camera[3];
+  } else {
+    CameraPlane(info, record, w, &c);
+  }
+  const double x = dx, y = dy;
+  double t = c / ((w[0] * x + w[1] * y) + w[2]);
+  const double tf = tfar;
+  if (!(t > 0.0 && std::abs(t - tf) <= tf * kRefineTolerance)) t = tf;
+  *depth = static_cast<float>(t);
+  if (nocs) {
+    const double* m = info.mesh_from_camera;
+    const double* o = info.camera_in_mesh;
+    for (int r = 0; r < 3; ++r) {
+      const double dm = (m[3 * r] * x + m[3 * r + 1] * y) + m[3 * r + 2];
+      nocs[r] = static_cast<float>((o[r] + t * dm) + 0.5);
+    }
+  }
+}
+
+namespace {
+
+inline const float* FaceRecord(const MeshRecord& mesh, unsigned prim) {
+  return mesh.face_records + MeshRecord::kRecord * size_t{prim};
+}
+
+}  // namespace
 
 template <int N>
 void ShadePacketPortable(const PacketTargets& t, int px, int py, const int* in_tile,
@@ -42,12 +89,18 @@ void ShadePacketPortable(const PacketTargets& t, int px, int py, const int* in_t
         one[i] = 1.0f;
       }
       NormalizeAndIncidence<N>(rh.ray.dir_x, rh.ray.dir_y, one, fx, fy, fz, inc);
+      alignas(64) float zf[N];
+      const InstanceInfo& info = info_table[first];
+      for (int i = 0; i < N; ++i) {
+        RefineHit(info, FaceRecord(*info.mesh, rh.hit.primID[i]), rh.ray.dir_x[i], rh.ray.dir_y[i],
+                  rh.ray.tfar[i], &zf[i], nullptr);
+      }
       static_assert(kW == 4, "rows of 4 lanes");
       const __m128 zero = _mm_setzero_ps();
       for (int row = 0; row < N / kW; ++row) {
         const size_t p = static_cast<size_t>(py + row) * w + px;
         const int i = row * kW;
-        _mm_storeu_ps(depth + p, _mm_load_ps(rh.ray.tfar + i));
+        _mm_storeu_ps(depth + p, _mm_load_ps(zf + i));
         if (inst_map) {
           std::memset(inst_map + p, 0, kW * sizeof(uint16_t));
           std::memset(cat_map + p, 0, kW * sizeof(uint16_t));
@@ -78,27 +131,16 @@ void ShadePacketPortable(const PacketTargets& t, int px, int py, const int* in_t
     const MeshRecord& mesh = *info.mesh;
     const uint16_t* face_parts = mesh.num_parts ? mesh.parts.data() : nullptr;
     const float* face_normals = mesh.face_normals.data();
-    const float* vertices = mesh.vertices;
-    const uint32_t* indices = mesh.indices;
     const Mat3f& m = info.normal_from_mesh;
     for (int i = 0; i < N; ++i) {
-      z[i] = rh.ray.tfar[i];
       inst[i] = info.instance_id;
       cat[i] = info.category_id;
       const unsigned prim = rh.hit.primID[i];
       part[i] = face_parts ? static_cast<uint16_t>(face_parts[prim] + 1) : 0;
-      if (nocs) {
-        // Barycentric interpolation in mesh units: exact on the triangle.
-        const float bu = rh.hit.u[i], bv = rh.hit.v[i];
-        const float* a = vertices + 3 * indices[3 * prim];
-        const float* b = vertices + 3 * indices[3 * prim + 1];
-        const float* c = vertices + 3 * indices[3 * prim + 2];
-        for (int k = 0; k < 3; ++k) {
-          nocs_v[k][i] = a[k] + bu * (b[k] - a[k]) + bv * (c[k] - a[k]) + 0.5f;
-        }
-      } else {
-        nocs_v[0][i] = nocs_v[1][i] = nocs_v[2][i] = 0.0f;
-      }
+      float nocs_i[3] = {0.0f, 0.0f, 0.0f};
+      RefineHit(info, FaceRecord(mesh, prim), rh.ray.dir_x[i], rh.ray.dir_y[i], rh.ray.tfar[i],
+                &z[i], nocs ? nocs_i : nullptr);
+      for (int k = 0; k < 3; ++k) nocs_v[k][i] = nocs_i[k];
       if (normals) {
         const float* f = face_normals + 3 * prim;
         nx[i] = m(0, 0) * f[0] + m(0, 1) * f[1] + m(0, 2) * f[2];
@@ -123,11 +165,14 @@ void ShadePacketPortable(const PacketTargets& t, int px, int py, const int* in_t
       nocs_v[0][i] = nocs_v[1][i] = nocs_v[2][i] = 0.0f;
       inst[i] = cat[i] = part[i] = 0;
       if (!in_tile[i] || rh.hit.geomID[i] == RTC_INVALID_GEOMETRY_ID) continue;
-      z[i] = rh.ray.tfar[i];
       const InstanceInfo& info = info_table[rh.hit.instID[0][i]];
       const MeshRecord& mesh = *info.mesh;
       const unsigned prim = rh.hit.primID[i];
-      if (info.object_index >= 0) {
+      float nocs_i[3];
+      const bool object = info.object_index >= 0;
+      RefineHit(info, FaceRecord(mesh, prim), rh.ray.dir_x[i], rh.ray.dir_y[i], rh.ray.tfar[i],
+                &z[i], nocs && object ? nocs_i : nullptr);
+      if (object) {
         inst[i] = info.instance_id;
         cat[i] = info.category_id;
         if (mesh.num_parts) part[i] = static_cast<uint16_t>(mesh.parts[prim] + 1);
@@ -136,14 +181,7 @@ void ShadePacketPortable(const PacketTargets& t, int px, int py, const int* in_t
           if (part[i]) ++local->parts[part_offset[info.object_index] + part[i] - 1];
         }
         if (nocs) {
-          // Barycentric interpolation in mesh units: exact on the triangle.
-          const float bu = rh.hit.u[i], bv = rh.hit.v[i];
-          const float* a = mesh.vertices + 3 * mesh.indices[3 * prim];
-          const float* b = mesh.vertices + 3 * mesh.indices[3 * prim + 1];
-          const float* c = mesh.vertices + 3 * mesh.indices[3 * prim + 2];
-          for (int k = 0; k < 3; ++k) {
-            nocs_v[k][i] = a[k] + bu * (b[k] - a[k]) + bv * (c[k] - a[k]) + 0.5f;
-          }
+          for (int k = 0; k < 3; ++k) nocs_v[k][i] = nocs_i[k];
         }
       }
       if (normals) {
@@ -202,6 +240,8 @@ void ShadePacketPortable(const PacketTargets& t, int px, int py, const int* in_t
   }
 }
 
+template void ShadePacketPortable<4>(const PacketTargets&, int, int, const int*, const RTCRayHit4&,
+                                     const InstanceInfo*, VisibleStats*, const size_t*);
 template void ShadePacketPortable<8>(const PacketTargets&, int, int, const int*, const RTCRayHit8&,
                                      const InstanceInfo*, VisibleStats*, const size_t*);
 template void ShadePacketPortable<16>(const PacketTargets&, int, int, const int*,

@@ -12,9 +12,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
+#include <iterator>
+#include <string>
 
 #include "core/error.h"
+#include "renderer/portable_shading.h"
 #include "renderer/primitive_meshes.h"
 #include "renderer/raycaster_impl.h"
 
@@ -50,6 +54,46 @@ const char* Name(BuildQuality q) {
 }
 
 Mat3f ToFloat(const Mat3d& m) { return m.cast<float>(); }
+
+// n . a of a face in double (hit_geometry.h), in this order.
+double PlaneOffset(const float* n, const float* a) {
+  const double n0 = n[0], n1 = n[1], n2 = n[2];
+  return (n0 * a[0] + n1 * a[1]) + n2 * a[2];
+}
+
+// The hit formula's per-instance terms (hit_geometry.h): the inverse of the
+// float linear part Embree was given, in double, and the camera centre in
+// mesh units. Cofactors written out (not Eigen's inverse, whose code path
+// may change with its version or vectorisation).
+void SetHitTerms(InstanceInfo* info) {
+  double l[3][3];
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) l[r][c] = info->linear(r, c);
+  }
+  const double c00 = l[1][1] * l[2][2] - l[1][2] * l[2][1];
+  const double c01 = l[1][2] * l[2][0] - l[1][0] * l[2][2];
+  const double c02 = l[1][0] * l[2][1] - l[1][1] * l[2][0];
+  const double det = (l[0][0] * c00 + l[0][1] * c01) + l[0][2] * c02;
+  const double inv_det = 1.0 / det;
+  double* m = info->mesh_from_camera;
+  m[0] = c00 * inv_det;
+  m[1] = (l[0][2] * l[2][1] - l[0][1] * l[2][2]) * inv_det;
+  m[2] = (l[0][1] * l[1][2] - l[0][2] * l[1][1]) * inv_det;
+  m[3] = c01 * inv_det;
+  m[4] = (l[0][0] * l[2][2] - l[0][2] * l[2][0]) * inv_det;
+  m[5] = (l[0][2] * l[1][0] - l[0][0] * l[1][2]) * inv_det;
+  m[6] = c02 * inv_det;
+  m[7] = (l[0][1] * l[2][0] - l[0][0] * l[2][1]) * inv_det;
+  m[8] = (l[0][0] * l[1][1] - l[0][1] * l[1][0]) * inv_det;
+  const double t0 = info->translation[0], t1 = info->translation[1], t2 = info->translation[2];
+  for (int r = 0; r < 3; ++r) {
+    info->camera_in_mesh[r] = -((m[3 * r] * t0 + m[3 * r + 1] * t1) + m[3 * r + 2] * t2);
+  }
+  if (info->mesh->one_plane) {
+    CameraPlane(*info, info->mesh->face_records, info->plane_in_camera,
+                info->plane_in_camera + 3);
+  }
+}
 
 void CheckPose(const Pose& pose, const char* what, size_t index) {
   if (!pose.IsFinite()) ThrowInputError("render scene: {} {} has a non-finite pose", what, index);
@@ -91,7 +135,16 @@ void MeshRecord::RecomputeNormalsAndBounds() {
       r[9 + k] = face_normals[3 * f + k];
     }
     const int32_t part = part_plus1.empty() ? 0 : part_plus1[f];
-    std::memcpy(r + 12, &part, sizeof(part));
+    std::memcpy(r + kRecordPart, &part, sizeof(part));
+    const double offset = PlaneOffset(r + kRecordNormal, a);
+    std::memcpy(r + kRecordPlaneOffset, &offset, sizeof(offset));
+  }
+  one_plane = num_faces > 0;
+  for (size_t f = 1; f < num_faces && one_plane; ++f) {
+    one_plane = std::memcmp(face_records + kRecordNormal, face_records + kRecord * f + kRecordNormal,
+                            3 * sizeof(float)) == 0 &&
+                std::memcmp(face_records + kRecordPlaneOffset,
+                            face_records + kRecord * f + kRecordPlaneOffset, sizeof(double)) == 0;
   }
   lo = hi = Vec3f(vertices[0], vertices[1], vertices[2]);
   for (size_t i = 0; i < num_vertices; ++i) {
@@ -139,9 +192,47 @@ void RenderOptions::Check() const {
 }
 
 void RaycasterOptions::Check() const {
-  if (packet_width != 0 && packet_width != 8 && packet_width != 16) {
-    ThrowInputError("raycaster options: packet_width must be 0, 8 or 16 (got {})", packet_width);
+  if (packet_width != 0 && packet_width != 1 && packet_width != 4 && packet_width != 8 &&
+      packet_width != 16) {
+    ThrowInputError("raycaster options: packet_width must be 0, 1, 4, 8 or 16 (got {})",
+                    packet_width);
   }
+  static const char* const kIsas[] = {"", "sse2", "sse4.2", "avx", "avx2", "avx512"};
+  if (std::find(std::begin(kIsas), std::end(kIsas), embree_isa) == std::end(kIsas)) {
+    ThrowInputError(
+        "raycaster options: embree_isa must be empty, sse2, sse4.2, avx, avx2 or avx512 "
+        "(got '{}')",
+        embree_isa);
+  }
+}
+
+void RaycasterOptions::ApplyEnvironment() {
+  const char* env = std::getenv("RBPSIM_RAYCASTER");
+  if (!env || !*env) return;
+  const std::string text(env);
+  size_t begin = 0;
+  while (begin <= text.size()) {
+    const size_t end = std::min(text.find(',', begin), text.size());
+    const std::string item = text.substr(begin, end - begin);
+    begin = end + 1;
+    if (item.empty()) continue;
+    const size_t eq = item.find('=');
+    const std::string key = item.substr(0, eq);
+    const std::string value = eq == std::string::npos ? "" : item.substr(eq + 1);
+    if (key == "packet_width" && (value == "1" || value == "4" || value == "8" || value == "16")) {
+      if (packet_width == 0) packet_width = std::stoi(value);
+    } else if (key == "avx512" && (value == "0" || value == "1")) {
+      if (value == "0") avx512 = false;
+    } else if (key == "embree_isa") {
+      if (embree_isa.empty()) embree_isa = value;
+    } else {
+      ThrowInputError(
+          "RBPSIM_RAYCASTER: '{}' is not packet_width=1|4|8|16, avx512=0|1 or embree_isa=ISA "
+          "(in '{}')",
+          item, text);
+    }
+  }
+  Check();
 }
 
 void Raycaster::Impl::Build(const TriangleMesh& mesh, MeshRecord* rec) {
@@ -214,6 +305,7 @@ std::vector<InstanceInfo> Raycaster::Impl::Instances(const RenderScene& scene) c
     info.linear = ToFloat(o.camera_from_object.R * o.scale);
     info.normal_from_mesh = ToFloat(o.camera_from_object.R);
     info.translation = o.camera_from_object.t.cast<float>();
+    SetHitTerms(&info);
     infos.push_back(info);
   }
   std::sort(ids.begin(), ids.end());
@@ -234,6 +326,7 @@ std::vector<InstanceInfo> Raycaster::Impl::Instances(const RenderScene& scene) c
     info.linear = ToFloat(s.camera_from_primitive.R * size.asDiagonal());
     info.normal_from_mesh = ToFloat(s.camera_from_primitive.R * size.cwiseInverse().asDiagonal());
     if (s.kind == SupportKind::kPlane) {
+      RBPSIM_CHECK(info.mesh->one_plane);  // the flat packets' shortcut needs it
       info.flat = true;
       info.flat_normal =
           info.normal_from_mesh *
@@ -244,6 +337,7 @@ std::vector<InstanceInfo> Raycaster::Impl::Instances(const RenderScene& scene) c
       info.flat_inv_length = 1.0f / std::sqrt(std::max(len2, 1e-30f));
     }
     info.translation = s.camera_from_primitive.t.cast<float>();
+    SetHitTerms(&info);
     infos.push_back(info);
   }
   return infos;
@@ -274,10 +368,14 @@ SceneHandle Raycaster::Impl::MakeScene(const std::vector<InstanceInfo>& infos, i
   return handle;
 }
 
-Raycaster::Raycaster(const RaycasterOptions& options) : impl_(std::make_unique<Impl>()) {
-  options.Check();
+Raycaster::Raycaster(const RaycasterOptions& requested) : impl_(std::make_unique<Impl>()) {
+  requested.Check();
+  RaycasterOptions options = requested;
+  options.ApplyEnvironment();
   impl_->options = options;
-  impl_->device = rtcNewDevice(nullptr);
+  const std::string config =
+      options.embree_isa.empty() ? std::string() : "max_isa=" + options.embree_isa;
+  impl_->device = rtcNewDevice(config.empty() ? nullptr : config.c_str());
   if (!impl_->device)
     ThrowInputError("embree: rtcNewDevice failed (error {})", rtcGetDeviceError(nullptr));
   rtcSetDeviceErrorFunction(impl_->device, EmbreeError, nullptr);
@@ -355,10 +453,16 @@ void Raycaster::RenderInto(const RenderScene& scene, const Camera& camera,
   RBPSIM_CHECK(frame != nullptr);
   camera.Check();
   options.Check();
-  if (impl_->packet_width == 16) {
-    impl_->RenderN<16>(scene, camera, options, frame);
-  } else {
-    impl_->RenderN<8>(scene, camera, options, frame);
+  switch (impl_->packet_width) {
+    case 16:
+      impl_->RenderN<16>(scene, camera, options, frame);
+      break;
+    case 8:
+      impl_->RenderN<8>(scene, camera, options, frame);
+      break;
+    default:  // 4, or single rays in 4-pixel rows
+      impl_->RenderN<4>(scene, camera, options, frame);
+      break;
   }
 }
 
@@ -366,8 +470,14 @@ int64_t Raycaster::TraceBare(const RenderScene& scene, const Camera& camera,
                              const RenderOptions& options) const {
   camera.Check();
   options.Check();
-  return impl_->packet_width == 16 ? impl_->TraceBareN<16>(scene, camera, options)
-                                   : impl_->TraceBareN<8>(scene, camera, options);
+  switch (impl_->packet_width) {
+    case 16:
+      return impl_->TraceBareN<16>(scene, camera, options);
+    case 8:
+      return impl_->TraceBareN<8>(scene, camera, options);
+    default:
+      return impl_->TraceBareN<4>(scene, camera, options);
+  }
 }
 
 size_t Raycaster::NumMeshes() const { return impl_->meshes.size(); }
@@ -393,11 +503,13 @@ std::vector<Vec3f> Raycaster::MeshVertices(MeshId mesh) const {
 }
 
 int Raycaster::PacketWidth() const { return impl_->packet_width; }
+bool Raycaster::UsesAvx512Shading() const { return impl_->avx512; }
 
 std::string Raycaster::Description() const {
-  return fmt::format("embree {}.{}.{}, packets {} ({}), mesh build {}{}", RTC_VERSION_MAJOR,
-                     RTC_VERSION_MINOR, RTC_VERSION_PATCH, impl_->packet_width,
-                     __builtin_cpu_supports("avx512f") ? "avx512" : "no avx512",
+  return fmt::format("embree {}.{}.{}{}, packets {} ({}), mesh build {}{}", RTC_VERSION_MAJOR,
+                     RTC_VERSION_MINOR, RTC_VERSION_PATCH,
+                     impl_->options.embree_isa.empty() ? "" : " max_isa " + impl_->options.embree_isa,
+                     impl_->packet_width, impl_->avx512 ? "avx512 shading" : "portable shading",
                      Name(impl_->options.mesh_build_quality),
                      impl_->options.robust ? ", robust" : "");
 }

@@ -41,13 +41,27 @@ struct RaycasterOptions {
   /// Without it a ray can slip through a closed mesh (a 512x256 sphere showed
   /// one see-through pixel per frame); it costs ~8% on the benchmark frame.
   bool robust = true;
-  /// Packet width: 0 = 16 where the CPU has AVX-512, else 8; or 8 / 16 to force.
+  /// Packet width: 0 = 16 where the CPU has AVX-512, else 8; or 16, 8, 4
+  /// (rtcIntersect16/8/4) or 1 (single rays, rtcIntersect1) to force. Frames
+  /// are the same bits at every width (depth and NOCS come from the hit
+  /// triangle by one fixed formula, see hit_geometry.h), up to Embree picking
+  /// another triangle at a shared edge (tests/renderer/cross_path_test.cc).
   int packet_width = 0;
   /// 16-wide packets on a CPU with AVX-512 (F, BW, DQ, VL): set up the rays
   /// and shade each packet in AVX-512 registers. Frames are bit-identical
   /// either way (the same IEEE operations per pixel); false runs the portable
-  /// SSE code, for the test that checks this.
+  /// SSE code, for the tests that check this.
   bool avx512 = true;
+  /// Embree's own kernels: "" = the best ISA the CPU has, or the highest to
+  /// use (Embree's max_isa): "sse2", "sse4.2", "avx", "avx2", "avx512". To
+  /// check on one host that frames do not depend on Embree's ISA.
+  std::string embree_isa;
+  /// The environment variable RBPSIM_RAYCASTER (e.g.
+  /// "packet_width=8,avx512=0,embree_isa=avx2") overrides fields left at
+  /// their defaults (packet_width 0, avx512 true, embree_isa ""), in every
+  /// Raycaster of the process: how the whole pipeline (rbpsim render / eval)
+  /// is run on forced paths. Throws InputError on a malformed value.
+  void ApplyEnvironment();
   void Check() const;
 };
 
@@ -97,9 +111,11 @@ class Raycaster {
   void MeshBounds(MeshId mesh, Vec3f* lo, Vec3f* hi) const;
   /// A copy of the current vertices of a stored mesh.
   std::vector<Vec3f> MeshVertices(MeshId mesh) const;
-  /// 16 or 8: the packet width in use.
+  /// 16, 8, 4 or 1: the packet width in use.
   int PacketWidth() const;
-  /// E.g. "embree 3.13.5, packets 16 (avx512), build medium".
+  /// Whether packets are set up and shaded in AVX-512 registers.
+  bool UsesAvx512Shading() const;
+  /// E.g. "embree 3.13.5, packets 16 (avx512 shading), mesh build medium, robust".
   std::string Description() const;
 
  private:

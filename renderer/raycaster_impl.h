@@ -73,8 +73,16 @@ struct MeshRecord {
   std::vector<int32_t> part_plus1;  // parts + 1 as 32-bit lanes, or empty
   // Per face, one 64-byte line for the AVX-512 shading's gathers (all of a
   // hit's data in one cache line, no vertex-index indirection): a (3 floats),
-  // b - a (3), c - a (3), face normal (3), part + 1 (int32 bits, 0 = none), 3 unused.
+  // b - a (3), c - a (3), face normal n (3), part + 1 (int32 bits, 0 =
+  // none), 1 unused, and at float 14 the plane offset n . a as a double
+  // (hit_geometry.h: the hit's depth and NOCS come from n and n . a).
   static constexpr int kRecord = 16;
+  static constexpr int kRecordNormal = 9;
+  static constexpr int kRecordPart = 12;
+  static constexpr int kRecordPlaneOffset = 14;  // double, 8-byte aligned
+  // Every face has the same normal and plane offset, bit for bit (the table
+  // quad): a packet on it needs no per-lane look-up.
+  bool one_plane = false;
   std::vector<float> record_storage;
   float* face_records = nullptr;  // 64-byte aligned, inside record_storage
   int num_parts = 0;
@@ -96,6 +104,14 @@ struct InstanceInfo {
   float flat_inv_length = 0.0f;  // 1 / |flat_normal| as the shading computes it
   Mat3f linear;  // camera_from_mesh linear part (R * scale)
   Vec3f translation;
+  // The hit formula's per-instance terms (hit_geometry.h), in double from
+  // the float transform Embree was given: mesh_from_camera = linear^-1
+  // (row-major) and the camera centre in mesh units, -linear^-1 translation.
+  double mesh_from_camera[9] = {};
+  double camera_in_mesh[3] = {};
+  // For a mesh with one_plane: its plane in camera coordinates (w, c), as
+  // CameraPlane computes it per pixel for other meshes.
+  double plane_in_camera[4] = {};
 };
 
 // Embree geometry masks: object k < kMaskedObjects has bit k + 1 alone, so a
@@ -109,7 +125,7 @@ inline unsigned AmodalRayMask(int object_index) {
 struct Raycaster::Impl {
   RaycasterOptions options;
   RTCDevice device = nullptr;
-  int packet_width = 16;
+  int packet_width = 16;  // 16, 8, 4, or 1 (4-wide rows traced ray by ray)
   bool avx512 = false;  // 16-wide packets set up and shaded in AVX-512 registers
   std::vector<std::unique_ptr<MeshRecord>> meshes;  // user meshes
   MeshRecord quad, box, cylinder;                   // support prototypes
