@@ -17,6 +17,7 @@
 
 #include "renderer/avx512_kernels.h"
 #include "renderer/packet_tracing.h"
+#include "renderer/portable_shading.h"
 #include "renderer/raycaster_impl.h"
 #include "renderer/screen_hull.h"
 
@@ -256,7 +257,7 @@ void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const C
       // Trace the tile's unknown pixels.
       if constexpr (N == 16) {
         if (avx512) {
-          TraceAmodal16(job.scene, gen, job.grid, t, t + 1, cull,
+          TraceAmodal16(job.scene, gen, job.grid, t, t + 1, cull, info,
                         mesh.num_parts ? mesh.parts.data() : nullptr, job.hits.data(), job.bx0,
                         job.by0, job.bw, job.ray_mask);
         }
@@ -289,7 +290,11 @@ void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const C
             const int u = px + i % kW, v = py + i / kW;
             uint16_t label = 0;
             if (rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID) {
-              label = mesh.num_parts ? mesh.parts[rh.hit.primID[i]] + 1 : 1;
+              label = mesh.num_parts
+                          ? mesh.parts[HitFace(info, rh.hit.primID[i], rh.hit.u[i], rh.hit.v[i],
+                                               rh.ray.dir_x[i], rh.ray.dir_y[i], rh.ray.tfar[i])] +
+                                1
+                          : 1;
             }
             job.hits[static_cast<size_t>(v - job.by0) * job.bw + (u - job.bx0)] = label;
           }

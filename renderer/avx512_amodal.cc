@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "renderer/avx512_kernels.h"
+#include "renderer/portable_shading.h"
 
 #ifndef __AVX512BW__
 #error "avx512_amodal.cc must be compiled with -mavx512f -mavx512bw -mavx512dq -mavx512vl"
@@ -123,12 +124,15 @@ uint16_t AmodalCull::Want16(int u, int v, uint16_t in_tile, float* tnear_out) co
 // direction and tnear as unpacked), and packing never crosses a tile, so the
 // result does not depend on how TBB splits the tiles.
 void TraceAmodal16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int begin, int end,
-                   const AmodalCull& want, const uint16_t* face_parts, uint16_t* hits, int bx0,
-                   int by0, int bw, unsigned ray_mask) {
+                   const AmodalCull& want, const InstanceInfo& info, const uint16_t* face_parts,
+                   uint16_t* hits, int bx0, int by0, int bw, unsigned ray_mask) {
   auto on_hit = [&](int u, int v, const RTCRayHit16& rh, int i) {
     uint16_t label = 0;
     if (rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID) {
-      label = face_parts ? face_parts[rh.hit.primID[i]] + 1 : 1;
+      label = face_parts ? face_parts[HitFace(info, rh.hit.primID[i], rh.hit.u[i], rh.hit.v[i],
+                                              rh.ray.dir_x[i], rh.ray.dir_y[i], rh.ray.tfar[i])] +
+                               1
+                         : 1;
     }
     hits[static_cast<size_t>(v - by0) * bw + (u - bx0)] = label;
   };

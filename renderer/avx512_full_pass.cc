@@ -31,6 +31,7 @@
 
 #include "renderer/avx512_kernels.h"
 #include "renderer/hit_geometry.h"
+#include "renderer/portable_shading.h"
 
 #ifndef __AVX512BW__
 #error "avx512_full_pass.cc must be compiled with -mavx512f -mavx512bw -mavx512dq -mavx512vl"
@@ -123,6 +124,33 @@ __m512d NocsHalf(const InstanceInfo& info, int r, __m512d t, __m512d x, __m512d 
   return _mm512_add_pd(
       _mm512_add_pd(_mm512_set1_pd(info.camera_in_mesh[r]), _mm512_mul_pd(t, dm)),
       _mm512_set1_pd(0.5));
+}
+
+// The face ids of the lanes m (whose hits lie on instance `info`) after the
+// tie rule: the lanes whose Embree barycentrics may lie within the tie
+// distance of an edge (MayTie's test on 16 lanes) are resolved one by one
+// (ResolveTie, portable_shading.cc: the same code on every path).
+__m512i ResolveTies16(const InstanceInfo& info, __mmask16 m, const RTCRayHit16& rh,
+                      __m512i prim) {
+  if (info.mesh->one_plane) return prim;
+  const __m512 h = _mm512_mask_i32gather_ps(
+      _mm512_setzero_ps(), m,
+      _mm512_add_epi32(_mm512_slli_epi32(prim, 4), _mm512_set1_epi32(MeshRecord::kRecordMinHeight)),
+      info.mesh->face_records, 4);
+  const __m512 u = _mm512_load_ps(rh.hit.u), v = _mm512_load_ps(rh.hit.v);
+  const __m512 w = _mm512_sub_ps(_mm512_sub_ps(_mm512_set1_ps(1.0f), u), v);
+  const __m512 b = _mm512_min_ps(_mm512_min_ps(u, v), w);
+  const __mmask16 tie = _mm512_mask_cmp_ps_mask(
+      m, _mm512_mul_ps(b, h),
+      _mm512_set1_ps(static_cast<float>(kTiePreTestMargin * info.tie_epsilon)), _CMP_LE_OQ);
+  if (!tie) return prim;
+  alignas(64) uint32_t faces[16];
+  _mm512_store_si512(faces, prim);
+  for (unsigned bits = tie; bits; bits &= bits - 1) {
+    const int i = __builtin_ctz(bits);
+    faces[i] = ResolveTie(info, faces[i], rh.ray.dir_x[i], rh.ray.dir_y[i], rh.ray.tfar[i]);
+  }
+  return _mm512_load_si512(faces);
 }
 
 // The face normals (*fx, *fy, *fz) and the hit formula's depth (into *z)
@@ -307,7 +335,7 @@ void StoreDepth16(float* depth, int width, int px, int py, __mmask16 in_tile,
   const __mmask16 hit =
       in_tile & _mm512_cmpneq_epi32_mask(_mm512_load_si512(rh.hit.geomID), invalid);
   const __m512i inst_v = _mm512_load_si512(rh.hit.instID[0]);
-  const __m512i prim16 = _mm512_slli_epi32(_mm512_load_si512(rh.hit.primID), 4);
+  const __m512i prim = _mm512_load_si512(rh.hit.primID);
   const __m512 dx = _mm512_load_ps(rh.ray.dir_x), dy = _mm512_load_ps(rh.ray.dir_y);
   const __m512 tfar = _mm512_load_ps(rh.ray.tfar);
   __m512 z = _mm512_setzero_ps();
@@ -316,8 +344,9 @@ void StoreDepth16(float* depth, int width, int px, int py, __mmask16 in_tile,
     const __mmask16 m =
         remaining & _mm512_cmpeq_epi32_mask(inst_v, _mm512_set1_epi32(static_cast<int>(g)));
     remaining &= static_cast<__mmask16>(~m);
+    const __m512i faces16 = _mm512_slli_epi32(ResolveTies16(table[g], m, rh, prim), 4);
     __m512 fx, fy, fz;
-    ShadeGeometry16(table[g], m, prim16, dx, dy, tfar, &fx, &fy, &fz, &z, nullptr);
+    ShadeGeometry16(table[g], m, faces16, dx, dy, tfar, &fx, &fy, &fz, &z, nullptr);
   }
   if (in_tile == 0xFFFF) {
     const size_t p0 = static_cast<size_t>(py) * width + px;
@@ -384,12 +413,13 @@ void ShadePacket16(const PacketTargets& t, int px, int py, __mmask16 in_tile, co
     const InstanceInfo& info = table[g];
     const MeshRecord& mesh = *info.mesh;
     const float* rec = mesh.face_records;
+    const __m512i faces16 = _mm512_slli_epi32(ResolveTies16(info, m, rh, prim), 4);
     auto field = [&](int k) {
-      return _mm512_mask_i32gather_ps(zero, m, _mm512_add_epi32(prim16, _mm512_set1_epi32(k)), rec,
-                                      4);
+      return _mm512_mask_i32gather_ps(zero, m, _mm512_add_epi32(faces16, _mm512_set1_epi32(k)),
+                                      rec, 4);
     };
     __m512 fx, fy, fz;
-    ShadeGeometry16(info, m, prim16, dx, dy, tfar, &fx, &fy, &fz, &z,
+    ShadeGeometry16(info, m, faces16, dx, dy, tfar, &fx, &fy, &fz, &z,
                     t.nocs && info.object_index >= 0 ? nocs : nullptr);
     if (normals) {
       const Mat3f& r = info.normal_from_mesh;

@@ -86,12 +86,13 @@ struct AmodalCull {
 };
 
 // Traces the lanes that cull.Want16 selects in tiles [begin, end) of `grid`
-// (an object's box, in a scene where rays with `ray_mask` see only it) and
-// writes, for each traced pixel (u, v), hits[(v - by0) * bw + (u - bx0)] = 0
-// for a miss, else face_parts[face] + 1 (1 when face_parts is null).
+// (an object's box, in a scene where rays with `ray_mask` see only it,
+// instance `info`) and writes, for each traced pixel (u, v),
+// hits[(v - by0) * bw + (u - bx0)] = 0 for a miss, else face_parts[face] + 1
+// (1 when face_parts is null; face by the tie rule, HitFace).
 void TraceAmodal16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int begin, int end,
-                   const AmodalCull& cull, const uint16_t* face_parts, uint16_t* hits, int bx0,
-                   int by0, int bw, unsigned ray_mask);
+                   const AmodalCull& cull, const InstanceInfo& info, const uint16_t* face_parts,
+                   uint16_t* hits, int bx0, int by0, int bw, unsigned ray_mask);
 
 // The amodal pass's per-box bookkeeping, 32 pixels per step (integer work:
 // the same results as the scalar loops).

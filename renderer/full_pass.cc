@@ -103,9 +103,11 @@ void Raycaster::Impl::RenderN(const RenderScene& scene, const Camera& camera,
                             float z = 0.0f;
                             if (rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID) {
                               const InstanceInfo& info = info_table[rh.hit.instID[0][i]];
+                              const unsigned prim =
+                                  HitFace(info, rh.hit.primID[i], rh.hit.u[i], rh.hit.v[i],
+                                          rh.ray.dir_x[i], rh.ray.dir_y[i], rh.ray.tfar[i]);
                               RefineHit(info,
-                                        info.mesh->face_records +
-                                            MeshRecord::kRecord * size_t{rh.hit.primID[i]},
+                                        info.mesh->face_records + MeshRecord::kRecord * size_t{prim},
                                         rh.ray.dir_x[i], rh.ray.dir_y[i], rh.ray.tfar[i], &z,
                                         nullptr);
                             }

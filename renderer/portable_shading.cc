@@ -5,8 +5,10 @@
 
 #include "renderer/portable_shading.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 #include "renderer/hit_geometry.h"
 
@@ -24,8 +26,14 @@ void CameraPlane(const InstanceInfo& info, const float* record, double* w, doubl
   *c = k - ((n0 * o[0] + n1 * o[1]) + n2 * o[2]);
 }
 
-void RefineHit(const InstanceInfo& info, const float* record, float dx, float dy, float tfar,
-               float* depth, float* nocs) {
+namespace {
+
+inline const float* FaceRecord(const MeshRecord& mesh, unsigned prim) {
+  return mesh.face_records + MeshRecord::kRecord * size_t{prim};
+}
+
+// The plane's t of the ray (x, y, 1) (hit_geometry.h), before the fallback.
+double PlaneT(const InstanceInfo& info, const float* record, double x, double y) {
   double w[3], c;
   if (info.mesh->one_plane) {  // CameraPlane's result, computed once per frame
     for (int j = 0; j < 3; ++j) w[j] = info.plane_in_camera[j];
@@ -33,28 +41,132 @@ void RefineHit(const InstanceInfo& info, const float* record, float dx, float dy
   } else {
     CameraPlane(info, record, w, &c);
   }
-  const double x = dx, y = dy;
-  double t = c / ((w[0] * x + w[1] * y) + w[2]);
-  const double tf = tfar;
-  if (!(t > 0.0 && std::abs(t - tf) <= tf * kRefineTolerance)) t = tf;
-  *depth = static_cast<float>(t);
-  if (nocs) {
-    const double* m = info.mesh_from_camera;
-    const double* o = info.camera_in_mesh;
-    for (int r = 0; r < 3; ++r) {
-      const double dm = (m[3 * r] * x + m[3 * r + 1] * y) + m[3 * r + 2];
-      nocs[r] = static_cast<float>((o[r] + t * dm) + 0.5);
-    }
-  }
+  return c / ((w[0] * x + w[1] * y) + w[2]);
 }
 
-namespace {
+bool UsablePlaneT(double t, double tf) {
+  return t > 0.0 && std::abs(t - tf) <= tf * kRefineTolerance;
+}
 
-inline const float* FaceRecord(const MeshRecord& mesh, unsigned prim) {
-  return mesh.face_records + MeshRecord::kRecord * size_t{prim};
+// The hit point at t in mesh units, component r.
+double MeshPoint(const InstanceInfo& info, int r, double t, double x, double y) {
+  const double* m = info.mesh_from_camera;
+  const double dm = (m[3 * r] * x + m[3 * r + 1] * y) + m[3 * r + 2];
+  return info.camera_in_mesh[r] + t * dm;
+}
+
+double Distance2(const double* p, const double* q) {
+  const double a = p[0] - q[0], b = p[1] - q[1], c = p[2] - q[2];
+  return (a * a + b * b) + c * c;
+}
+
+// Squared distance from p to the segment [a, b].
+double SegmentDistance2(const double* p, const double* a, const double* b) {
+  double d[3], ap[3];
+  for (int k = 0; k < 3; ++k) {
+    d[k] = b[k] - a[k];
+    ap[k] = p[k] - a[k];
+  }
+  const double dd = (d[0] * d[0] + d[1] * d[1]) + d[2] * d[2];
+  double s = dd > 0.0 ? ((ap[0] * d[0] + ap[1] * d[1]) + ap[2] * d[2]) / dd : 0.0;
+  s = std::min(1.0, std::max(0.0, s));
+  double q[3];
+  for (int k = 0; k < 3; ++k) q[k] = a[k] + s * d[k];
+  return Distance2(p, q);
 }
 
 }  // namespace
+
+void RefineHit(const InstanceInfo& info, const float* record, float dx, float dy, float tfar,
+               float* depth, float* nocs) {
+  const double x = dx, y = dy;
+  double t = PlaneT(info, record, x, y);
+  const double tf = tfar;
+  if (!UsablePlaneT(t, tf)) t = tf;
+  *depth = static_cast<float>(t);
+  if (nocs) {
+    for (int r = 0; r < 3; ++r) nocs[r] = static_cast<float>(MeshPoint(info, r, t, x, y) + 0.5);
+  }
+}
+
+bool MayTie(const InstanceInfo& info, const float* record, float u, float v) {
+  if (info.mesh->one_plane) return false;
+  const float w = (1.0f - u) - v;
+  const float b = std::min(std::min(u, v), w);
+  return b * record[MeshRecord::kRecordMinHeight] <=
+         static_cast<float>(kTiePreTestMargin * info.tie_epsilon);
+}
+
+unsigned ResolveTie(const InstanceInfo& info, unsigned prim, float dx, float dy, float tfar) {
+  const MeshRecord& mesh = *info.mesh;
+  const double x = dx, y = dy, tf = tfar;
+  double t = PlaneT(info, FaceRecord(mesh, prim), x, y);
+  if (!UsablePlaneT(t, tf)) t = tf;
+  double p[3];
+  for (int r = 0; r < 3; ++r) p[r] = MeshPoint(info, r, t, x, y);
+  const double eps2 = info.tie_epsilon * info.tie_epsilon;
+  // The faces reached from prim through edges and vertices near p.
+  constexpr int kMaxFaces = 64;
+  uint32_t faces[kMaxFaces];
+  int n = 0;
+  auto add = [&](uint32_t f) {
+    for (int i = 0; i < n; ++i) {
+      if (faces[i] == f) return;
+    }
+    if (n < kMaxFaces) faces[n++] = f;
+  };
+  const uint32_t* fan = mesh.fan_faces.data();
+  const uint32_t* offset = mesh.fan_offset.data();
+  add(prim);
+  for (int i = 0; i < n; ++i) {
+    const uint32_t* tri = mesh.indices + 3 * size_t{faces[i]};
+    double vert[3][3];
+    for (int j = 0; j < 3; ++j) {
+      for (int k = 0; k < 3; ++k) vert[j][k] = mesh.vertices[3 * size_t{tri[j]} + k];
+    }
+    for (int j = 0; j < 3; ++j) {
+      if (Distance2(p, vert[j]) <= eps2) {
+        for (uint32_t q = offset[tri[j]]; q < offset[tri[j] + 1]; ++q) add(fan[q]);
+      }
+      const int j1 = (j + 1) % 3;
+      if (SegmentDistance2(p, vert[j], vert[j1]) <= eps2) {
+        // The faces of edge (tri[j], tri[j1]): both fans hold them (ascending lists).
+        uint32_t a = offset[tri[j]], b = offset[tri[j1]];
+        const uint32_t a1 = offset[tri[j] + 1], b1 = offset[tri[j1] + 1];
+        while (a < a1 && b < b1) {
+          if (fan[a] < fan[b]) {
+            ++a;
+          } else if (fan[b] < fan[a]) {
+            ++b;
+          } else {
+            add(fan[a]);
+            ++a;
+            ++b;
+          }
+        }
+      }
+    }
+  }
+  unsigned best = prim;
+  double best_t = std::numeric_limits<double>::infinity();
+  bool found = false;
+  for (int i = 0; i < n; ++i) {
+    const double tc = PlaneT(info, FaceRecord(mesh, faces[i]), x, y);
+    if (!UsablePlaneT(tc, tf)) continue;
+    if (!found || tc < best_t || (tc == best_t && faces[i] < best)) {
+      best = faces[i];
+      best_t = tc;
+      found = true;
+    }
+  }
+  return best;
+}
+
+unsigned HitFace(const InstanceInfo& info, unsigned prim, float u, float v, float dx, float dy,
+                 float tfar) {
+  if (!MayTie(info, FaceRecord(*info.mesh, prim), u, v)) return prim;
+  return ResolveTie(info, prim, dx, dy, tfar);
+}
 
 template <int N>
 void ShadePacketPortable(const PacketTargets& t, int px, int py, const int* in_tile,
@@ -135,7 +247,8 @@ void ShadePacketPortable(const PacketTargets& t, int px, int py, const int* in_t
     for (int i = 0; i < N; ++i) {
       inst[i] = info.instance_id;
       cat[i] = info.category_id;
-      const unsigned prim = rh.hit.primID[i];
+      const unsigned prim = HitFace(info, rh.hit.primID[i], rh.hit.u[i], rh.hit.v[i],
+                                    rh.ray.dir_x[i], rh.ray.dir_y[i], rh.ray.tfar[i]);
       part[i] = face_parts ? static_cast<uint16_t>(face_parts[prim] + 1) : 0;
       float nocs_i[3] = {0.0f, 0.0f, 0.0f};
       RefineHit(info, FaceRecord(mesh, prim), rh.ray.dir_x[i], rh.ray.dir_y[i], rh.ray.tfar[i],
@@ -167,7 +280,8 @@ void ShadePacketPortable(const PacketTargets& t, int px, int py, const int* in_t
       if (!in_tile[i] || rh.hit.geomID[i] == RTC_INVALID_GEOMETRY_ID) continue;
       const InstanceInfo& info = info_table[rh.hit.instID[0][i]];
       const MeshRecord& mesh = *info.mesh;
-      const unsigned prim = rh.hit.primID[i];
+      const unsigned prim = HitFace(info, rh.hit.primID[i], rh.hit.u[i], rh.hit.v[i],
+                                    rh.ray.dir_x[i], rh.ray.dir_y[i], rh.ray.tfar[i]);
       float nocs_i[3];
       const bool object = info.object_index >= 0;
       RefineHit(info, FaceRecord(mesh, prim), rh.ray.dir_x[i], rh.ray.dir_y[i], rh.ray.tfar[i],

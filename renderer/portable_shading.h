@@ -28,6 +28,18 @@ void CameraPlane(const InstanceInfo& info, const float* record, double* w, doubl
 void RefineHit(const InstanceInfo& info, const float* record, float dx, float dy, float tfar,
                float* depth, float* nocs);
 
+// The tie rule (hit_geometry.h). MayTie: whether a hit on `record`'s face
+// with Embree's barycentrics (u, v) may lie within the tie distance of an
+// edge (never on a one_plane mesh, whose faces all give the same bits).
+// ResolveTie: of the faces around the edges and vertices within the tie
+// distance of the hit point (faces reached from `prim` through them), the
+// one whose plane the ray meets first, the lowest face id among equal t.
+// HitFace: prim, or ResolveTie's face where MayTie.
+bool MayTie(const InstanceInfo& info, const float* record, float u, float v);
+unsigned ResolveTie(const InstanceInfo& info, unsigned prim, float dx, float dy, float tfar);
+unsigned HitFace(const InstanceInfo& info, unsigned prim, float u, float v, float dx, float dy,
+                 float tfar);
+
 template <int N>
 void ShadePacketPortable(const PacketTargets& t, int px, int py, const int* in_tile,
                          const typename Packet<N>::RayHit& rh, const InstanceInfo* info_table,

@@ -18,6 +18,7 @@
 #include <string>
 
 #include "core/error.h"
+#include "renderer/hit_geometry.h"
 #include "renderer/portable_shading.h"
 #include "renderer/primitive_meshes.h"
 #include "renderer/raycaster_impl.h"
@@ -93,6 +94,9 @@ void SetHitTerms(InstanceInfo* info) {
     CameraPlane(*info, info->mesh->face_records, info->plane_in_camera,
                 info->plane_in_camera + 3);
   }
+  const double* o = info->camera_in_mesh;
+  info->tie_epsilon = kTieRelative * (std::sqrt((o[0] * o[0] + o[1] * o[1]) + o[2] * o[2]) +
+                                      static_cast<double>(info->mesh->diagonal));
 }
 
 void CheckPose(const Pose& pose, const char* what, size_t index) {
@@ -128,6 +132,8 @@ void MeshRecord::RecomputeNormalsAndBounds() {
     const float* b = vertices + 3 * indices[3 * f + 1];
     const float* c = vertices + 3 * indices[3 * f + 2];
     float* r = face_records + kRecord * f;
+    const Vec3d e1(b[0] - a[0], b[1] - a[1], b[2] - a[2]);
+    const Vec3d e2(c[0] - a[0], c[1] - a[1], c[2] - a[2]);
     for (int k = 0; k < 3; ++k) {
       r[k] = a[k];
       r[3 + k] = b[k] - a[k];  // the same float subtraction as the per-pixel code
@@ -136,6 +142,10 @@ void MeshRecord::RecomputeNormalsAndBounds() {
     }
     const int32_t part = part_plus1.empty() ? 0 : part_plus1[f];
     std::memcpy(r + kRecordPart, &part, sizeof(part));
+    // Smallest height = 2 area / longest edge (0 for a degenerate face).
+    const double e3 = (e2 - e1).norm();
+    const double longest = std::max({e1.norm(), e2.norm(), e3});
+    r[kRecordMinHeight] = longest > 0.0 ? static_cast<float>(e1.cross(e2).norm() / longest) : 0.0f;
     const double offset = PlaneOffset(r + kRecordNormal, a);
     std::memcpy(r + kRecordPlaneOffset, &offset, sizeof(offset));
   }
@@ -152,6 +162,7 @@ void MeshRecord::RecomputeNormalsAndBounds() {
     lo = lo.cwiseMin(v);
     hi = hi.cwiseMax(v);
   }
+  diagonal = (hi - lo).norm();
 }
 
 SupportPrimitive SupportPrimitive::Plane(const Pose& camera_from_plane, double size_x,
@@ -253,6 +264,17 @@ void Raycaster::Impl::Build(const TriangleMesh& mesh, MeshRecord* rec) {
     for (int k = 0; k < 3; ++k) idx[3 * f + k] = static_cast<uint32_t>(mesh.faces[f][k]);
   }
   rec->indices = idx;
+  // The faces around each vertex, ascending (the tie rule's candidates).
+  rec->fan_offset.assign(rec->num_vertices + 1, 0);
+  for (size_t i = 0; i < 3 * rec->num_faces; ++i) ++rec->fan_offset[idx[i] + 1];
+  for (size_t v = 0; v < rec->num_vertices; ++v) rec->fan_offset[v + 1] += rec->fan_offset[v];
+  rec->fan_faces.assign(3 * rec->num_faces, 0);
+  {
+    std::vector<uint32_t> fill(rec->fan_offset.begin(), rec->fan_offset.end() - 1);
+    for (size_t f = 0; f < rec->num_faces; ++f) {
+      for (int k = 0; k < 3; ++k) rec->fan_faces[fill[idx[3 * f + k]]++] = static_cast<uint32_t>(f);
+    }
+  }
   rtcSetGeometryBuildQuality(rec->geometry, ToEmbree(options.mesh_build_quality));
   rtcCommitGeometry(rec->geometry);
   rec->scene = rtcNewScene(device);

@@ -74,12 +74,19 @@ struct MeshRecord {
   // Per face, one 64-byte line for the AVX-512 shading's gathers (all of a
   // hit's data in one cache line, no vertex-index indirection): a (3 floats),
   // b - a (3), c - a (3), face normal n (3), part + 1 (int32 bits, 0 =
-  // none), 1 unused, and at float 14 the plane offset n . a as a double
-  // (hit_geometry.h: the hit's depth and NOCS come from n and n . a).
+  // none), the triangle's smallest height (the tie pre-test,
+  // hit_geometry.h), and at float 14 the plane offset n . a as a double
+  // (the hit's depth and NOCS come from n and n . a).
   static constexpr int kRecord = 16;
   static constexpr int kRecordNormal = 9;
   static constexpr int kRecordPart = 12;
+  static constexpr int kRecordMinHeight = 13;
   static constexpr int kRecordPlaneOffset = 14;  // double, 8-byte aligned
+  // The faces around each vertex (CSR: faces fan_faces[fan_offset[v] ..
+  // fan_offset[v + 1]), ascending), for the tie rule at shared edges and
+  // vertices (ResolveTie).
+  std::vector<uint32_t> fan_offset, fan_faces;
+  float diagonal = 0.0f;  // of the bounds
   // Every face has the same normal and plane offset, bit for bit (the table
   // quad): a packet on it needs no per-lane look-up.
   bool one_plane = false;
@@ -112,6 +119,8 @@ struct InstanceInfo {
   // For a mesh with one_plane: its plane in camera coordinates (w, c), as
   // CameraPlane computes it per pixel for other meshes.
   double plane_in_camera[4] = {};
+  // The tie rule's distance (hit_geometry.h), mesh units.
+  double tie_epsilon = 0.0;
 };
 
 // Embree geometry masks: object k < kMaskedObjects has bit k + 1 alone, so a

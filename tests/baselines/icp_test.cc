@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "core/error.h"
 #include "core/rng.h"
@@ -90,6 +92,40 @@ TEST(Icp, RecoversPoseAndScaleOfAPartialView) {
   // A half view of this shape has flipped local minima that no cube start
   // escapes (seeded: 7 of these 10 converge to < 0.2 deg, 3 do not); require most.
   EXPECT_GE(good, 6);
+}
+
+// Moving every input point by up to 1e-6 m (far below the sensor's noise,
+// the size of a float rounding difference between hosts) must not move the
+// estimate by more than that change can explain: no jump to another of the
+// cube starts' minima.
+TEST(Icp, StableAgainstMicrometreInputChanges) {
+  const Points3f prior = SyntheticPrior(1);
+  const Vec3d mean_size(0.1, 0.2, 0.12);
+  const IcpEstimator icp(Models(prior, mean_size));
+  int jumps = 0;
+  double worst_deg = 0.0;
+  constexpr int kTrials = 40;
+  for (int trial = 0; trial < kTrials; ++trial) {
+    Rng rng(500 + trial);
+    const Mat3d R = AxisAngle(Vec3d(rng.Normal(), rng.Normal(), rng.Normal()).normalized(),
+                              rng.Uniform(0, M_PI));
+    const Vec3d t(rng.Uniform(-0.2, 0.2), rng.Uniform(-0.1, 0.1), rng.Uniform(0.6, 1.0));
+    const ObjectSample sample = Observe(prior, mean_size.norm(), R, t, rng);
+    ObjectSample moved = sample;
+    for (int i = 0; i < moved.points.rows(); ++i) {
+      for (int k = 0; k < 3; ++k) moved.points(i, k) += static_cast<float>(rng.Uniform(-1e-6, 1e-6));
+    }
+    const PoseEstimate a = icp.EstimateOne(sample);
+    const PoseEstimate b = icp.EstimateOne(moved);
+    ASSERT_TRUE(a.ok && b.ok);
+    const double deg =
+        RotationAngle(a.box.camera_from_object.R, b.box.camera_from_object.R) * 180 / M_PI;
+    worst_deg = std::max(worst_deg, deg);
+    jumps += deg > 1.0;
+  }
+  std::printf("icp under 1e-6 m input changes: %d of %d estimates jumped > 1 deg, largest %.3g deg\n",
+              jumps, kTrials, worst_deg);
+  EXPECT_EQ(jumps, 0);
 }
 
 TEST(Icp, TooFewPointsIsAFailureNotACrash) {

@@ -178,23 +178,56 @@ TEST(RaycasterApi, ConcurrentRendersEqualSerialOnes) {
   }
 }
 
-TEST(RaycasterApi, PacketWidthsAgree) {
-  RaycasterOptions o8, o16;
-  o8.packet_width = 8;
-  o16.packet_width = 16;
-  Raycaster r8(o8), r16(o16);
-  const BenchmarkScene b8 = MakeBenchmarkScene(&r8);
-  const BenchmarkScene b16 = MakeBenchmarkScene(&r16);
-  EXPECT_EQ(r8.PacketWidth(), 8);
-  const Frame f8 = r8.Render(b8.scene, b8.camera);
-  const Frame f16 = r16.Render(b16.scene, b16.camera);
-  // Same rays: identical except possibly ties at shared edges.
-  int64_t differ = 0;
-  for (size_t i = 0; i < f8.instance_ids.data.size(); ++i) {
-    differ += f8.instance_ids.data[i] != f16.instance_ids.data[i];
+// Every packet width (16, 8, 4, single rays) and Embree's AVX2 kernels give
+// the same bits: depth and NOCS come from the hit triangle by one fixed
+// formula (hit_geometry.h), ties at shared edges and vertices by one rule.
+// (Embree's SSE4.2 kernels, a BVH4 of other leaves, decide a few silhouette
+// pixels differently: not checked.) The benchmark scene with part labels
+// on one object, a box occluder and a frame cropped so that objects are cut
+// by the border. Before the fixed formula, 8- and 16-wide packets agreed
+// on ids only up to 10 pixels and depth was not compared.
+TEST(RaycasterApi, PacketWidthsAndEmbreeIsasGiveTheSameBits) {
+  std::vector<RaycasterOptions> paths(5);
+  paths[0].packet_width = 16;
+  paths[1].packet_width = 8;
+  paths[2].packet_width = 4;
+  paths[3].packet_width = 1;
+  paths[4].packet_width = 8;
+  paths[4].embree_isa = "avx2";
+  std::vector<Frame> frames;
+  for (const RaycasterOptions& options : paths) {
+    SCOPED_TRACE(options.packet_width);
+    Raycaster raycaster(options);
+    EXPECT_EQ(raycaster.PacketWidth(), options.packet_width);
+    BenchmarkScene bench = MakeBenchmarkScene(&raycaster);
+    TriangleMesh sphere = MakeBumpySphere(1.0, 0.05, 5, 60, 30);
+    NormalizeToNocsFrame(&sphere);
+    std::vector<uint16_t> parts(sphere.NumFaces());
+    for (size_t f = 0; f < parts.size(); ++f) parts[f] = static_cast<uint16_t>(f % 3);
+    ObjectInstance with_parts = bench.scene.objects[0];
+    with_parts.mesh = raycaster.AddMesh(sphere, parts);
+    with_parts.instance_id = 40;
+    with_parts.camera_from_object.t += Vec3d(0.05, -0.02, -0.1);
+    bench.scene.objects.push_back(with_parts);
+    Pose box_pose = bench.scene.objects[1].camera_from_object;
+    box_pose.t += Vec3d(0.03, 0.0, -0.08);
+    bench.scene.supports.push_back(SupportPrimitive::Box(box_pose, Vec3d(0.08, 0.1, 0.04)));
+    Camera cropped = bench.camera;
+    cropped.width = 250;
+    cropped.height = 170;
+    cropped.cx = 100.3;
+    cropped.cy = 60.7;
+    frames.push_back(raycaster.Render(bench.scene, bench.camera));
+    frames.push_back(raycaster.Render(bench.scene, cropped));
+    frames.push_back(raycaster.Render(bench.scene, bench.camera, RenderOptions::DepthOnly()));
+    EXPECT_EQ(raycaster.TraceBare(bench.scene, bench.camera), TraceBareHits(frames.back()));
   }
-  EXPECT_LE(differ, 10);
-  EXPECT_EQ(r8.TraceBare(b8.scene, b8.camera), r16.TraceBare(b16.scene, b16.camera));
+  for (size_t i = 3; i < frames.size(); ++i) {
+    SCOPED_TRACE(i);
+    ExpectIdentical(frames[i % 3], frames[i]);
+    EXPECT_TRUE(SameBytes(frames[i % 3].part_ids, frames[i].part_ids));
+    EXPECT_EQ(FrameDigest(frames[i % 3]), FrameDigest(frames[i]));
+  }
 }
 
 // The AVX-512 packet code (16-wide set-up, shading and amodal selection) must

@@ -1,0 +1,162 @@
+// Frames of scenes/ci.yaml (frame synthesis: sampler, occluder search,
+// exact render, sensor and detector models) rendered on every ray-casting
+// path this host can run -- packet widths 16, 8, 4 and single rays, the
+// AVX-512 and portable shading, Embree's kernels capped at AVX2 and SSE4.2
+// (RBPSIM_RAYCASTER, see RaycasterOptions) -- must give the same bits: exact
+// depth, ids, NOCS, normals, per-object stats, sensor depth and detector
+// masks (part labels up to coincident faces, see below).
+// RBPSIM_CROSS_PATH_FRAMES=N (and RBPSIM_CROSS_PATH_FIRST=K) checks frames
+// K .. K + N - 1 instead of the default two, and prints per-output counts
+// of the pixels that differ.
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "renderer/benchmark_scene.h"
+#include "scene/suite.h"
+#include "scene/synthesis.h"
+
+namespace rbpsim::renderer {
+namespace {
+
+struct PathConfig {
+  const char* name;
+  const char* env;  // RBPSIM_RAYCASTER
+  bool needs_avx512;
+  bool exact;  // must give the reference's bits (else only measured)
+};
+
+bool HasAvx512() {
+  return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+         __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl");
+}
+
+// The paths this host can run; the first is the reference.
+std::vector<PathConfig> Paths() {
+  const PathConfig all[] = {
+      {"16 avx512 shading", "packet_width=16", true, true},
+      {"16 portable shading", "packet_width=16,avx512=0", false, true},
+      {"8", "packet_width=8", false, true},
+      {"4", "packet_width=4", false, true},
+      {"single rays", "packet_width=1", false, true},
+      {"16 avx512 shading, embree avx2", "packet_width=16,embree_isa=avx2", true, true},
+      {"8, embree avx2", "packet_width=8,embree_isa=avx2", false, true},
+      // Embree's SSE4.2 kernels (BVH4, other leaves) decide a few pixels
+      // differently (hit_geometry.h): measured only.
+      {"8, embree sse4.2", "packet_width=8,embree_isa=sse4.2", false, false},
+  };
+  std::vector<PathConfig> paths;
+  for (const PathConfig& p : all) {
+    if (!p.needs_avx512 || HasAvx512()) paths.push_back(p);
+  }
+  return paths;
+}
+
+template <typename T>
+int64_t DifferingPixels(const Image<T>& a, const Image<T>& b) {
+  if (a.width != b.width || a.height != b.height || a.channels != b.channels) return -1;
+  int64_t n = 0;
+  const size_t c = a.channels;
+  for (size_t p = 0; p < a.data.size() / c; ++p) {
+    n += std::memcmp(&a.data[p * c], &b.data[p * c], c * sizeof(T)) != 0;
+  }
+  return n;
+}
+
+class ScopedEnv {
+ public:
+  ScopedEnv(const char* name, const char* value) : name_(name) {
+    if (const char* old = std::getenv(name)) old_ = old, had_ = true;
+    setenv(name, value, 1);
+  }
+  ~ScopedEnv() {
+    if (had_) {
+      setenv(name_, old_.c_str(), 1);
+    } else {
+      unsetenv(name_);
+    }
+  }
+
+ private:
+  const char* name_;
+  std::string old_;
+  bool had_ = false;
+};
+
+// The frame with its part labels taken out (map and per-object part counts).
+Frame WithoutParts(Frame f) {
+  f.part_ids = {};
+  for (ObjectStats& s : f.objects) s.part_px_all = s.part_px_visib = {};
+  return f;
+}
+
+TEST(CrossPath, CiSuiteFramesAreBitIdenticalOnEveryPath) {
+  const char* frames_env = std::getenv("RBPSIM_CROSS_PATH_FRAMES");
+  const char* first_env = std::getenv("RBPSIM_CROSS_PATH_FIRST");
+  const int frames = frames_env ? std::atoi(frames_env) : 2;
+  const int first = first_env ? std::atoi(first_env) : 0;
+  const bool verbose = frames_env != nullptr;
+  const scene::FrameSynthesizer synth(scene::LoadSuite(RBPSIM_SOURCE_DIR "/scenes/ci.yaml"));
+  const std::vector<PathConfig> paths = Paths();
+  std::vector<std::vector<scene::Observation>> runs(paths.size());
+  for (size_t c = 0; c < paths.size(); ++c) {
+    ScopedEnv env("RBPSIM_RAYCASTER", paths[c].env);
+    for (int k = 0; k < frames; ++k) runs[c].push_back(synth.Synthesize(first + k));
+  }
+  int64_t pixels = 0;
+  for (const scene::Observation& o : runs[0]) pixels += o.render.depth.data.size();
+  for (size_t c = 1; c < paths.size(); ++c) {
+    SCOPED_TRACE(paths[c].name);
+    int64_t depth = 0, ids = 0, nocs = 0, normals = 0, incidence = 0, parts = 0, amodal = 0;
+    int64_t sensor = 0, masks = 0, stats = 0, digests = 0;
+    for (int k = 0; k < frames; ++k) {
+      const scene::Observation& a = runs[0][k];
+      const scene::Observation& b = runs[c][k];
+      depth += DifferingPixels(a.render.depth, b.render.depth);
+      ids += DifferingPixels(a.render.instance_ids, b.render.instance_ids);
+      nocs += DifferingPixels(a.render.nocs, b.render.nocs);
+      normals += DifferingPixels(a.render.normals, b.render.normals);
+      incidence += DifferingPixels(a.render.incidence, b.render.incidence);
+      parts += DifferingPixels(a.render.part_ids, b.render.part_ids);
+      for (size_t o = 0; o < a.render.objects.size() && o < b.render.objects.size(); ++o) {
+        amodal += DifferingPixels(a.render.objects[o].amodal_mask, b.render.objects[o].amodal_mask);
+      }
+      sensor += DifferingPixels(a.depth, b.depth);
+      digests += FrameDigest(WithoutParts(a.render)) != FrameDigest(WithoutParts(b.render));
+      for (size_t m = 0; m < a.masks.size() && m < b.masks.size(); ++m) {
+        masks += DifferingPixels(a.masks[m].mask, b.masks[m].mask);
+      }
+      for (size_t o = 0; o < a.objects.size() && o < b.objects.size(); ++o) {
+        stats += a.objects[o].stats.px_count_all != b.objects[o].stats.px_count_all;
+        stats += a.objects[o].stats.px_count_visib != b.objects[o].stats.px_count_visib;
+      }
+    }
+    if (verbose) {
+      std::printf(
+          "%-32s vs %s, %d frames from %d: pixels differing: depth %lld, ids %lld, nocs %lld, "
+          "normals %lld, incidence %lld, part labels %lld, amodal masks %lld, sensor depth "
+          "%lld, detector masks %lld; object counts %lld; frames differing (but parts) %lld\n",
+          paths[c].name, paths[0].name, frames, first, static_cast<long long>(depth),
+          static_cast<long long>(ids), static_cast<long long>(nocs),
+          static_cast<long long>(normals), static_cast<long long>(incidence),
+          static_cast<long long>(parts), static_cast<long long>(amodal),
+          static_cast<long long>(sensor), static_cast<long long>(masks),
+          static_cast<long long>(stats), static_cast<long long>(digests));
+    }
+    if (!paths[c].exact) continue;  // measured, not required
+    EXPECT_EQ(digests, 0);
+    EXPECT_EQ(sensor, 0);
+    EXPECT_EQ(masks, 0);
+    // Part labels: the camera generator's grip box shares the body's +z
+    // face (both at z = 0.5, coincident faces of parts 1 and 3), where
+    // which face Embree reports depends on the traversal (src/shapes, open).
+    EXPECT_LE(parts, pixels / 2000);
+  }
+}
+
+}  // namespace
+}  // namespace rbpsim::renderer
