@@ -125,7 +125,13 @@ DatasetFrame BopReader::Read(const std::string& scene, int im_id) const {
         const Vec3d lo(m.at("min_x"), m.at("min_y"), m.at("min_z"));
         if (!lo.allFinite()) ThrowInputError("{}: min_x/y/z must be finite", model);
         centre = lo / 1000.0 + 0.5 * box.size;
-        if (m.contains("category")) o.category = ParseCategory(m.at("category").get<std::string>());
+        if (m.contains("category")) {
+          try {
+            o.category = ParseCategory(m.at("category").get<std::string>());
+          } catch (const InputError& e) {
+            ThrowInputError("{}: {}", model, e.what());
+          }
+        }
       }
       const bool has_extras = i < extras.size();
       if (has_extras) centre.setZero();  // rbpsim models are centred on their NOCS box

@@ -281,6 +281,11 @@ TEST_F(BopHostile, IdsAndSizesOutOfRange) {
   Save(models_path, bad);
   EXPECT_THAT(ReadError(), ::testing::AllOf(::testing::HasSubstr(models_path.string()),
                                             ::testing::HasSubstr("three positive numbers")));
+  bad = models;
+  bad[std::to_string(gt["0"][0]["obj_id"].get<int>())]["category"] = "teapot";
+  Save(models_path, bad);
+  EXPECT_THAT(ReadError(), ::testing::AllOf(::testing::HasSubstr(models_path.string()),
+                                            ::testing::HasSubstr("teapot")));
   Save(models_path, models);
   json info = Load(dir_ / "scene_camera.json");
   info["0"]["depth_scale"] = 0.0;

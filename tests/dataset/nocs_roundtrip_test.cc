@@ -208,8 +208,9 @@ TEST_F(NocsHostile, GtJsonSizeDisagreesWithTheImages) {
   bad["width"] = 4000;
   bad["height"] = 4000;
   SaveGt(bad);
-  EXPECT_THAT(ReadError(), ::testing::AllOf(::testing::HasSubstr(stem_ + "_depth.png"),
-                                            ::testing::HasSubstr("the frame's camera is 4000x4000")));
+  EXPECT_THAT(ReadError(),
+              ::testing::AllOf(::testing::HasSubstr(stem_ + "_depth.png"),
+                               ::testing::HasSubstr("the frame's camera is 4000x4000")));
   bad["width"] = 0;
   SaveGt(bad);
   EXPECT_THAT(ReadError(), ::testing::HasSubstr("image size must be positive"));
