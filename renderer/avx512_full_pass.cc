@@ -133,16 +133,20 @@ __m512d NocsHalf(const InstanceInfo& info, int r, __m512d t, __m512d x, __m512d 
 __m512i ResolveTies16(const InstanceInfo& info, __mmask16 m, const RTCRayHit16& rh,
                       __m512i prim) {
   if (info.mesh->one_plane) return prim;
-  const __m512 h = _mm512_mask_i32gather_ps(
-      _mm512_setzero_ps(), m,
-      _mm512_add_epi32(_mm512_slli_epi32(prim, 4), _mm512_set1_epi32(MeshRecord::kRecordMinHeight)),
-      info.mesh->face_records, 4);
+  const __m512i prim16 = _mm512_slli_epi32(prim, 4);
+  auto height = [&](int k) {
+    return _mm512_mask_i32gather_ps(
+        _mm512_setzero_ps(), m,
+        _mm512_add_epi32(prim16, _mm512_set1_epi32(MeshRecord::kRecordHeights + k)),
+        info.mesh->face_records, 4);
+  };
   const __m512 u = _mm512_load_ps(rh.hit.u), v = _mm512_load_ps(rh.hit.v);
   const __m512 w = _mm512_sub_ps(_mm512_sub_ps(_mm512_set1_ps(1.0f), u), v);
-  const __m512 b = _mm512_min_ps(_mm512_min_ps(u, v), w);
+  const __m512 d = _mm512_min_ps(
+      _mm512_min_ps(_mm512_mul_ps(w, height(0)), _mm512_mul_ps(u, height(1))),
+      _mm512_mul_ps(v, height(2)));
   const __mmask16 tie = _mm512_mask_cmp_ps_mask(
-      m, _mm512_mul_ps(b, h),
-      _mm512_set1_ps(static_cast<float>(kTiePreTestMargin * info.tie_epsilon)), _CMP_LE_OQ);
+      m, d, _mm512_set1_ps(static_cast<float>(kTiePreTestMargin * info.tie_epsilon)), _CMP_LE_OQ);
   if (!tie) return prim;
   alignas(64) uint32_t faces[16];
   _mm512_store_si512(faces, prim);

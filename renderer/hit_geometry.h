@@ -65,13 +65,13 @@ constexpr double kRefineTolerance = 0.01;
 // The tie rule's distance: hit points within kTieRelative * (|o| + mesh
 // diagonal) mesh units of an edge or vertex are resolved (o = the camera
 // centre in mesh units; Embree's float ray in mesh units is uncertain by
-// ~1e-7 of that, so this is ~100x the width of the band where its
-// decisions can differ). At 1 m from a 0.1 m object: 1e-5 m, a 1/170 of a
+// a few 6e-8 of that, so this is ~10x the width of the band where its
+// decisions can differ). At 1 m from a 0.1 m object: 2e-6 m, 1/850 of a
 // REAL275 pixel.
-constexpr double kTieRelative = 1e-5;
-// The pre-test on Embree's barycentrics (min(u, v, 1 - u - v) times the
-// face's smallest height <= margin * the tie distance) keeps a margin over
-// its float rounding; only the lanes it passes are resolved.
-constexpr double kTiePreTestMargin = 4.0;
+constexpr double kTieRelative = 2e-6;
+// The pre-test on Embree's barycentrics (its distance to the nearest edge,
+// barycentric times height, <= margin * the tie distance) keeps a margin
+// over their float rounding; only the lanes it passes are resolved.
+constexpr double kTiePreTestMargin = 2.0;
 
 }  // namespace rbpsim::renderer

@@ -91,10 +91,12 @@ void RefineHit(const InstanceInfo& info, const float* record, float dx, float dy
 
 bool MayTie(const InstanceInfo& info, const float* record, float u, float v) {
   if (info.mesh->one_plane) return false;
+  // Embree's u, v weigh b and c; the distance to the edge opposite a vertex
+  // is its weight times the height over that edge.
+  const float* h = record + MeshRecord::kRecordHeights;
   const float w = (1.0f - u) - v;
-  const float b = std::min(std::min(u, v), w);
-  return b * record[MeshRecord::kRecordMinHeight] <=
-         static_cast<float>(kTiePreTestMargin * info.tie_epsilon);
+  const float d = std::min(std::min(w * h[0], u * h[1]), v * h[2]);
+  return d <= static_cast<float>(kTiePreTestMargin * info.tie_epsilon);
 }
 
 unsigned ResolveTie(const InstanceInfo& info, unsigned prim, float dx, float dy, float tfar) {

@@ -136,16 +136,16 @@ void MeshRecord::RecomputeNormalsAndBounds() {
     const Vec3d e2(c[0] - a[0], c[1] - a[1], c[2] - a[2]);
     for (int k = 0; k < 3; ++k) {
       r[k] = a[k];
-      r[3 + k] = b[k] - a[k];  // the same float subtraction as the per-pixel code
-      r[6 + k] = c[k] - a[k];
-      r[9 + k] = face_normals[3 * f + k];
+      r[kRecordNormal + k] = face_normals[3 * f + k];
     }
     const int32_t part = part_plus1.empty() ? 0 : part_plus1[f];
     std::memcpy(r + kRecordPart, &part, sizeof(part));
-    // Smallest height = 2 area / longest edge (0 for a degenerate face).
-    const double e3 = (e2 - e1).norm();
-    const double longest = std::max({e1.norm(), e2.norm(), e3});
-    r[kRecordMinHeight] = longest > 0.0 ? static_cast<float>(e1.cross(e2).norm() / longest) : 0.0f;
+    // Heights over the edges opposite a, b, c: 2 area / edge (0 when degenerate).
+    const double area2 = e1.cross(e2).norm();
+    const double edges[3] = {(e2 - e1).norm(), e2.norm(), e1.norm()};
+    for (int k = 0; k < 3; ++k) {
+      r[kRecordHeights + k] = edges[k] > 0.0 ? static_cast<float>(area2 / edges[k]) : 0.0f;
+    }
     const double offset = PlaneOffset(r + kRecordNormal, a);
     std::memcpy(r + kRecordPlaneOffset, &offset, sizeof(offset));
   }

@@ -73,14 +73,14 @@ struct MeshRecord {
   std::vector<int32_t> part_plus1;  // parts + 1 as 32-bit lanes, or empty
   // Per face, one 64-byte line for the AVX-512 shading's gathers (all of a
   // hit's data in one cache line, no vertex-index indirection): a (3 floats),
-  // b - a (3), c - a (3), face normal n (3), part + 1 (int32 bits, 0 =
-  // none), the triangle's smallest height (the tie pre-test,
-  // hit_geometry.h), and at float 14 the plane offset n . a as a double
-  // (the hit's depth and NOCS come from n and n . a).
+  // the triangle's heights over the edges opposite a, b and c (3; the tie
+  // pre-test, hit_geometry.h), 3 unused, face normal n (3), part + 1 (int32
+  // bits, 0 = none), 1 unused, and at float 14 the plane offset n . a as a
+  // double (the hit's depth and NOCS come from n and n . a).
   static constexpr int kRecord = 16;
+  static constexpr int kRecordHeights = 3;
   static constexpr int kRecordNormal = 9;
   static constexpr int kRecordPart = 12;
-  static constexpr int kRecordMinHeight = 13;
   static constexpr int kRecordPlaneOffset = 14;  // double, 8-byte aligned
   // The faces around each vertex (CSR: faces fan_faces[fan_offset[v] ..
   // fan_offset[v + 1]), ascending), for the tie rule at shared edges and

@@ -57,9 +57,9 @@ std::vector<Frame> GoldenFrames(const RaycasterOptions& options) {
 }
 
 const Golden kGolden[] = {
-    {"benchmark frame, all outputs", 0x6a070e414338b7e6ull},
-    {"benchmark frame, depth only", 0x2d2ca2841dc0ee9eull},
-    {"crop with parts and a box", 0x34a320cc45b5ec8eull},
+    {"benchmark frame, all outputs", 0xc8729202cc872fdbull},
+    {"benchmark frame, depth only", 0x8b58679f69f3b2d2ull},
+    {"crop with parts and a box", 0xcfd3b4b6e424a62full},
 };
 
 TEST(GoldenDigest, FramesMatchTheCommittedDigestsOnEveryPath) {
