@@ -198,7 +198,9 @@ TEST_F(Visibility, AmodalCountsEqualRenderingEachObjectAlone) {
     EXPECT_EQ(s.px_count_all, single.objects[0].px_count_all);
     EXPECT_EQ(s.amodal_box.x, single.objects[0].amodal_box.x);
     EXPECT_EQ(s.amodal_mask.data, single.objects[0].amodal_mask.data);
-    if (k > 0) EXPECT_LT(s.px_count_visib, s.px_count_all);  // partly hidden
+    if (k > 0) {
+      EXPECT_LT(s.px_count_visib, s.px_count_all);  // partly hidden
+    }
   }
 }
 
