@@ -1,11 +1,11 @@
 // `rbpsim info`: what this build has (modules, thread count, BLAS), so a user
 // can see at once why something is slow or missing.
 
+#include <dlfcn.h>
 #include <fmt/format.h>
 
-#include <fstream>
-#include <string>
 #include <filesystem>
+#include <string>
 
 #include "app/commands.h"
 #include "core/category.h"
@@ -14,12 +14,26 @@
 namespace rbpsim::app {
 namespace {
 
+// The BLAS this process's sgemm_ calls go to: the library that defines the
+// symbol first in the global lookup scope, which is where LibTorch's (and any
+// other library's) undefined sgemm_ binds. Reported as its real file, so
+// LD_LIBRARY_PATH, LD_PRELOAD and the alternatives link all show as they act.
 std::string BlasBackend() {
-  // Debian selects libblas.so.3 through the alternatives system; LibTorch
-  // links it, so this is the BLAS its matmuls run on.
+  void* sgemm = dlsym(RTLD_DEFAULT, "sgemm_");
+  if (sgemm == nullptr) return "none loaded (no sgemm_ in this process)";
+  Dl_info info{};
+  if (dladdr(sgemm, &info) == 0 || info.dli_fname == nullptr) return "unknown (dladdr failed)";
   std::error_code ec;
-  const auto target = std::filesystem::canonical("/usr/lib/x86_64-linux-gnu/libblas.so.3", ec);
-  return ec ? "unknown (libblas.so.3 not found)" : target.string();
+  const auto file = std::filesystem::canonical(info.dli_fname, ec);
+  std::string s = ec ? std::string(info.dli_fname) : file.string();
+  // OpenBLAS says its version and kernel ("OpenBLAS 0.3.21 ... DYNAMIC_ARCH ... Haswell ...").
+  if (void* lib = dlopen(info.dli_fname, RTLD_LAZY | RTLD_NOLOAD)) {
+    using ConfigFn = const char* (*)();
+    if (auto config = reinterpret_cast<ConfigFn>(dlsym(lib, "openblas_get_config")))
+      s += fmt::format(" ({})", config());
+    dlclose(lib);
+  }
+  return s;
 }
 
 }  // namespace

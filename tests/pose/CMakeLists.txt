@@ -1,5 +1,5 @@
 # Torch-free tests (fast to build).
-foreach(name rotation_test preprocess_test point_io_test estimator_test)
+foreach(name rotation_test preprocess_test point_io_test pickle_reader_test estimator_test)
   rbpsim_add_test(NAME pose/${name} SRCS ${name}.cc LINK_LIBS rbpsim_pose)
 endforeach()
 # Tests that use the LibTorch modules directly.
@@ -16,17 +16,42 @@ if(TARGET rbpsim_pose_train)
   rbpsim_add_test(NAME pose/train_test SRCS train_test.cc LINK_LIBS rbpsim_pose_train)
 endif()
 
-# `rbpsim pose-net` on the committed official-layout fixture, and bad input (exit code 2).
+# The paper-size check of pose/official_fixture_test runs as its own CTest test on
+# a fixture that the setup test builds with tools/make_official_fixture.py (skipped,
+# and the check with it, when /usr/bin/python3 has no torch).
+set(paper_fixture ${CMAKE_CURRENT_BINARY_DIR}/rbp_paper_fixture)
+add_test(NAME pose/paper_fixture_setup
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/make_paper_fixture.sh
+                 ${PROJECT_SOURCE_DIR}/tools/make_official_fixture.py ${paper_fixture})
+set_tests_properties(pose/paper_fixture_setup PROPERTIES
+                     FIXTURES_SETUP rbp_paper_fixture SKIP_RETURN_CODE 77 TIMEOUT 600)
+add_test(NAME pose/official_fixture_paper
+         COMMAND pose_official_fixture_test --gtest_filter=OfficialFixture.PaperSize*
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(pose/official_fixture_paper PROPERTIES
+                     FIXTURES_REQUIRED rbp_paper_fixture
+                     ENVIRONMENT "RBPSIM_PAPER_FIXTURE=${paper_fixture};OMP_WAIT_POLICY=PASSIVE"
+                     SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]" TIMEOUT 600)
+
+# The official network code itself on the same fixture, against the fixture and
+# `rbpsim pose-net`: runs when RBPSIM_OFFICIAL_RBP_POSE names a checkout of
+# lolrudy/RBP_Pose that the user fetched (skipped otherwise).
 if(TARGET rbpsim)
-  set(fixture ${PROJECT_SOURCE_DIR}/tests/pose/data/official_small)
-  add_test(NAME pose/pose_net_cli
-           COMMAND rbpsim pose-net --config ${fixture}/expected.json --weights ${fixture}/weights.pth
-                   --points ${fixture}/points_0.npy --category mug)
-  # p_green_R[0] recorded by tools/make_official_fixture.py: 0.66340571...
-  set_tests_properties(pose/pose_net_cli PROPERTIES PASS_REGULAR_EXPRESSION "\"p_green_R\": \\[\n +0\\.66340")
-  add_test(NAME pose/pose_net_cli_bad_weights
-           COMMAND rbpsim pose-net --preset paper --weights ${fixture}/weights.pth
-                   --points ${fixture}/points_0.npy --category mug)
-  set_tests_properties(pose/pose_net_cli_bad_weights PROPERTIES
-                       PASS_REGULAR_EXPRESSION "shape mismatch: posenet.rot_green.conv1.weight")
+  add_test(NAME pose/official_code_agreement
+           COMMAND sh -c "test -x /usr/bin/python3 || exit 77; exec /usr/bin/python3 \"$@\"" sh
+                   ${PROJECT_SOURCE_DIR}/tools/compare_official_posenet.py
+                   --fixture ${paper_fixture} --rbpsim $<TARGET_FILE:rbpsim>)
+  set_tests_properties(pose/official_code_agreement PROPERTIES
+                       FIXTURES_REQUIRED rbp_paper_fixture SKIP_RETURN_CODE 77 TIMEOUT 600
+                       ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
+endif()
+
+# `rbpsim pose-net` and `rbpsim info` run as a user would: exit codes, every printed
+# value against the committed fixture, hostile point clouds and checkpoints.
+if(TARGET rbpsim)
+  rbpsim_add_test(NAME pose/cli_test SRCS cli_test.cc
+                  LINK_LIBS rbpsim_pose nlohmann_json::nlohmann_json)
+  target_compile_definitions(pose_cli_test PRIVATE RBPSIM_BINARY="$<TARGET_FILE:rbpsim>")
+  add_dependencies(pose_cli_test rbpsim)
+  set_tests_properties(pose/cli_test PROPERTIES TIMEOUT 300)
 endif()
