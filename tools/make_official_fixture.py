@@ -13,8 +13,11 @@ formulation. Pooling uses the deterministic strided subset (0, 4, 8, ...).
 Usage (python3 with torch, e.g. Debian's python3-torch):
   tools/make_official_fixture.py --size small --out tests/pose/data/official_small
   tools/make_official_fixture.py --size paper --out /tmp/rbp_paper_fixture
-The C++ test tests/pose/official_fixture_test reads the small one; set
-RBPSIM_PAPER_FIXTURE=/tmp/rbp_paper_fixture to check the full paper network too.
+The C++ test tests/pose/official_fixture_test reads the small one; CTest
+pose/paper_fixture_setup builds the paper one in the build folder and
+pose/official_fixture_paper checks the full paper network on it (or set
+RBPSIM_PAPER_FIXTURE=/tmp/rbp_paper_fixture and run pose_official_fixture_test).
+tools/compare_official_posenet.py runs the official code itself on a paper fixture.
 """
 import argparse
 import collections

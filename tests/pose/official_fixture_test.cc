@@ -1,8 +1,9 @@
 // The official-layout fixture (tools/make_official_fixture.py): a torch.save
 // state_dict with "posenet.*" and "seman_encoder.*" keys, inputs, and the
 // outputs of an independent Python implementation of the official forward pass.
-// Set RBPSIM_PAPER_FIXTURE to a folder made with `--size paper` to run the same
-// checks on the full paper-size network.
+// RBPSIM_PAPER_FIXTURE names a folder made with `--size paper` to run the same
+// checks on the full paper-size network: CTest pose/official_fixture_paper does
+// that on the fixture its setup test pose/paper_fixture_setup builds.
 
 #include <gtest/gtest.h>
 
@@ -88,7 +89,15 @@ double Compare(const Fixture& f, const std::string& name, const torch::Tensor& g
 
 const char* kPoseOutputs[] = {"p_green_R", "p_red_R", "f_green_R", "f_red_R", "Pred_T", "Pred_s"};
 
-void CheckFixture(const std::string& dir, double tol) {
+// Max |difference| allowed against the Python outputs (set just above what was
+// measured; src/pose/README.md lists the measured values).
+struct Tolerances {
+  double outputs;   ///< the six pose outputs (O(1), absolute), every path
+  double branches;  ///< deform_field ... point_mask_conf, relative to max(1, max |value|)
+  double rotation;  ///< the runner's final R, absolute per element
+};
+
+void CheckFixture(const std::string& dir, const Tolerances& tol) {
   Fixture f = Load(dir);
   PoseNet9D net(f.config);
   const LoadReport report = LoadOfficialStateDict(net, dir + "/weights.pth");
@@ -105,12 +114,12 @@ void CheckFixture(const std::string& dir, double tol) {
   const torch::Tensor ref_out[] = {ref.p_green_R, ref.p_red_R, ref.f_green_R,
                                    ref.f_red_R,   ref.Pred_T,  ref.Pred_s};
   for (int i = 0; i < 6; ++i)
-    EXPECT_LT(Compare(f, kPoseOutputs[i], ref_out[i], "ref"), tol) << kPoseOutputs[i];
-  EXPECT_LT(Compare(f, "deform_field", ref.deform_field, "ref"), tol);
-  EXPECT_LT(Compare(f, "nocs_pred", ref.nocs_pred, "ref"), tol);
-  EXPECT_LT(Compare(f, "recon", ref.recon, "ref"), tol);
-  EXPECT_LT(Compare(f, "face_shift", ref.face_shift, "ref"), tol);
-  EXPECT_LT(Compare(f, "point_mask_conf", ref.point_mask_conf, "ref"), tol);
+    EXPECT_LE(Compare(f, kPoseOutputs[i], ref_out[i], "ref"), tol.outputs) << kPoseOutputs[i];
+  EXPECT_LE(Compare(f, "deform_field", ref.deform_field, "ref"), tol.branches);
+  EXPECT_LE(Compare(f, "nocs_pred", ref.nocs_pred, "ref"), tol.branches);
+  EXPECT_LE(Compare(f, "recon", ref.recon, "ref"), tol.branches);
+  EXPECT_LE(Compare(f, "face_shift", ref.face_shift, "ref"), tol.branches);
+  EXPECT_LE(Compare(f, "point_mask_conf", ref.point_mask_conf, "ref"), tol.branches);
 
   // Fused encoder inside the reference heads, and the fast inference path.
   ForwardOptions fused;
@@ -124,8 +133,8 @@ void CheckFixture(const std::string& dir, double tol) {
   const torch::Tensor fs_out[] = {fs.p_green_R, fs.p_red_R, fs.f_green_R,
                                   fs.f_red_R,   fs.Pred_T,  fs.Pred_s};
   for (int i = 0; i < 6; ++i) {
-    EXPECT_LT(Compare(f, kPoseOutputs[i], fz_out[i], "fused"), tol) << kPoseOutputs[i];
-    EXPECT_LT(Compare(f, kPoseOutputs[i], fs_out[i], "fast"), tol) << kPoseOutputs[i];
+    EXPECT_LE(Compare(f, kPoseOutputs[i], fz_out[i], "fused"), tol.outputs) << kPoseOutputs[i];
+    EXPECT_LE(Compare(f, kPoseOutputs[i], fs_out[i], "fast"), tol.outputs) << kPoseOutputs[i];
   }
 
   // The torch-free runner (what `rbpsim pose-net` uses), including the final R.
@@ -146,19 +155,26 @@ void CheckFixture(const std::string& dir, double tol) {
     }
     const double dr = (raw[b].box.camera_from_object.R - R).cwiseAbs().maxCoeff();
     std::printf("  runner   R[%zu]             max |diff| %.3g\n", b, dr);
-    EXPECT_LT(dr, 20 * tol);
+    EXPECT_LE(dr, tol.rotation);
   }
 }
 
 TEST(OfficialFixture, SmallOfficialLayoutLoadsAndMatches) {
-  CheckFixture(std::string(RBPSIM_SOURCE_DIR) + "/tests/pose/data/official_small", 2e-5);
+  // Measured (2026-12-17, 2 threads): outputs 3.6e-6 (fast p_red_R), branches 1.2e-6
+  // (point_mask_conf), R 2.6e-6.
+  CheckFixture(std::string(RBPSIM_SOURCE_DIR) + "/tests/pose/data/official_small",
+               {/*outputs=*/4e-6, /*branches=*/2e-6, /*rotation=*/3.5e-6});
 }
 
 TEST(OfficialFixture, PaperSizeWhenGenerated) {
   const char* dir = std::getenv("RBPSIM_PAPER_FIXTURE");
-  if (!dir)
-    GTEST_SKIP() << "set RBPSIM_PAPER_FIXTURE (tools/make_official_fixture.py --size paper)";
-  CheckFixture(dir, 1e-4);
+  if (!dir) {
+    GTEST_SKIP() << "runs as CTest pose/official_fixture_paper (or set RBPSIM_PAPER_FIXTURE to a "
+                    "folder from tools/make_official_fixture.py --size paper)";
+  }
+  // The bounds src/pose/README.md states. Measured (2026-12-17, 2 threads): outputs
+  // 1.9e-6 (fast p_red_R), branches 2.2e-6 (point_mask_conf), R 2.9e-6.
+  CheckFixture(dir, {/*outputs=*/2.5e-6, /*branches=*/3e-6, /*rotation=*/3.9e-6});
 }
 
 TEST(OfficialFixture, LoaderReportsProblemsByName) {
