@@ -38,16 +38,8 @@ if(TARGET rbpsim_pose_train AND TARGET rbpsim_scene)
   list(APPEND APP_DEFS RBPSIM_HAVE_TRAIN)
 endif()
 rbpsim_app_module(rbpsim_pose RBPSIM_HAVE_POSE cmd_pose_net.cc)
-# `rbpsim eval` needs the scene (frames), shapes (priors), baselines and report modules.
-if(TARGET rbpsim_scene AND TARGET rbpsim_shapes AND TARGET rbpsim_baselines AND TARGET rbpsim_report)
-  list(APPEND APP_SRCS cmd_eval.cc)
-  list(APPEND APP_LIBS rbpsim_scene rbpsim_baselines rbpsim_report)
-  list(APPEND APP_DEFS RBPSIM_HAVE_EVAL)
-  if(TARGET rbpsim_dataset)  # `rbpsim eval --data DIR` (BOP / NOCS layout)
-    list(APPEND APP_LIBS rbpsim_dataset)
-    list(APPEND APP_DEFS RBPSIM_EVAL_DATA)
-  endif()
-endif()
+# `rbpsim eval` runs the evaluation loop (src/harness: frames, estimators, eval folders).
+rbpsim_app_module(rbpsim_harness RBPSIM_HAVE_EVAL cmd_eval.cc)
 # `rbpsim bench` is always built; each module adds its section under its RBPSIM_HAVE_ definition.
 list(APPEND APP_SRCS cmd_bench.cc)
 rbpsim_app_module(rbpsim_renderer RBPSIM_HAVE_RENDERER)

@@ -1,0 +1,35 @@
+# rbpsim_harness: the evaluation loop (suite or dataset -> estimator -> records),
+# the estimator registry and eval folders; what `eval` and `regress` share.
+# Needs frame synthesis (scene with shapes + renderer), the baselines and the
+# report writers; reads datasets when the dataset module is built, and offers
+# rbp:PATH when src/pose (LibTorch) is.
+if(NOT (TARGET rbpsim_scene AND TARGET rbpsim_shapes AND TARGET rbpsim_renderer
+        AND TARGET rbpsim_baselines AND TARGET rbpsim_report))
+  return()
+endif()
+
+# BuildCommit(): regenerated on every build, rewritten only when it changes.
+set(BUILD_INFO_CC ${CMAKE_CURRENT_BINARY_DIR}/build_info.cc)
+set(BUILD_INFO_CMD ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUT=${BUILD_INFO_CC}
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/build_info.cmake)
+execute_process(COMMAND ${BUILD_INFO_CMD})
+add_custom_target(rbpsim_build_info COMMAND ${BUILD_INFO_CMD} BYPRODUCTS ${BUILD_INFO_CC})
+
+set(HARNESS_SRCS estimators.cc eval_folder.cc eval_loop.cc frame_loop.cc ${BUILD_INFO_CC})
+set(HARNESS_LIBS rbpsim_scene rbpsim_shapes rbpsim_baselines rbpsim_report rbpsim_eval)
+if(TARGET rbpsim_dataset AND TARGET rbpsim_scene)
+  list(APPEND HARNESS_SRCS eval_data.cc)
+  list(APPEND HARNESS_LIBS rbpsim_dataset)
+else()
+  list(APPEND HARNESS_SRCS eval_data_stub.cc)
+endif()
+rbpsim_add_library(
+  NAME rbpsim_harness
+  SRCS ${HARNESS_SRCS}
+  PUBLIC_LINK_LIBS ${HARNESS_LIBS}
+  PRIVATE_LINK_LIBS TBB::tbb)
+add_dependencies(rbpsim_harness rbpsim_build_info)
+if(TARGET rbpsim_pose)
+  target_link_libraries(rbpsim_harness PRIVATE rbpsim_pose)
+  target_compile_definitions(rbpsim_harness PRIVATE RBPSIM_HARNESS_HAVE_POSE)
+endif()

@@ -1,0 +1,35 @@
+#pragma once
+// The estimator registry: an estimator from its name on the command line.
+//
+//   name          estimator                                  needs
+//   oracle        ground truth + configured noise            nothing
+//   icp           shape prior + Umeyama ICP                  priors folder
+//   rbp:PATH      RBP-Pose from a checkpoint                 a LibTorch build
+//
+// The rbp estimator is built by src/pose (rbp_pose.h has no torch headers);
+// a build without LibTorch (RBPSIM_WITH_TORCH=OFF) rejects it with exit 2.
+
+#include <memory>
+#include <string>
+
+#include "baselines/icp.h"
+#include "baselines/oracle.h"
+#include "core/object_sample.h"
+
+namespace rbpsim::harness {
+
+struct EstimatorOptions {
+  std::string name = "oracle";           ///< oracle | icp | rbp:PATH
+  std::string priors = "assets/priors";  ///< shape priors folder (icp)
+  std::string rbp_preset = "cpu";        ///< network preset of an rbp:PATH checkpoint
+  int threads = 2;                       ///< LibTorch threads of rbp (0 = all cores)
+  baselines::OracleOptions oracle;
+  baselines::IcpOptions icp;
+  /// Throws InputError on bad oracle or icp options.
+  void Check() const;
+};
+
+/// Throws InputError for an unknown name, a missing file, or rbp: without LibTorch.
+std::unique_ptr<PoseEstimator> MakeEstimator(const EstimatorOptions& options);
+
+}  // namespace rbpsim::harness

@@ -1,0 +1,88 @@
+#include "harness/eval_loop.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+
+#include "core/error.h"
+#include "harness/frame_loop.h"
+#include "scene/synthesis.h"
+
+namespace rbpsim::harness {
+namespace {
+
+using internal::Clock;
+using internal::Seconds;
+
+// Records of one frame: one per ground-truth object, in object order.
+std::vector<eval::Record> FrameRecords(const scene::Observation& obs,
+                                       const std::vector<ObjectSample>& samples,
+                                       const std::vector<PoseEstimate>& estimates,
+                                       const std::string& suite) {
+  std::vector<eval::Record> records;
+  for (const scene::ObjectTruth& t : obs.objects) {
+    size_t k = 0;
+    while (k < samples.size() && samples[k].instance != t.instance_id) ++k;
+    if (k < samples.size()) {
+      records.push_back(eval::MakeRecord(suite, samples[k], estimates[k]));
+      continue;
+    }
+    ObjectSample missing;
+    missing.frame = obs.frame;
+    missing.instance = t.instance_id;
+    missing.category = t.category;
+    missing.gt = t.box;
+    missing.handle_visible = t.handle_visible;
+    missing.factors = obs.cell.factors;
+    missing.factors["visib_fract"] =
+        fmt::format("{}", std::round(t.stats.visib_fract * 1000) / 1000);
+    records.push_back(internal::NotDetected(suite, std::move(missing)));
+  }
+  return records;
+}
+
+}  // namespace
+
+void LoopOptions::Check() const {
+  if (frames < 0) ThrowInputError("--frames must be >= 0 (got {})", frames);
+  if (threads < 0) ThrowInputError("--threads must be >= 0 (got {})", threads);
+}
+
+EvalRun EvaluateSuite(const scene::Suite& suite, PoseEstimator& estimator,
+                      const LoopOptions& options) {
+  options.Check();
+  const auto t_start = Clock::now();
+  const scene::FrameSynthesizer synthesizer(suite);
+  const int num_frames = options.frames > 0 ? std::min(options.frames, synthesizer.NumFrames())
+                                            : synthesizer.NumFrames();
+  scene::SampleOptions sample_options;
+  sample_options.use_detected_masks = !options.gt_masks;
+
+  std::atomic<int64_t> synth_ns{0};
+  double estimate_s = 0.0;
+  EvalRun run;
+  run.records = internal::RunFrames(
+      num_frames, options.threads, estimator, estimate_s,
+      [&](int frame, const internal::EstimateFn& estimate) {
+        const auto t0 = Clock::now();
+        const scene::Observation obs = synthesizer.Synthesize(frame);
+        const std::vector<ObjectSample> samples = scene::ExtractSamples(obs, sample_options);
+        synth_ns += std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t0).count();
+        return FrameRecords(obs, samples, estimate(samples), suite.name);
+      });
+  const double run_s = Seconds(t_start);
+  run.info.suite = suite.name;
+  run.info.seed = suite.seed;
+  run.info.estimator = estimator.Name();
+  run.info.num_frames = num_frames;
+  run.info.timing = {{"synthesize_s", synth_ns * 1e-9},
+                     {"estimate_s", estimate_s},
+                     {"run_wall_s", run_s},
+                     {"objects_per_s", run.records.size() / std::max(run_s, 1e-9)},
+                     {"threads", static_cast<double>(internal::WorkerCount(options.threads))}};
+  return run;
+}
+
+}  // namespace rbpsim::harness

@@ -1,0 +1,48 @@
+#include "harness/frame_loop.h"
+
+#include <atomic>
+
+namespace rbpsim::harness::internal {
+
+int WorkerCount(int threads) { return threads > 0 ? threads : tbb::info::default_concurrency(); }
+
+std::vector<eval::Record> RunFrames(
+    int count, int threads, PoseEstimator& estimator, double& estimate_s,
+    const std::function<std::vector<eval::Record>(int, const EstimateFn&)>& frame_records) {
+  std::vector<std::vector<eval::Record>> per_frame(count);
+  std::vector<std::exception_ptr> errors(count);
+  std::atomic<int64_t> estimate_ns{0};
+  std::mutex estimator_mutex;  // estimators need not be thread-safe
+  const EstimateFn estimate = [&](const std::vector<ObjectSample>& samples) {
+    std::lock_guard<std::mutex> lock(estimator_mutex);
+    const auto t0 = Clock::now();
+    std::vector<PoseEstimate> estimates = estimator.Estimate(samples);
+    estimate_ns += std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t0).count();
+    return estimates;
+  };
+  tbb::task_arena arena(WorkerCount(threads));
+  arena.execute([&] {
+    tbb::parallel_for(0, count, [&](int frame) {
+      try {
+        per_frame[frame] = frame_records(frame, estimate);
+      } catch (...) {
+        errors[frame] = std::current_exception();
+      }
+    });
+  });
+  for (const std::exception_ptr& error : errors)
+    if (error) std::rethrow_exception(error);
+  std::vector<eval::Record> records;
+  for (auto& frame : per_frame)
+    for (auto& r : frame) records.push_back(std::move(r));
+  estimate_s = estimate_ns * 1e-9;
+  return records;
+}
+
+eval::Record NotDetected(const std::string& suite, ObjectSample missing) {
+  PoseEstimate none;
+  none.failure = "not detected (no mask or no valid depth)";
+  return eval::MakeRecord(suite, missing, none);
+}
+
+}  // namespace rbpsim::harness::internal

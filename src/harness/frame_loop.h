@@ -1,0 +1,39 @@
+#pragma once
+// The parallel frame loop both sources share (eval_loop.cc, eval_data.cc).
+
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <chrono>
+#include <exception>
+#include <functional>
+#include <mutex>
+#include <vector>
+
+#include "core/object_sample.h"
+#include "eval/record.h"
+
+namespace rbpsim::harness::internal {
+
+using Clock = std::chrono::steady_clock;
+
+inline double Seconds(Clock::time_point since) {
+  return std::chrono::duration<double>(Clock::now() - since).count();
+}
+
+/// Worker count for `threads` (0 = all cores).
+int WorkerCount(int threads);
+
+/// Runs `frame_records(k, estimate)` for k in [0, count) on `threads` workers and
+/// concatenates the results in frame order. `estimate` runs the estimator under
+/// a lock and adds its time to `estimate_s`. The first failing frame's exception
+/// (lowest k) is rethrown after the loop, so errors do not depend on scheduling.
+using EstimateFn = std::function<std::vector<PoseEstimate>(const std::vector<ObjectSample>&)>;
+std::vector<eval::Record> RunFrames(
+    int count, int threads, PoseEstimator& estimator, double& estimate_s,
+    const std::function<std::vector<eval::Record>(int, const EstimateFn&)>& frame_records);
+
+/// The record of a ground-truth object that got no sample.
+eval::Record NotDetected(const std::string& suite, ObjectSample missing);
+
+}  // namespace rbpsim::harness::internal
