@@ -11,6 +11,7 @@ namespace rbpsim::app {
 struct GlobalOptions {
   int threads = 2;                ///< worker threads for TBB and LibTorch (0 = all cores)
   std::string log_level = "info";
+  int exit_code = 0;  ///< main returns it when no exception escaped (regress: 1 = gate failed)
 };
 GlobalOptions& Globals();
 
@@ -21,6 +22,7 @@ void AddRenderCommand(CLI::App& app);  // cmd_render.cc (RBPSIM_HAVE_SCENE)
 void AddPoseNetCommand(CLI::App& app);  // cmd_pose_net.cc (RBPSIM_HAVE_POSE)
 void AddEvalCommand(CLI::App& app);    // cmd_eval.cc (RBPSIM_HAVE_EVAL)
 void AddReportCommand(CLI::App& app);  // cmd_report.cc (RBPSIM_HAVE_REPORT)
+void AddRegressCommand(CLI::App& app);  // cmd_regress.cc (RBPSIM_HAVE_REGRESS)
 void AddTrainCommand(CLI::App& app);   // cmd_train.cc (RBPSIM_HAVE_TRAIN)
 void AddBenchCommand(CLI::App& app);  // cmd_bench.cc: one section per module
 

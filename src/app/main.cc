@@ -46,6 +46,9 @@ int main(int argc, char** argv) {
 #ifdef RBPSIM_HAVE_EVAL
   app::AddEvalCommand(app);
 #endif
+#ifdef RBPSIM_HAVE_REGRESS
+  app::AddRegressCommand(app);
+#endif
 #ifdef RBPSIM_HAVE_REPORT
   app::AddReportCommand(app);
 #endif
@@ -67,5 +70,5 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "internal error: %s\n", e.what());
     return 1;
   }
-  return 0;
+  return globals.exit_code;
 }

@@ -24,4 +24,44 @@ double VocAveragePrecision(const std::vector<uint8_t>& matched, int64_t num_gt) 
   return ap;
 }
 
+double VocAveragePrecisionOfBit(const uint8_t* flags, size_t n, int bit, int64_t num_gt,
+                                ApScratch& scratch) {
+  if (num_gt <= 0) return 0.0;
+  // The positions of the true positives, gathered without branches (whether a
+  // prediction is one is unpredictable).
+  scratch.position.resize(n);
+  scratch.term.resize(n);
+  double* position = scratch.position.data();
+  size_t tp = 0;
+  for (size_t k = 0; k < n; ++k) {
+    position[tp] = static_cast<double>(k + 1);
+    tp += (flags[k] >> bit) & 1;
+  }
+  if (tp == 0) return 0.0;  // recall steps only at the padded end, times precision 0
+  // recall_{t+1} - recall_t in VocAveragePrecision's float32 recalls.
+  if (scratch.steps_for != num_gt || scratch.recall_step.size() < tp) {
+    const float gts = static_cast<float>(num_gt);
+    const size_t count = std::max<size_t>(tp, static_cast<size_t>(num_gt));
+    scratch.recall_step.resize(count);
+    for (size_t t = 0; t < count; ++t)
+      scratch.recall_step[t] = static_cast<double>(static_cast<float>(t + 1) / gts) -
+                               static_cast<double>(static_cast<float>(t) / gts);
+    scratch.steps_for = num_gt;
+  }
+  // From the last true positive back: the precision envelope (its maximum over
+  // later predictions is reached at a true positive: a false positive has the
+  // precision of the true positive before it over a larger count) and each
+  // term (recall_t - recall_{t-1}) * envelope.
+  double* term = scratch.term.data();
+  const double* step = scratch.recall_step.data();
+  double envelope = 0.0;
+  for (size_t t = tp; t-- > 0;) {
+    envelope = std::max(static_cast<double>(t + 1) / position[t], envelope);
+    term[t] = step[t] * envelope;
+  }
+  double ap = 0.0;  // summed in ascending order, as VocAveragePrecision does
+  for (size_t t = 0; t < tp; ++t) ap += term[t];
+  return ap;
+}
+
 }  // namespace rbpsim::eval

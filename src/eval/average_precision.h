@@ -2,6 +2,7 @@
 // VOC all-point average precision as the NOCS / RBP-Pose evaluation computes it
 // (eval_utils_cass.py compute_ap_from_matches_scores).
 
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -15,5 +16,19 @@ namespace rbpsim::eval {
 /// As in the official code, recall is computed in float32. With num_gt == 0 the
 /// official code divides by zero; we return 0.
 double VocAveragePrecision(const std::vector<uint8_t>& matched, int64_t num_gt);
+
+/// Buffers of VocAveragePrecisionOfBit, kept between calls (no allocation once
+/// large enough); the recall steps of the last num_gt are reused.
+struct ApScratch {
+  std::vector<double> position, term, recall_step;
+  int64_t steps_for = -1;  ///< num_gt of recall_step
+};
+
+/// The same AP, bit for bit, where prediction k is a true positive when bit
+/// `bit` of flags[k] is set. It visits only what changes the sum: the precision
+/// envelope at each true positive (recall steps only there; the final step to
+/// recall 1 is multiplied by the padded precision 0). What resampling calls.
+double VocAveragePrecisionOfBit(const uint8_t* flags, size_t n, int bit, int64_t num_gt,
+                                ApScratch& scratch);
 
 }  // namespace rbpsim::eval

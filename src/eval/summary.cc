@@ -112,7 +112,79 @@ class Summarizer {
   }
 
   Summary Run() {
-    // Images: (suite, frame); records of one class and image form a matching group.
+    Summary summary;
+    summary.options = options_;
+    const std::vector<Group> groups = Groups();
+    for (size_t begin = 0; begin < groups.size();) {
+      const Category category = groups[begin].category;
+      ClassAccumulator acc = NewAccumulator();
+      std::vector<int> members;
+      size_t end = begin;
+      for (; end < groups.size() && groups[end].category == category; ++end) {
+        AddImage(groups[end].records, acc);
+        members.insert(members.end(), groups[end].records.begin(), groups[end].records.end());
+      }
+      summary.per_class[category] = Finish(acc, members);
+      begin = end;
+    }
+    summary.mean = Mean(summary.per_class);
+    return summary;
+  }
+
+  // Each image's matching outcome at the reported thresholds (see MatchImages).
+  std::vector<ImageMatches> Images() {
+    const std::vector<Group> groups = Groups();
+    std::map<std::pair<int, int>, ImageMatches> images;  // (suite id, frame)
+    const auto& iou = options_.iou_thresholds;
+    const int legacy_index[3] = {IndexOf(iou, 0.25), IndexOf(iou, 0.5), IndexOf(iou, 0.75)};
+    const size_t pose_first = degrees_.size() + shifts_.size();  // the reported pairs
+    for (const Group& g : groups) {
+      ClassAccumulator acc = NewAccumulator();
+      AddImage(g.records, acc);
+      ImageClassMatches m;
+      m.category = g.category;
+      m.num_gt = acc.num_gt;
+      m.scores = acc.scores;
+      for (size_t i = 0; i < acc.scores.size(); ++i) {
+        uint8_t tp = 0;
+        for (int k = 0; k < 3; ++k)
+          tp |= static_cast<uint8_t>((acc.legacy[legacy_index[k]][i] << k) |
+                                     (acc.truth[legacy_index[k]][i] << (3 + k)));
+        m.iou_tp.push_back(tp);
+      }
+      m.pose_num_gt = acc.pose_num_gt;
+      m.pose_scores = acc.pose_scores;
+      for (size_t i = 0; i < acc.pose_scores.size(); ++i) {
+        uint8_t tp = 0;
+        for (size_t k = 0; k < 5; ++k) tp |= static_cast<uint8_t>(acc.pose[pose_first + k][i] << k);
+        m.pose_tp.push_back(tp);
+      }
+      ImageMatches& image = images[{g.suite_id, g.frame}];
+      image.suite = records_[g.records.front()].suite;
+      image.frame = g.frame;
+      image.classes.push_back(std::move(m));
+    }
+    std::vector<ImageMatches> out;
+    for (auto& [key, image] : images) {
+      std::stable_sort(image.classes.begin(), image.classes.end(),
+                       [](const ImageClassMatches& a, const ImageClassMatches& b) {
+                         return a.category < b.category;
+                       });
+      out.push_back(std::move(image));
+    }
+    return out;
+  }
+
+ private:
+  // Records of one class in one image (suite, frame), in record order.
+  struct Group {
+    Category category;
+    int suite_id, frame;
+    std::vector<int> records;
+  };
+
+  // Matching groups ordered by class, then suite (first appearance), then frame.
+  std::vector<Group> Groups() const {
     std::unordered_map<std::string, int> suite_ids;
     std::vector<int> suite_of(records_.size());
     for (size_t k = 0; k < records_.size(); ++k)
@@ -126,31 +198,17 @@ class Summarizer {
       if (suite_of[a] != suite_of[b]) return suite_of[a] < suite_of[b];
       return ra.frame < rb.frame;
     });
-
-    Summary summary;
-    summary.options = options_;
-    for (size_t begin = 0; begin < order.size();) {
-      const Category category = records_[order[begin]].category;
-      ClassAccumulator acc = NewAccumulator();
-      size_t end = begin;
-      while (end < order.size() && records_[order[end]].category == category) {
-        size_t group_end = end;
-        while (group_end < order.size() && records_[order[group_end]].category == category &&
-               suite_of[order[group_end]] == suite_of[order[end]] &&
-               records_[order[group_end]].frame == records_[order[end]].frame)
-          ++group_end;
-        AddImage(std::vector<int>(order.begin() + end, order.begin() + group_end), acc);
-        end = group_end;
-      }
-      std::vector<int> members(order.begin() + begin, order.begin() + end);
-      summary.per_class[category] = Finish(acc, members);
-      begin = end;
+    std::vector<Group> groups;
+    for (int k : order) {
+      const Record& r = records_[k];
+      if (groups.empty() || groups.back().category != r.category ||
+          groups.back().suite_id != suite_of[k] || groups.back().frame != r.frame)
+        groups.push_back({r.category, suite_of[k], r.frame, {}});
+      groups.back().records.push_back(k);
     }
-    summary.mean = Mean(summary.per_class);
-    return summary;
+    return groups;
   }
 
- private:
   ClassAccumulator NewAccumulator() const {
     ClassAccumulator acc;
     acc.legacy.resize(options_.iou_thresholds.size());
@@ -447,6 +505,81 @@ std::map<std::string, Summary> SummarizeByCell(const std::vector<Record>& record
   std::map<std::string, Summary> out;
   for (const auto& [key, group] : groups) out[key] = Summarize(group, options);
   return out;
+}
+
+}  // namespace rbpsim::eval
+
+namespace rbpsim::eval {
+
+const std::array<const char*, kNumReported> kReportedNames = {
+    "IoU25",   "IoU50",   "IoU75",    "IoU25_true", "IoU50_true", "IoU75_true",
+    "5deg2cm", "5deg5cm", "10deg2cm", "10deg5cm",   "10deg10cm"};
+
+std::array<double, kNumReported> ReportedValues(const Metrics& m) {
+  return {m.iou25,    m.iou50,    m.iou75,     m.iou25_true, m.iou50_true, m.iou75_true,
+          m.deg5_cm2, m.deg5_cm5, m.deg10_cm2, m.deg10_cm5,  m.deg10_cm10};
+}
+
+std::vector<ImageMatches> MatchImages(const std::vector<Record>& records,
+                                      const SummaryOptions& options) {
+  options.Check();
+  return Summarizer(records, options).Images();
+}
+
+std::array<double, kNumReported> ReportedApCalculator::operator()(
+    const std::vector<int>& selection) {
+  // Per class: the selected images' predictions concatenated in selection order,
+  // then, as Summarize's Finish, a stable sort by descending score and VOC AP.
+  std::array<bool, kNumCategories> present{};
+  for (Pool& p : pools_) {
+    p.num_gt = p.pose_num_gt = 0;
+    p.iou.clear();
+    p.pose.clear();
+  }
+  for (int index : selection) {
+    RBPSIM_CHECK_LT(static_cast<size_t>(index), images_.size());
+    for (const ImageClassMatches& m : images_[index].classes) {
+      Pool& p = pools_[CategoryId(m.category)];
+      present[CategoryId(m.category)] = true;
+      p.num_gt += m.num_gt;
+      p.pose_num_gt += m.pose_num_gt;
+      for (size_t i = 0; i < m.scores.size(); ++i)
+        p.iou.push_back({m.scores[i], static_cast<int>(p.iou.size()), m.iou_tp[i]});
+      for (size_t i = 0; i < m.pose_scores.size(); ++i)
+        p.pose.push_back({m.pose_scores[i], static_cast<int>(p.pose.size()), m.pose_tp[i]});
+    }
+  }
+  int num_present = 0;
+  for (bool b : present) num_present += b;
+  std::array<double, kNumReported> mean{};
+  if (num_present == 0) return mean;
+  const double w = 1.0 / num_present;
+  for (Category c : kAllCategories) {
+    if (!present[CategoryId(c)]) continue;
+    Pool& p = pools_[CategoryId(c)];
+    FamilyAps(p.iou, p.num_gt, 6, w, mean.data());
+    FamilyAps(p.pose, p.pose_num_gt, 5, w, mean.data() + 6);
+  }
+  return mean;
+}
+
+void ReportedApCalculator::FamilyAps(std::vector<Prediction>& predictions, int64_t num_gt,
+                                     int num_metrics, double weight, double* out) {
+  // Descending score, ties in concatenation order: the order of a stable sort,
+  // without its buffer.
+  std::sort(predictions.begin(), predictions.end(), [](const Prediction& a, const Prediction& b) {
+    return a.score != b.score ? a.score > b.score : a.position < b.position;
+  });
+  flags_.resize(predictions.size());
+  for (size_t i = 0; i < predictions.size(); ++i) flags_[i] = predictions[i].flags;
+  for (int k = 0; k < num_metrics; ++k)
+    out[k] += weight *
+              (100 * VocAveragePrecisionOfBit(flags_.data(), flags_.size(), k, num_gt, scratch_));
+}
+
+std::array<double, kNumReported> ReportedAps(const std::vector<ImageMatches>& images,
+                                             const std::vector<int>& selection) {
+  return ReportedApCalculator(images)(selection);
 }
 
 }  // namespace rbpsim::eval

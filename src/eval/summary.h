@@ -16,6 +16,8 @@
 // predictions and ground truths matched at IoU 0.1; each prediction takes the free
 // ground truth of lowest deg + cm with deg <= d and cm <= c.
 
+#include <array>
+#include <cstdint>
 #include <map>
 #include <set>
 #include <string>
@@ -23,6 +25,7 @@
 #include <vector>
 
 #include "core/category.h"
+#include "eval/average_precision.h"
 #include "eval/record.h"
 
 namespace rbpsim::eval {
@@ -98,5 +101,73 @@ std::string CellKey(const Record& record, const std::set<std::string>& ignore = 
 std::map<std::string, Summary> SummarizeByCell(const std::vector<Record>& records,
                                                const SummaryOptions& options = {},
                                                const std::set<std::string>& ignore = {});
+
+/// The reported numbers (percent) in metrics.json's order and with its names:
+/// IoU25, IoU50, IoU75, IoU25_true, IoU50_true, IoU75_true, 5deg2cm, 5deg5cm,
+/// 10deg2cm, 10deg5cm, 10deg10cm.
+inline constexpr int kNumReported = 11;
+extern const std::array<const char*, kNumReported> kReportedNames;
+std::array<double, kNumReported> ReportedValues(const Metrics& metrics);
+
+/// What one image (suite, frame) contributes to one class's reported APs once
+/// its matching is done: ground-truth counts and, per prediction (descending
+/// score), its score and whether it is a true positive for each reported AP.
+/// Pose entries cover only the pairs matched at legacy IoU 0.1, as in Summarize.
+struct ImageClassMatches {
+  Category category = Category::kBottle;
+  int64_t num_gt = 0;
+  std::vector<double> scores;
+  std::vector<uint8_t> iou_tp;  ///< per prediction, bit k: TP for IoU25, IoU50, .. IoU75_true
+  int64_t pose_num_gt = 0;
+  std::vector<double> pose_scores;
+  std::vector<uint8_t> pose_tp;  ///< per prediction, bit k: TP for 5deg2cm, .. 10deg10cm
+};
+struct ImageMatches {
+  std::string suite;
+  int frame = -1;
+  std::vector<ImageClassMatches> classes;  ///< classes present in the image, in category order
+};
+
+/// Matches every image once (the expensive part of Summarize), in Summarize's
+/// order: suites by first appearance, frames ascending. With ReportedAps this
+/// lets a bootstrap over images recompute the reported APs of many resamples
+/// without redoing any IoU.
+std::vector<ImageMatches> MatchImages(const std::vector<Record>& records,
+                                      const SummaryOptions& options = {});
+
+/// Recomputes the reported APs (percent, mean over the classes present) of
+/// selections of `images` (indices; repeats count as distinct images, in the
+/// order given), reusing its buffers: a bootstrap draw over ~50 images costs
+/// microseconds. Calc({0, 1, ..., n-1}) on MatchImages(r) equals
+/// ReportedValues(Summarize(r).mean) exactly. Not thread-safe; `images` must
+/// outlive it.
+class ReportedApCalculator {
+ public:
+  explicit ReportedApCalculator(const std::vector<ImageMatches>& images) : images_(images) {}
+  std::array<double, kNumReported> operator()(const std::vector<int>& selection);
+
+ private:
+  struct Prediction {
+    double score;
+    int position;   // in the selection's concatenation: ties keep this order
+    uint8_t flags;  // bit k: true positive for metric k of its family
+  };
+  struct Pool {
+    int64_t num_gt = 0, pose_num_gt = 0;
+    std::vector<Prediction> iou, pose;
+  };
+  // Adds weight * AP (percent) of each of the family's metrics to out[k].
+  void FamilyAps(std::vector<Prediction>& predictions, int64_t num_gt, int num_metrics,
+                 double weight, double* out);
+
+  const std::vector<ImageMatches>& images_;
+  std::array<Pool, kNumCategories> pools_;
+  std::vector<uint8_t> flags_;
+  ApScratch scratch_;
+};
+
+/// ReportedApCalculator(images)(selection), for one-off use.
+std::array<double, kNumReported> ReportedAps(const std::vector<ImageMatches>& images,
+                                             const std::vector<int>& selection);
 
 }  // namespace rbpsim::eval

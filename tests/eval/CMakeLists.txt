@@ -21,3 +21,10 @@ if(TARGET rbpsim_scene AND TARGET rbpsim_shapes AND TARGET rbpsim_baselines AND 
     target_compile_definitions(eval_eval_command_test PRIVATE RBPSIM_EVAL_DATA)
   endif()
 endif()
+
+# The regression gate's statistics (synthetic oracle runs: needs the baselines).
+rbpsim_add_test(NAME eval/paired_tests_test SRCS paired_tests_test.cc LINK_LIBS rbpsim_eval)
+if(TARGET rbpsim_baselines)
+  rbpsim_add_test(NAME eval/regression_test SRCS regression_test.cc
+                  LINK_LIBS rbpsim_eval rbpsim_baselines)
+endif()

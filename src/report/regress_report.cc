@@ -1,0 +1,186 @@
+#include "report/regress_report.h"
+
+#include <fmt/format.h>
+
+#include <set>
+
+#include "core/error.h"
+#include "report/metrics_json.h"
+#include "report/records_io.h"
+
+namespace rbpsim::report {
+namespace {
+
+using json = nlohmann::json;
+
+const json& RunField(const EvalFolder& f, const char* key) {
+  static const json kNull;
+  const json& run = f.metrics.contains("run") ? f.metrics["run"] : kNull;
+  return run.is_object() && run.contains(key) ? run[key] : kNull;
+}
+
+std::string RunString(const EvalFolder& f, const char* key) {
+  const json& v = RunField(f, key);
+  return v.is_string() ? v.get<std::string>() : v.dump();
+}
+
+json Describe(const EvalFolder& f) {
+  return {{"dir", f.dir.string()},           {"suite", RunField(f, "suite")},
+          {"seed", RunField(f, "seed")},     {"estimator", RunField(f, "estimator")},
+          {"commit", RunField(f, "commit")}, {"num_frames", RunField(f, "num_frames")}};
+}
+
+std::string Pvalue(double p) {
+  return p < 1e-3 ? fmt::format("{:.1e}", p) : fmt::format("{:.3f}", p);
+}
+
+std::string Difference(const eval::MetricComparison& m) {
+  return fmt::format("{:+.1f} [{:+.1f}, {:+.1f}]", m.difference, m.ci.low, m.ci.high);
+}
+
+std::string Header(const eval::RegressionResult& r, const EvalFolder& baseline,
+                   const EvalFolder& run) {
+  return fmt::format(
+      "{} ({}, {}) vs baseline {} ({}, {}): suite {}, seed {}, {} images, {} objects; "
+      "paired randomization test ({} draws) and bootstrap intervals ({} draws) over images, "
+      "seed {}, Holm over {} metrics, "
+      "fail = worse at {:g}% confidence and by >= {:g} points",
+      run.dir.string(), RunString(run, "estimator"), RunString(run, "commit"),
+      baseline.dir.string(), RunString(baseline, "estimator"), RunString(baseline, "commit"),
+      RunString(baseline, "suite"), RunString(baseline, "seed"), r.num_images, r.num_objects,
+      r.options.resamples, r.options.bootstrap, r.options.seed, r.metrics.size(),
+      100 * r.options.confidence, r.options.min_effect);
+}
+
+std::string Conclusion(const eval::RegressionResult& r) {
+  std::vector<std::string> worse, better;
+  for (const auto& m : r.metrics) {
+    if (m.verdict == eval::Verdict::kWorse) worse.push_back(m.name);
+    if (m.verdict == eval::Verdict::kBetter) better.push_back(m.name);
+  }
+  std::string s = worse.empty() ? "PASS: no metric is significantly worse"
+                                : fmt::format("FAIL: worse on {}", fmt::join(worse, ", "));
+  if (!better.empty()) s += fmt::format("; better on {}", fmt::join(better, ", "));
+  return s;
+}
+
+}  // namespace
+
+EvalFolder ReadEvalFolder(const fs::path& dir) {
+  if (!fs::is_directory(dir))
+    ThrowInputError("{}: not a folder (an eval folder is needed)", dir.string());
+  EvalFolder f;
+  f.dir = dir;
+  f.metrics = ReadMetricsJson(dir / "metrics.json");
+  f.records = ReadRecordsJsonl(dir / "records.jsonl");
+  if (f.records.empty()) ThrowInputError("{}: no records", (dir / "records.jsonl").string());
+  return f;
+}
+
+void CheckComparable(const EvalFolder& baseline, const EvalFolder& run) {
+  for (const char* key : {"suite", "seed", "num_frames"}) {
+    const json &a = RunField(baseline, key), &b = RunField(run, key);
+    if (a != b)
+      ThrowInputError("{} and {} are not comparable: run.{} is {} in the baseline, {} in the run",
+                      baseline.dir.string(), run.dir.string(), key, a.dump(), b.dump());
+  }
+  auto frames = [](const EvalFolder& f) {
+    std::set<std::pair<std::string, int>> s;
+    for (const eval::Record& r : f.records) s.insert({r.suite, r.frame});
+    return s;
+  };
+  const auto a = frames(baseline), b = frames(run);
+  for (const auto& [suite, frame] : a)
+    if (!b.count({suite, frame}))
+      ThrowInputError("{} and {} are not comparable: frame {} of {} is in the baseline only",
+                      baseline.dir.string(), run.dir.string(), frame, suite);
+  for (const auto& [suite, frame] : b)
+    if (!a.count({suite, frame}))
+      ThrowInputError("{} and {} are not comparable: frame {} of {} is in the run only",
+                      baseline.dir.string(), run.dir.string(), frame, suite);
+  try {
+    eval::CheckPaired(baseline.records, run.records);
+  } catch (const InputError& e) {
+    ThrowInputError("{} and {} are not comparable: {}", baseline.dir.string(), run.dir.string(),
+                    e.what());
+  }
+}
+
+std::string RegressionText(const eval::RegressionResult& r, const EvalFolder& baseline,
+                           const EvalFolder& run) {
+  std::string s = Header(r, baseline, run) + "\n\n";
+  s += fmt::format("{:<11} {:>8} {:>8}  {:<24} {:>8} {:>8}  {:>11}  {}\n", "metric", "baseline",
+                   "run", "difference [CI]", "p worse", "p better", "lost/gained", "verdict");
+  for (const auto& m : r.metrics)
+    s += fmt::format("{:<11} {:>8.1f} {:>8.1f}  {:<24} {:>8} {:>8}  {:>5}/{:<5}  {}\n", m.name,
+                     m.baseline, m.run, Difference(m), Pvalue(m.p_worse_holm),
+                     Pvalue(m.p_better_holm), m.objects_lost, m.objects_gained,
+                     eval::VerdictName(m.verdict));
+  return s + Conclusion(r) + "\n";
+}
+
+std::string RegressionMarkdown(const eval::RegressionResult& r, const EvalFolder& baseline,
+                               const EvalFolder& run) {
+  std::string s =
+      fmt::format("### rbpsim regress: {}\n\n{}\n\n", Conclusion(r), Header(r, baseline, run));
+  s += fmt::format(
+      "| metric | baseline | run | difference [{:g}% CI] | p worse (Holm) | p better (Holm) | "
+      "objects lost / gained (McNemar p) | verdict |\n",
+      100 * r.options.confidence);
+  s += "| --- | ---: | ---: | ---: | ---: | ---: | ---: | --- |\n";
+  for (const auto& m : r.metrics)
+    s +=
+        fmt::format("| {} | {:.1f} | {:.1f} | {} | {} | {} | {} / {} ({}) | {} |\n", m.name,
+                    m.baseline, m.run, Difference(m), Pvalue(m.p_worse_holm),
+                    Pvalue(m.p_better_holm), m.objects_lost, m.objects_gained, Pvalue(m.p_mcnemar),
+                    m.verdict == eval::Verdict::kWorse ? "**FAIL**" : eval::VerdictName(m.verdict));
+  s += "\nValues in percent (NOCS-style AP, mean over classes), differences in points "
+       "(run - baseline). Objects lost / gained: objects passing the metric's thresholds "
+       "against their own ground truth in the baseline only / in the run only.\n";
+  return s;
+}
+
+json RegressionJson(const eval::RegressionResult& r, const EvalFolder& baseline,
+                    const EvalFolder& run) {
+  json metrics = json::array();
+  for (const auto& m : r.metrics)
+    metrics.push_back({{"name", m.name},
+                       {"baseline", m.baseline},
+                       {"run", m.run},
+                       {"difference", m.difference},
+                       {"ci", {m.ci.low, m.ci.high}},
+                       {"p_worse", m.p_worse},
+                       {"p_better", m.p_better},
+                       {"p_worse_holm", m.p_worse_holm},
+                       {"p_better_holm", m.p_better_holm},
+                       {"objects_lost", m.objects_lost},
+                       {"objects_gained", m.objects_gained},
+                       {"p_mcnemar", m.p_mcnemar},
+                       {"verdict", eval::VerdictName(m.verdict)}});
+  return {{"schema", "rbpsim.regress"},
+          {"schema_version", 1},
+          {"failed", r.failed()},
+          {"baseline", Describe(baseline)},
+          {"run", Describe(run)},
+          {"options",
+           {{"confidence", r.options.confidence},
+            {"min_effect", r.options.min_effect},
+            {"resamples", r.options.resamples},
+            {"bootstrap", r.options.bootstrap},
+            {"seed", r.options.seed}}},
+          {"num_images", r.num_images},
+          {"num_objects", r.num_objects},
+          {"metrics", metrics}};
+}
+
+void WriteRegression(const fs::path& out, const eval::RegressionResult& result,
+                     const EvalFolder& baseline, const EvalFolder& run) {
+  CheckReplaceableOutput(out, "regress.json");
+  StagingDir staging(out);
+  WriteFileAtomic(staging.staging() / "regress.json",
+                  RegressionJson(result, baseline, run).dump(2) + "\n");
+  WriteFileAtomic(staging.staging() / "regress.md", RegressionMarkdown(result, baseline, run));
+  staging.Commit();
+}
+
+}  // namespace rbpsim::report

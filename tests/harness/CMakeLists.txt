@@ -1,0 +1,5 @@
+# `rbpsim regress` end to end (the binary has eval and regress when the harness is built).
+rbpsim_add_test(NAME harness/regress_command_test SRCS regress_command_test.cc
+                LINK_LIBS rbpsim_core nlohmann_json::nlohmann_json)
+target_compile_definitions(harness_regress_command_test PRIVATE RBPSIM_BINARY="$<TARGET_FILE:rbpsim>")
+add_dependencies(harness_regress_command_test rbpsim)
