@@ -12,6 +12,7 @@ PACKAGES=(
   libtinygltf-dev libassimp-dev libeigen3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   nlohmann-json3-dev libyaml-cpp-dev libcli11-dev libspdlog-dev libfmt-dev libtbb-dev
+  libnanoflann-dev         # k-d trees for src/coverage
 )
 # Optional helpers: python3-torch builds the official-layout checkpoint fixture,
 # python3-numpy runs tools/official_agreement.py, npm (below) runs the Khronos

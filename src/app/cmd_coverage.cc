@@ -31,8 +31,8 @@ constexpr uint64_t kReferenceStream = 0xc07e'0001;
 struct CoverageOptions {
   std::string train, test, out;
   std::string aug = "all";   ///< none | linear | nonlinear | all
-  int references = 512;      ///< K per category and augmentation
-  int tests = 64;            ///< M per category and test group
+  int references = 256;      ///< K per category and augmentation (README: convergence)
+  int tests = 32;            ///< M per category and test group
   int dense_points = 8192;   ///< surface samples per shape (tree)
   int query_points = 1024;   ///< samples used as queries
   int64_t seed = -1;         ///< -1: the test suite's seed
