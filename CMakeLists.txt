@@ -29,7 +29,7 @@ find_package(Threads REQUIRED)
 # Modules in dependency order (architecture.md): core first, app last.
 add_subdirectory(src/core)
 foreach(module renderer src/shapes src/scene src/dataset src/pose src/eval src/baselines src/report
-               src/harness)
+               src/harness src/coverage)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     if(module STREQUAL "src/pose" AND NOT RBPSIM_WITH_TORCH)
       continue()

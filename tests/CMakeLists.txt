@@ -1,6 +1,6 @@
 find_package(GTest REQUIRED)
 # One folder per module, mirroring the source tree.
-foreach(module core renderer shapes scene dataset pose eval baselines report harness app)
+foreach(module core renderer shapes scene dataset pose eval baselines report harness coverage app)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     if(module STREQUAL "pose" AND NOT RBPSIM_WITH_TORCH)
       continue()

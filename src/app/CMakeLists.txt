@@ -42,6 +42,8 @@ rbpsim_app_module(rbpsim_pose RBPSIM_HAVE_POSE cmd_pose_net.cc)
 rbpsim_app_module(rbpsim_harness RBPSIM_HAVE_EVAL cmd_eval.cc)
 # `rbpsim regress` compares eval folders (report files, eval statistics).
 rbpsim_app_module(rbpsim_report RBPSIM_HAVE_REGRESS cmd_regress.cc)
+# `rbpsim coverage`: augmentation coverage of a test suite (src/coverage).
+rbpsim_app_module(rbpsim_coverage RBPSIM_HAVE_COVERAGE cmd_coverage.cc)
 # `rbpsim bench` is always built; each module adds its section under its RBPSIM_HAVE_ definition.
 list(APPEND APP_SRCS cmd_bench.cc)
 rbpsim_app_module(rbpsim_renderer RBPSIM_HAVE_RENDERER)

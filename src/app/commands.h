@@ -23,6 +23,7 @@ void AddPoseNetCommand(CLI::App& app);  // cmd_pose_net.cc (RBPSIM_HAVE_POSE)
 void AddEvalCommand(CLI::App& app);    // cmd_eval.cc (RBPSIM_HAVE_EVAL)
 void AddReportCommand(CLI::App& app);  // cmd_report.cc (RBPSIM_HAVE_REPORT)
 void AddRegressCommand(CLI::App& app);  // cmd_regress.cc (RBPSIM_HAVE_REGRESS)
+void AddCoverageCommand(CLI::App& app);  // cmd_coverage.cc (RBPSIM_HAVE_COVERAGE)
 void AddTrainCommand(CLI::App& app);   // cmd_train.cc (RBPSIM_HAVE_TRAIN)
 void AddBenchCommand(CLI::App& app);  // cmd_bench.cc: one section per module
 

@@ -49,6 +49,9 @@ int main(int argc, char** argv) {
 #ifdef RBPSIM_HAVE_REGRESS
   app::AddRegressCommand(app);
 #endif
+#ifdef RBPSIM_HAVE_COVERAGE
+  app::AddCoverageCommand(app);
+#endif
 #ifdef RBPSIM_HAVE_REPORT
   app::AddReportCommand(app);
 #endif
