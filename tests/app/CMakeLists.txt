@@ -2,3 +2,11 @@
 rbpsim_add_test(NAME app/cli_test SRCS cli_test.cc LINK_LIBS rbpsim_core)
 target_compile_definitions(app_cli_test PRIVATE RBPSIM_BINARY="$<TARGET_FILE:rbpsim>")
 add_dependencies(app_cli_test rbpsim)
+
+# The shipped RBP-Pose model against its recorded predictions (needs the rbp estimator).
+if(RBPSIM_WITH_TORCH)
+  rbpsim_add_test(NAME app/shipped_model_test SRCS shipped_model_test.cc
+                  LINK_LIBS rbpsim_core nlohmann_json::nlohmann_json)
+  target_compile_definitions(app_shipped_model_test PRIVATE RBPSIM_BINARY="$<TARGET_FILE:rbpsim>")
+  add_dependencies(app_shipped_model_test rbpsim)
+endif()
