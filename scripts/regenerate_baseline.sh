@@ -6,8 +6,8 @@
 # to change the CI frames (renderer, scene sampler, sensor model, suite) or the
 # reference estimator, and commit the result:
 #
-#   ./scripts/regenerate_baseline.sh                    # icp (default)
-#   ./scripts/regenerate_baseline.sh rbp:assets/models/rbp_cpu.ckpt
+#   ./scripts/regenerate_baseline.sh                    # icp (the default estimator)
+#   ./scripts/regenerate_baseline.sh rbp:assets/models/rbp_cpu/model.ckpt
 #
 # RBPSIM=path/to/rbpsim picks the binary (default build/src/app/rbpsim).
 set -euo pipefail
