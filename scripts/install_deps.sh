@@ -16,8 +16,9 @@ PACKAGES=(
 )
 # Optional helpers: python3-torch builds the official-layout checkpoint fixture,
 # python3-numpy runs tools/official_agreement.py, npm (below) runs the Khronos
-# glTF validator in a test. None is a runtime dependency.
-OPTIONAL=(python3-torch python3-numpy)
+# glTF validator in a test, the reference BLAS/LAPACK let pose/cli_test check that
+# `rbpsim info` names the BLAS actually loaded. None is a runtime dependency.
+OPTIONAL=(python3-torch python3-numpy libblas3 liblapack3)
 
 missing=()
 for p in "${PACKAGES[@]}" "${OPTIONAL[@]}"; do
