@@ -1,10 +1,7 @@
 #include "harness/eval_loop.h"
 
-#include <fmt/format.h>
-
 #include <algorithm>
 #include <atomic>
-#include <cmath>
 
 #include "core/error.h"
 #include "harness/frame_loop.h"
@@ -29,16 +26,7 @@ std::vector<eval::Record> FrameRecords(const scene::Observation& obs,
       records.push_back(eval::MakeRecord(suite, samples[k], estimates[k]));
       continue;
     }
-    ObjectSample missing;
-    missing.frame = obs.frame;
-    missing.instance = t.instance_id;
-    missing.category = t.category;
-    missing.gt = t.box;
-    missing.handle_visible = t.handle_visible;
-    missing.factors = obs.cell.factors;
-    missing.factors["visib_fract"] =
-        fmt::format("{}", std::round(t.stats.visib_fract * 1000) / 1000);
-    records.push_back(internal::NotDetected(suite, std::move(missing)));
+    records.push_back(internal::NotDetected(suite, scene::SampleFromTruth(obs, t)));
   }
   return records;
 }

@@ -226,6 +226,18 @@ Observation FrameSynthesizer::Synthesize(int frame) const {
   return obs;
 }
 
+ObjectSample SampleFromTruth(const Observation& obs, const ObjectTruth& t) {
+  ObjectSample s;
+  s.frame = obs.frame;
+  s.instance = t.instance_id;
+  s.category = t.category;
+  s.gt = t.box;
+  s.handle_visible = t.handle_visible;
+  s.factors = obs.cell.factors;
+  s.factors["visib_fract"] = Shortest(std::round(t.stats.visib_fract * 1000) / 1000);
+  return s;
+}
+
 std::vector<ObjectSample> ExtractSamples(const Observation& obs, const SampleOptions& options) {
   std::vector<ObjectSample> out;
   const Camera& camera = obs.camera;
@@ -244,14 +256,7 @@ std::vector<ObjectSample> ExtractSamples(const Observation& obs, const SampleOpt
       }
     }
     if (static_cast<int>(pixels.size()) < std::max(1, options.min_points)) continue;
-    ObjectSample s;
-    s.frame = obs.frame;
-    s.instance = t.instance_id;
-    s.category = t.category;
-    s.gt = t.box;
-    s.handle_visible = t.handle_visible;
-    s.factors = obs.cell.factors;
-    s.factors["visib_fract"] = Shortest(std::round(t.stats.visib_fract * 1000) / 1000);
+    ObjectSample s = SampleFromTruth(obs, t);
     s.points.resize(static_cast<Eigen::Index>(pixels.size()), 3);
     s.nocs.resize(static_cast<Eigen::Index>(pixels.size()), 3);
     const Pose object_from_camera = t.box.camera_from_object.Inverse();

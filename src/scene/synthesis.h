@@ -74,6 +74,12 @@ struct SampleOptions {
   int min_points = 1;  ///< fewer observed points: no sample (missed detections give none)
 };
 
+/// An object's sample without observation: frame, instance, category, ground
+/// truth, handle visibility and the cell's factors plus "visib_fract" (rounded to
+/// 3 decimals, the records' factor key). ExtractSamples adds the points; the
+/// eval loop records undetected objects with it.
+ObjectSample SampleFromTruth(const Observation& observation, const ObjectTruth& truth);
+
 /// Per detected object: mask ∩ valid sensor depth, back-projected to camera-frame
 /// points (row-major pixel order), with ground truth, per-point NOCS
 /// (R^T (p - t) / scale + 0.5 of each observed point: outside [0,1]^3 where the
