@@ -17,7 +17,7 @@ set(SCENE_LIBS rbpsim_core)
 # Scene sampling and frame synthesis need the shape generators and the
 # ray-caster; without them the library still offers suites and sensor models.
 if(TARGET rbpsim_shapes AND TARGET rbpsim_renderer)
-  list(APPEND SCENE_SRCS sampler.cc synthesis.cc)
+  list(APPEND SCENE_SRCS occluder_search.cc sampler.cc synthesis.cc)
   list(APPEND SCENE_LIBS rbpsim_shapes rbpsim_renderer)
 endif()
 

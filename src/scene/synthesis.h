@@ -16,6 +16,7 @@
 #include "core/object_sample.h"
 #include "renderer/frame.h"
 #include "renderer/render_scene.h"
+#include "scene/occluder_search.h"
 #include "scene/sampler.h"
 #include "scene/segmentation.h"
 #include "scene/suite.h"
@@ -32,15 +33,6 @@ struct ObjectTruth {
   int64_t px_count_valid = 0;   ///< visible pixels with a sensor depth value (BOP)
   bool handle_visible = true;   ///< mugs: is the handle visible (> 10 % of its pixels)
   std::string model_name;       ///< e.g. "mug_train_f000012_o3", unique per instance
-};
-
-/// The occluder of a frame, when it has one.
-struct OccluderInfo {
-  renderer::SupportPrimitive primitive;  ///< camera frame
-  int target_instance = 0;
-  double target_visib_fract = 1.0;  ///< achieved
-  bool in_range = false;            ///< achieved visib_fract within the cell's target range
-  int renders = 0;                  ///< renders the search spent
 };
 
 struct Observation {
