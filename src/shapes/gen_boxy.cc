@@ -10,10 +10,12 @@
 
 namespace rbpsim::shapes::internal {
 
-BuiltMesh BuildCamera(const std::vector<double>& p, double res) {
-  const double depth = p[0], height = p[1], lens_r = p[2] * height, lens_len = p[3];
-  const double lens_z = p[4], grip_w = p[5], grip_d = p[6], hump_h = p[7], hump_w = p[8];
-  const double front_ratio = p[9];
+BuiltMesh BuildCamera(const CameraParams& p, double res) {
+  const double depth = p.body_depth, height = p.body_height;
+  const double lens_r = p.lens_radius * height, lens_len = p.lens_length;
+  const double lens_z = p.lens_offset_z, grip_w = p.grip_width, grip_d = p.grip_depth;
+  const double hump_h = p.hump_height, hump_w = p.hump_width;
+  const double front_ratio = p.lens_front_ratio;
   const double bury = 0.02;  // parts overlap the body by this much
   BuiltMesh m;
   AddBox({-depth / 2, -height / 2, -0.5}, {depth / 2, height / 2, 0.5},
@@ -94,9 +96,10 @@ void AddHingeFiller(double radius, double beta, int arc_segments, uint8_t part, 
 
 }  // namespace
 
-BuiltMesh BuildLaptop(const std::vector<double>& p, double res, BuildArticulation* art) {
-  const double depth = p[0], base_t = p[1], lid_len = p[2] * depth, lid_t = p[3];
-  const double angle = p[4] * M_PI / 180.0;
+BuiltMesh BuildLaptop(const LaptopParams& p, double res, BuildArticulation* art) {
+  const double depth = p.base_depth, base_t = p.base_thickness;
+  const double lid_len = p.lid_length * depth, lid_t = p.lid_thickness;
+  const double angle = p.opening_angle_deg * M_PI / 180.0;
   // The hinge is the z axis. A small gap keeps the base strictly in
   // {x > 0, y < 0} and the lid strictly outside it for angles in [0, pi]
   // (shape_instance.h, Articulation).

@@ -14,9 +14,11 @@ int Segments(double res) { return Scaled(24, res, 8); }
 
 }  // namespace
 
-BuiltMesh BuildBottle(const std::vector<double>& p, double res) {
-  const double body_r = p[0], shoulder_y = p[1], neck_r = p[2] * body_r, neck_len = p[3];
-  const double k = p[4], fillet = p[5] * body_r, cap_r = p[6] * neck_r;
+BuiltMesh BuildBottle(const BottleParams& p, double res) {
+  const double body_r = p.body_radius, shoulder_y = p.shoulder_y;
+  const double neck_r = p.neck_radius * body_r, neck_len = p.neck_length;
+  const double k = p.shoulder_exponent, fillet = p.base_fillet * body_r;
+  const double cap_r = p.cap_radius * neck_r;
   const double cap_h = 0.04;
   const double neck_y = 1.0 - cap_h - neck_len;
   Profile pr;
@@ -45,8 +47,9 @@ BuiltMesh BuildBottle(const std::vector<double>& p, double res) {
   return m;
 }
 
-BuiltMesh BuildBowl(const std::vector<double>& p, double res) {
-  const double h = p[0], rf = p[1], fh = p[2], th = p[3], q = p[4];
+BuiltMesh BuildBowl(const BowlParams& p, double res) {
+  const double h = p.height, rf = p.foot_radius, fh = p.foot_height, th = p.wall_thickness;
+  const double q = p.wall_exponent;
   const double fw = 0.06;  // foot ring width / rim radius
   auto outer = [&](double t) {
     const double phi = std::clamp(t, 0.0, 1.0) * M_PI / 2;
@@ -80,9 +83,10 @@ BuiltMesh BuildBowl(const std::vector<double>& p, double res) {
   return m;
 }
 
-BuiltMesh BuildCan(const std::vector<double>& p, double res) {
-  const double r = p[0], taper_h = p[1], rb = r * (1 - p[2]), neck_h = p[3];
-  const double rn = r * (1 - p[4]), rim_h = p[5], recess = p[6];
+BuiltMesh BuildCan(const CanParams& p, double res) {
+  const double r = p.radius, taper_h = p.bottom_taper_height;
+  const double rb = r * (1 - p.bottom_taper_inset), neck_h = p.neck_height;
+  const double rn = r * (1 - p.neck_inset), rim_h = p.rim_height, recess = p.lid_recess;
   const double rim_w = 0.05 * r;
   Profile pr;
   pr.Start({0, 0.01});
@@ -100,10 +104,11 @@ BuiltMesh BuildCan(const std::vector<double>& p, double res) {
   return m;
 }
 
-BuiltMesh BuildMug(const std::vector<double>& p, double res) {
-  const double r_top = p[0], r_bottom = p[0] * p[1], th = p[2];
-  const double reach = p[3], span = p[4], yc = p[5], tube_r = p[6], aspect = p[7];
-  const double bottom = p[8];
+BuiltMesh BuildMug(const MugParams& p, double res) {
+  const double r_top = p.radius, r_bottom = p.radius * p.taper, th = p.wall_thickness;
+  const double reach = p.handle_reach, span = p.handle_span, yc = p.handle_center_y;
+  const double tube_r = p.handle_radius, aspect = p.handle_aspect;
+  const double bottom = p.bottom_thickness;
   auto wall = [&](double y) { return r_bottom + (r_top - r_bottom) * y; };  // outer radius at y
   Profile pr;
   pr.Start({0, 0});

@@ -14,17 +14,17 @@ internal::BuiltMesh Build(Category c, const std::vector<double>& p, double res,
                           internal::BuildArticulation* art) {
   switch (c) {
     case Category::kBottle:
-      return internal::BuildBottle(p, res);
+      return internal::BuildBottle(ReadBottleParams(p), res);
     case Category::kBowl:
-      return internal::BuildBowl(p, res);
+      return internal::BuildBowl(ReadBowlParams(p), res);
     case Category::kCamera:
-      return internal::BuildCamera(p, res);
+      return internal::BuildCamera(ReadCameraParams(p), res);
     case Category::kCan:
-      return internal::BuildCan(p, res);
+      return internal::BuildCan(ReadCanParams(p), res);
     case Category::kLaptop:
-      return internal::BuildLaptop(p, res, art);
+      return internal::BuildLaptop(ReadLaptopParams(p), res, art);
     case Category::kMug:
-      return internal::BuildMug(p, res);
+      return internal::BuildMug(ReadMugParams(p), res);
   }
   RBPSIM_CHECK(false);
 }

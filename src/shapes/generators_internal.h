@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "shapes/mesh_builder.h"
+#include "shapes/param_space.h"
 #include "shapes/shape_instance.h"
 
 namespace rbpsim::shapes::internal {
@@ -17,11 +18,11 @@ struct BuildArticulation {
   std::array<Vec3d, 8> lid_corners{};
 };
 
-BuiltMesh BuildBottle(const std::vector<double>& p, double res);
-BuiltMesh BuildBowl(const std::vector<double>& p, double res);
-BuiltMesh BuildCan(const std::vector<double>& p, double res);
-BuiltMesh BuildMug(const std::vector<double>& p, double res);
-BuiltMesh BuildCamera(const std::vector<double>& p, double res);
-BuiltMesh BuildLaptop(const std::vector<double>& p, double res, BuildArticulation* art);
+BuiltMesh BuildBottle(const BottleParams& p, double res);
+BuiltMesh BuildBowl(const BowlParams& p, double res);
+BuiltMesh BuildCan(const CanParams& p, double res);
+BuiltMesh BuildMug(const MugParams& p, double res);
+BuiltMesh BuildCamera(const CameraParams& p, double res);
+BuiltMesh BuildLaptop(const LaptopParams& p, double res, BuildArticulation* art);
 
 }  // namespace rbpsim::shapes::internal

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <initializer_list>
+#include <utility>
 
 #include "core/error.h"
 
@@ -66,6 +68,27 @@ const std::vector<ParamSpec> kMug = {
     {"bottom_thickness", 0.05, 0.10, 0.05, 0.10, "bottom thickness / height"},
 };
 
+// A struct P filled from a category's parameter vector by name: `fields`
+// pairs every row's name with its member. Each row must be named exactly
+// once (checked), so a row added to a table without its field, or a field
+// bound twice, fails the first generator call instead of shifting meanings.
+template <typename P>
+P ReadByName(Category c, const std::vector<double>& params,
+             std::initializer_list<std::pair<const char*, double P::*>> fields) {
+  const auto& specs = ParamSpecs(c);
+  RBPSIM_CHECK_EQ(params.size(), specs.size());
+  RBPSIM_CHECK_EQ(fields.size(), specs.size());
+  std::vector<int> bound(specs.size(), 0);
+  P p{};
+  for (const auto& [name, member] : fields) {
+    const int i = ParamIndex(c, name);
+    RBPSIM_CHECK_GE(i, 0);
+    RBPSIM_CHECK_EQ(++bound[i], 1);
+    p.*member = params[i];
+  }
+  return p;
+}
+
 }  // namespace
 
 const std::vector<ParamSpec>& ParamSpecs(Category c) {
@@ -120,6 +143,87 @@ void CheckParams(Category c, const std::vector<double>& params) {
                       params[i], lo, hi);
     }
   }
+}
+
+int ParamIndex(Category c, const std::string& name) {
+  const auto& specs = ParamSpecs(c);
+  for (size_t i = 0; i < specs.size(); ++i) {
+    if (name == specs[i].name) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+BottleParams ReadBottleParams(const std::vector<double>& params) {
+  using P = BottleParams;
+  return ReadByName<P>(Category::kBottle, params,
+                       {{"body_radius", &P::body_radius},
+                        {"shoulder_y", &P::shoulder_y},
+                        {"neck_radius", &P::neck_radius},
+                        {"neck_length", &P::neck_length},
+                        {"shoulder_exponent", &P::shoulder_exponent},
+                        {"base_fillet", &P::base_fillet},
+                        {"cap_radius", &P::cap_radius}});
+}
+
+BowlParams ReadBowlParams(const std::vector<double>& params) {
+  using P = BowlParams;
+  return ReadByName<P>(Category::kBowl, params,
+                       {{"height", &P::height},
+                        {"foot_radius", &P::foot_radius},
+                        {"foot_height", &P::foot_height},
+                        {"wall_thickness", &P::wall_thickness},
+                        {"wall_exponent", &P::wall_exponent}});
+}
+
+CameraParams ReadCameraParams(const std::vector<double>& params) {
+  using P = CameraParams;
+  return ReadByName<P>(Category::kCamera, params,
+                       {{"body_depth", &P::body_depth},
+                        {"body_height", &P::body_height},
+                        {"lens_radius", &P::lens_radius},
+                        {"lens_length", &P::lens_length},
+                        {"lens_offset_z", &P::lens_offset_z},
+                        {"grip_width", &P::grip_width},
+                        {"grip_depth", &P::grip_depth},
+                        {"hump_height", &P::hump_height},
+                        {"hump_width", &P::hump_width},
+                        {"lens_front_ratio", &P::lens_front_ratio}});
+}
+
+CanParams ReadCanParams(const std::vector<double>& params) {
+  using P = CanParams;
+  return ReadByName<P>(Category::kCan, params,
+                       {{"radius", &P::radius},
+                        {"bottom_taper_height", &P::bottom_taper_height},
+                        {"bottom_taper_inset", &P::bottom_taper_inset},
+                        {"neck_height", &P::neck_height},
+                        {"neck_inset", &P::neck_inset},
+                        {"rim_height", &P::rim_height},
+                        {"lid_recess", &P::lid_recess}});
+}
+
+LaptopParams ReadLaptopParams(const std::vector<double>& params) {
+  using P = LaptopParams;
+  return ReadByName<P>(Category::kLaptop, params,
+                       {{"base_depth", &P::base_depth},
+                        {"base_thickness", &P::base_thickness},
+                        {"lid_length", &P::lid_length},
+                        {"lid_thickness", &P::lid_thickness},
+                        {"opening_angle_deg", &P::opening_angle_deg}});
+}
+
+MugParams ReadMugParams(const std::vector<double>& params) {
+  using P = MugParams;
+  return ReadByName<P>(Category::kMug, params,
+                       {{"radius", &P::radius},
+                        {"taper", &P::taper},
+                        {"wall_thickness", &P::wall_thickness},
+                        {"handle_reach", &P::handle_reach},
+                        {"handle_span", &P::handle_span},
+                        {"handle_center_y", &P::handle_center_y},
+                        {"handle_radius", &P::handle_radius},
+                        {"handle_aspect", &P::handle_aspect},
+                        {"bottom_thickness", &P::bottom_thickness}});
 }
 
 }  // namespace rbpsim::shapes

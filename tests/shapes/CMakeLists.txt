@@ -1,4 +1,4 @@
-foreach(name generate_test deform_test gltf_io_test import_test priors_test topology_test)
+foreach(name generate_test param_space_test deform_test gltf_io_test import_test priors_test topology_test)
   rbpsim_add_test(NAME shapes/${name} SRCS ${name}.cc LINK_LIBS rbpsim_shapes)
 endforeach()
 
