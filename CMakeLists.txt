@@ -17,6 +17,7 @@ set(RBPSIM_ONLY "" CACHE STRING "Semicolon list of module folders to build (empt
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(RbpsimHelpers)
+include(RbpsimSanitize)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(fmt REQUIRED)
@@ -31,9 +32,6 @@ add_subdirectory(src/core)
 foreach(module renderer src/shapes src/scene src/dataset src/pose src/eval src/baselines src/report
                src/harness src/coverage)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
-    if(module STREQUAL "src/pose" AND NOT RBPSIM_WITH_TORCH)
-      continue()
-    endif()
     if(RBPSIM_ONLY AND NOT module IN_LIST RBPSIM_ONLY)
       continue()
     endif()
@@ -45,4 +43,8 @@ add_subdirectory(src/app)
 if(RBPSIM_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+# Fuzz targets (libFuzzer with -DRBPSIM_FUZZ=ON; else seed-corpus runners for CTest).
+if(RBPSIM_BUILD_TESTS OR RBPSIM_FUZZ)
+  add_subdirectory(fuzz)
 endif()

@@ -2,11 +2,9 @@ find_package(GTest REQUIRED)
 # One folder per module, mirroring the source tree.
 foreach(module core renderer shapes scene dataset pose eval baselines report harness coverage app)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
-    if(module STREQUAL "pose" AND NOT RBPSIM_WITH_TORCH)
-      continue()
-    endif()
     # A test folder is built when its module is (see RBPSIM_ONLY).
-    if(NOT module STREQUAL "core" AND NOT module STREQUAL "app" AND NOT TARGET rbpsim_${module})
+    if(NOT module STREQUAL "core" AND NOT module STREQUAL "app" AND NOT TARGET rbpsim_${module}
+       AND NOT TARGET rbpsim_${module}_base)
       continue()
     endif()
     add_subdirectory(${module})

@@ -2,6 +2,9 @@
 
 #include <unistd.h>
 
+#include <cerrno>
+#include <cstring>
+
 #include <fstream>
 #include <sstream>
 #include <system_error>
@@ -16,10 +19,15 @@ void WriteFileAtomic(const fs::path& path, std::string_view bytes) {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) ThrowInputError("{}: cannot open for writing", path.string());
     out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    // close() flushes the stream buffer: a full disk or a file-size limit
+    // (RLIMIT_FSIZE, EFBIG) often shows only there, and an unchecked close
+    // would rename a truncated file into place as if it were whole.
+    out.close();
     if (!out) {
+      const int error = errno;  // EFBIG, ENOSPC, EIO, ... from the failed write
       std::error_code ignored;
       fs::remove(tmp, ignored);
-      ThrowInputError("{}: write failed", path.string());
+      ThrowInputError("{}: write failed: {}", path.string(), std::strerror(error));
     }
   }
   std::error_code ec;

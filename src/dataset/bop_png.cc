@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "dataset/image_io.h"
 
 namespace rbpsim::dataset {
 namespace {
@@ -31,8 +32,14 @@ std::string Encode(const Image<T>& image, int depth, int level) {
 
 template <typename T>
 Image<T> Decode(const std::string& bytes, int depth, const std::string& what) {
+  CheckPngHeader(bytes, what);
   const cv::Mat raw(1, static_cast<int>(bytes.size()), CV_8U, const_cast<char*>(bytes.data()));
-  cv::Mat mat = cv::imdecode(raw, cv::IMREAD_UNCHANGED);
+  cv::Mat mat;
+  try {
+    mat = cv::imdecode(raw, cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception& e) {
+    ThrowInputError("{}: not a readable PNG: {}", what, e.what());
+  }
   if (mat.empty()) ThrowInputError("{}: not a readable PNG", what);
   if (mat.depth() != depth)
     ThrowInputError("{}: expected a {}-bit PNG", what, depth == CV_8U ? 8 : 16);

@@ -16,7 +16,7 @@ std::string EncodePng8(const Image<uint8_t>& image, int level);
 std::string EncodePng16(const Image<uint16_t>& image, int level);
 
 /// Decodes an 8-bit or 16-bit PNG as stored (channels in file order R, G, B).
-/// Throws InputError naming `what` when it is not a readable PNG.
+/// Throws InputError naming `what` when it is not a readable PNG (CheckPngHeader first).
 Image<uint8_t> DecodePng8(const std::string& bytes, const std::string& what);
 Image<uint16_t> DecodePng16(const std::string& bytes, const std::string& what);
 

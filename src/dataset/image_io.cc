@@ -9,6 +9,7 @@
 #include <ImfOutputFile.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <cstring>
 #include <opencv2/imgcodecs.hpp>
 #include <set>
@@ -101,13 +102,26 @@ void WriteExr(const fs::path& path, const Image<float>& image,
 Image<float> ReadExr(const fs::path& path, const std::vector<std::string>& channels) {
   CheckChannels(path, channels, static_cast<int>(channels.size()));
   const std::string bytes = ReadFile(path);
+  // OpenEXR sizes its line-offset table and buffers from the header's data
+  // window: bound it (Header::sanityCheck, called when a file is opened) so a
+  // small file declaring a huge window is refused before anything is allocated.
+  static const bool limits_set = [] {
+    Imf::Header::setMaxImageSize(kMaxImageSide, kMaxImageSide);
+    Imf::Header::setMaxTileSize(kMaxImageSide, kMaxImageSide);
+    return true;
+  }();
+  (void)limits_set;
   try {
     StringIStream stream(bytes, path.string());
     Imf::InputFile file(stream);
     const Imath::Box2i window = file.header().dataWindow();
-    const int w = window.max.x - window.min.x + 1;
-    const int h = window.max.y - window.min.y + 1;
-    if (w <= 0 || h <= 0) ThrowInputError("{}: EXR has an empty data window", path.string());
+    const int64_t w64 = int64_t{window.max.x} - window.min.x + 1;
+    const int64_t h64 = int64_t{window.max.y} - window.min.y + 1;
+    if (w64 <= 0 || h64 <= 0) ThrowInputError("{}: EXR has an empty data window", path.string());
+    if (w64 > kMaxImageSide || h64 > kMaxImageSide)
+      ThrowInputError("{}: EXR data window of {} x {} pixels (at most {} per side)", path.string(),
+                      w64, h64, kMaxImageSide);
+    const int w = static_cast<int>(w64), h = static_cast<int>(h64);
     for (const std::string& name : channels) {
       if (!file.header().channels().findChannel(name)) {
         std::string have;
@@ -163,8 +177,24 @@ void WriteLabelPng16(const fs::path& path, const LabelImage& labels, int level) 
   WriteFileAtomic(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
 }
 
+void CheckPngHeader(const std::string& bytes, const std::string& what) {
+  // Signature, then the IHDR chunk: length, "IHDR", width, height (big-endian).
+  if (bytes.size() < 24 || bytes.compare(0, 8, "\x89PNG\r\n\x1a\n", 8) != 0 ||
+      bytes.compare(12, 4, "IHDR") != 0)
+    ThrowInputError("{}: not a PNG file", what);
+  auto be32 = [&](size_t at) {
+    uint32_t v = 0;
+    for (size_t k = 0; k < 4; ++k) v = (v << 8) | static_cast<uint8_t>(bytes[at + k]);
+    return v;
+  };
+  const uint32_t w = be32(16), h = be32(20);
+  if (w == 0 || h == 0 || w > kMaxImageSide || h > kMaxImageSide)
+    ThrowInputError("{}: PNG of {} x {} pixels (at most {} per side)", what, w, h, kMaxImageSide);
+}
+
 LabelImage ReadLabelPng16(const fs::path& path) {
   const std::string bytes = ReadFile(path);
+  CheckPngHeader(bytes, path.string());
   const cv::Mat raw(1, static_cast<int>(bytes.size()), CV_8UC1,
                     const_cast<char*>(bytes.data()));
   cv::Mat mat;

@@ -15,6 +15,15 @@
 
 namespace rbpsim::dataset {
 
+/// The largest image side the readers accept, that of the largest camera a suite
+/// may declare (scenes/README.md): a PNG or EXR declaring more is refused from its
+/// header, before the decoder allocates width x height pixels.
+constexpr int kMaxImageSide = 8192;
+
+/// Throws InputError naming `what` unless `bytes` start with a PNG signature and
+/// an IHDR of 1..kMaxImageSide pixels per side.
+void CheckPngHeader(const std::string& bytes, const std::string& what);
+
 /// Writes a float image with one named channel per image channel (e.g.
 /// {"R", "G", "B"}); names must be non-empty and distinct.
 void WriteExr(const fs::path& path, const Image<float>& image,

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 
 #include "core/error.h"
@@ -40,7 +41,9 @@ json ReadGtJson(const std::string& path, DatasetFrame* frame) {
   try {
     gt = json::parse(ReadFile(path));
     const std::vector<double> k = Numbers(gt.at("K"), 9, path + ": K");
-    frame->camera.fx = k[0], frame->camera.cx = k[2], frame->camera.fy = k[4],
+    frame->camera.fx = k[0];
+    frame->camera.cx = k[2];
+    frame->camera.fy = k[4];
     frame->camera.cy = k[5];
     frame->camera.width = gt.at("width").get<int>();
     frame->camera.height = gt.at("height").get<int>();
@@ -94,6 +97,49 @@ void ApplyGroundTruth(const json& gt, const std::string& path, DatasetObject* o)
   }
 }
 
+// An 8-bit PNG of the camera's size (and `channels` channels when > 0).
+Image<uint8_t> ReadPng8(const std::string& path, const Camera& camera, int channels) {
+  Image<uint8_t> image = DecodePng8(ReadFile(path), path);
+  CheckImageMatchesCamera(image, camera, channels, path);
+  return image;
+}
+
+// Pixels of instance `id` in the instance mask: cv2.imread(p)[:, :, 2] is the
+// R channel (our index 0), or the grey value.
+MaskImage InstanceMask(const Image<uint8_t>& mask, int id) {
+  MaskImage out(mask.width, mask.height, 1, 0);
+  for (size_t p = 0; p < out.data.size(); ++p) out.data[p] = mask.data[p * mask.channels] == id;
+  return out;
+}
+
+// A predicted mask: first channel > 127.
+MaskImage ThresholdMask(const Image<uint8_t>& pred) {
+  MaskImage out(pred.width, pred.height, 1, 0);
+  for (size_t p = 0; p < pred.PixelCount(); ++p) out.data[p] = pred.data[p * pred.channels] > 127;
+  return out;
+}
+
+// One "inst_id cls_id [synset] model" line of _meta.txt: the object with its
+// instance id and category, or nothing for a blank line or a distractor (cls_id 0).
+std::optional<DatasetObject> ParseMetaLine(const std::string& line, const std::string& where) {
+  std::istringstream ls(line);
+  std::vector<std::string> tokens;
+  for (std::string t; ls >> t;) tokens.push_back(t);
+  if (tokens.empty()) return std::nullopt;
+  if (tokens.size() < 3 || tokens.size() > 4)
+    ThrowInputError("{}: expected \"inst_id cls_id [synset] model\"", where);
+  DatasetObject o;
+  o.instance_id = ParseIndex(tokens[0], where + ": inst_id");
+  const int cls_id = ParseIndex(tokens[1], where + ": cls_id");
+  if (cls_id == 0) return std::nullopt;  // distractor
+  if (cls_id > 6) ThrowInputError("{}: cls_id {} not in 0-6", where, cls_id);
+  if (o.instance_id < 1 || o.instance_id > kMaxInstanceId)
+    ThrowInputError("{}: inst_id {} not in 1-{} (mask values; 255 is background)", where,
+                    o.instance_id, kMaxInstanceId);
+  o.category = CategoryFromId(cls_id - 1);
+  return o;
+}
+
 }  // namespace
 
 NocsReader::NocsReader(fs::path root, NocsReaderOptions options)
@@ -125,51 +171,20 @@ NocsFrame NocsReader::Read(const std::string& folder, int im_id) const {
   const json gt = ReadGtJson(gt_path, &frame);
   // Every image must have the camera's size (from _gt.json, else the options').
   frame.depth = ReadDepth(stem + "_depth.png", frame.camera);
-  const std::string mask_path = stem + "_mask.png";
-  const Image<uint8_t> mask_raw = DecodePng8(ReadFile(mask_path), mask_path);
-  CheckImageMatchesCamera(mask_raw, frame.camera, 0, mask_path);
-  // cv2.imread(p)[:, :, 2] is the R channel (our index 0), or the gray value.
-  auto mask_at = [&](size_t p) { return mask_raw.data[p * mask_raw.channels]; };
-  if (options_.load_coord) {
-    const std::string coord_path = stem + "_coord.png";
-    const Image<uint8_t> coord = DecodePng8(ReadFile(coord_path), coord_path);
-    CheckImageMatchesCamera(coord, frame.camera, 3, coord_path);
-    out.coord = DecodeNocsCoord(coord);
-  }
+  const Image<uint8_t> mask = ReadPng8(stem + "_mask.png", frame.camera, 0);
+  if (options_.load_coord)
+    out.coord = DecodeNocsCoord(ReadPng8(stem + "_coord.png", frame.camera, 3));
   std::istringstream meta(ReadFile(stem + "_meta.txt"));
   std::string line;
-  int line_no = 0;
-  while (std::getline(meta, line)) {
-    ++line_no;
-    const std::string where = fmt::format("{}_meta.txt:{}", stem, line_no);
-    std::istringstream ls(line);
-    std::vector<std::string> tokens;
-    for (std::string t; ls >> t;) tokens.push_back(t);
-    if (tokens.empty()) continue;
-    if (tokens.size() < 3 || tokens.size() > 4)
-      ThrowInputError("{}: expected \"inst_id cls_id [synset] model\"", where);
-    DatasetObject o;
-    o.instance_id = ParseIndex(tokens[0], where + ": inst_id");
-    const int cls_id = ParseIndex(tokens[1], where + ": cls_id");
-    if (cls_id == 0) continue;  // distractor
-    if (cls_id > 6) ThrowInputError("{}: cls_id {} not in 0-6", where, cls_id);
-    if (o.instance_id < 1 || o.instance_id > kMaxInstanceId)
-      ThrowInputError("{}: inst_id {} not in 1-{} (mask values; 255 is background)", where,
-                      o.instance_id, kMaxInstanceId);
-    o.category = CategoryFromId(cls_id - 1);
-    o.mask_visib = MaskImage(mask_raw.width, mask_raw.height, 1, 0);
-    for (size_t p = 0; p < o.mask_visib.data.size(); ++p)
-      o.mask_visib.data[p] = mask_at(p) == o.instance_id;
-    const std::string pred_path = fmt::format("{}_pred_{}.png", stem, o.instance_id);
-    if (fs::exists(pred_path)) {
-      const Image<uint8_t> pred = DecodePng8(ReadFile(pred_path), pred_path);
-      CheckImageMatchesCamera(pred, frame.camera, 0, pred_path);
-      o.mask_pred = MaskImage(pred.width, pred.height, 1, 0);
-      for (size_t p = 0; p < pred.PixelCount(); ++p)
-        o.mask_pred.data[p] = pred.data[p * pred.channels] > 127;
-    }
-    if (gt.is_object()) ApplyGroundTruth(gt, gt_path, &o);
-    frame.objects.push_back(std::move(o));
+  for (int line_no = 1; std::getline(meta, line); ++line_no) {
+    std::optional<DatasetObject> o =
+        ParseMetaLine(line, fmt::format("{}_meta.txt:{}", stem, line_no));
+    if (!o) continue;
+    o->mask_visib = InstanceMask(mask, o->instance_id);
+    const std::string pred_path = fmt::format("{}_pred_{}.png", stem, o->instance_id);
+    if (fs::exists(pred_path)) o->mask_pred = ThresholdMask(ReadPng8(pred_path, frame.camera, 0));
+    if (gt.is_object()) ApplyGroundTruth(gt, gt_path, &*o);
+    frame.objects.push_back(std::move(*o));
   }
   return out;
 }

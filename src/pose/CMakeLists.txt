@@ -1,15 +1,27 @@
+# rbpsim_pose_base: the torch-free helpers (configs, rotations, pooling, GCN
+# kernels, the .pth pickle reader, point-cloud files, preprocessing). Built even
+# with -DRBPSIM_WITH_TORCH=OFF, so the sanitizer build and the fuzz targets
+# (issue 16) cover the parsers of outside input without LibTorch.
+rbpsim_add_library(
+  NAME rbpsim_pose_base
+  SRCS net_config.cc rotation.cc pool_subset.cc gcn3d_kernels.cc pickle_reader.cc
+       point_io.cc preprocess.cc
+  PUBLIC_LINK_LIBS rbpsim_core
+  PRIVATE_LINK_LIBS nlohmann_json::nlohmann_json)
+if(NOT RBPSIM_WITH_TORCH)
+  return()
+endif()
+
 # rbpsim_pose: RBP-Pose in LibTorch. Only this module includes torch headers.
 # Debian's libtorch-dev installs TorchConfig.cmake in /usr/lib/x86_64-linux-gnu/cmake/Torch.
 # GLOBAL: the imported torch targets must be visible where rbpsim_pose is linked (src/app, tests/pose).
 find_package(Torch REQUIRED GLOBAL)
 
-# Torch-free helpers (cheap to compile), then the torch translation units (~20 s each).
+# The torch translation units (~20 s each).
 rbpsim_add_library(
   NAME rbpsim_pose
-  SRCS net_config.cc rotation.cc pool_subset.cc gcn3d_kernels.cc pickle_reader.cc
-       point_io.cc preprocess.cc
-       gcn3d.cc posenet.cc fast_inference.cc checkpoint.cc rbp_pose.cc
-  PUBLIC_LINK_LIBS rbpsim_core ${TORCH_LIBRARIES}
+  SRCS gcn3d.cc posenet.cc fast_inference.cc checkpoint.cc rbp_pose.cc
+  PUBLIC_LINK_LIBS rbpsim_pose_base ${TORCH_LIBRARIES}
   PRIVATE_LINK_LIBS nlohmann_json::nlohmann_json TBB::tbb)
 
 # Training (losses, Ranger, augmentation, trainer). Needs the shapes module's

@@ -129,16 +129,12 @@ class Parser {
         case 'c': {  // GLOBAL "module\nname\n"
           const std::string module = Line();
           const std::string name = Line();
-          auto v = Make(Value::kGlobal);
-          v->s = module + "." + name;
-          stack_.push_back(v);
+          PushGlobal(module, name);
           break;
         }
         case 0x93: {  // STACK_GLOBAL
           auto name = Pop(), module = Pop();
-          auto v = Make(Value::kGlobal);
-          v->s = module->s + "." + name->s;
-          stack_.push_back(v);
+          PushGlobal(module->s, name->s);
           break;
         }
         case 'q':
@@ -281,6 +277,15 @@ class Parser {
   void PushInt(int64_t i) {
     auto v = Make(Value::kInt);
     v->i = i;
+    stack_.push_back(v);
+  }
+  // "module.name". Bounded: STACK_GLOBAL on a DUP of the previous global
+  // doubles the name with every 2 bytes of input (85 bytes would ask for 2^40).
+  void PushGlobal(const std::string& module, const std::string& name) {
+    if (module.size() + name.size() + 1 > kMaxNameLength)
+      Fail(fmt::format("a global name longer than {} characters", kMaxNameLength));
+    auto v = Make(Value::kGlobal);
+    v->s = module + "." + name;
     stack_.push_back(v);
   }
   void PushString(std::string_view s) {

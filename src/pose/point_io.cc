@@ -1,9 +1,9 @@
 #include "pose/point_io.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cstdint>
 #include <cstring>
-#include <regex>
 #include <sstream>
 #include <vector>
 
@@ -19,6 +19,14 @@ Points3f FromRows(const std::vector<float>& v, size_t rows) {
   Points3f p(static_cast<Eigen::Index>(rows), 3);
   if (rows > 0) std::memcpy(p.data(), v.data(), v.size() * sizeof(float));
   return p;
+}
+
+// The text after "'key':" and its spaces in a .npy header dict ("" if absent).
+std::string HeaderValue(const std::string& header, const std::string& key) {
+  const size_t at = header.find("'" + key + "':");
+  if (at == std::string::npos) return "";
+  const size_t value = header.find_first_not_of(" \t", at + key.size() + 3);
+  return value == std::string::npos ? "" : header.substr(value);
 }
 
 NpyArray ParseNpy(const std::string& path, const std::string& bytes) {
@@ -38,17 +46,26 @@ NpyArray ParseNpy(const std::string& path, const std::string& bytes) {
   }
   if (start + header_len > bytes.size()) ThrowInputError("{}: truncated .npy header", path);
   const std::string header = bytes.substr(start, header_len);
-  std::smatch m;
-  if (!std::regex_search(header, m, std::regex("'descr':\\s*'([<|=]f[48])'"))) {
-    ThrowInputError("{}: .npy dtype must be little-endian float32 or float64 ({})", path, header);
+  // Parsed by hand: std::regex matches recursively (a 60 kB header of spaces
+  // overflowed the stack, exit 139).
+  const std::string descr = HeaderValue(header, "descr");
+  if (!(descr.size() >= 5 && descr[0] == '\'' && descr[4] == '\'' &&
+        (descr[1] == '<' || descr[1] == '|' || descr[1] == '=') && descr[2] == 'f' &&
+        (descr[3] == '4' || descr[3] == '8'))) {
+    ThrowInputError("{}: .npy dtype must be little-endian float32 or float64 ({})", path,
+                    header.substr(0, 200));
   }
-  const bool f8 = m[1].str().back() == '8';
+  const bool f8 = descr[3] == '8';
   if (header.find("'fortran_order': False") == std::string::npos) {
     ThrowInputError("{}: .npy must be C order", path);
   }
-  if (!std::regex_search(header, m, std::regex("'shape':\\s*\\(([0-9, ]*)\\)"))) {
-    ThrowInputError("{}: .npy header without shape ({})", path, header);
+  const std::string shape = HeaderValue(header, "shape");
+  const size_t close = shape.find(')');
+  if (shape.empty() || shape.front() != '(' || close == std::string::npos ||
+      shape.find_first_not_of("0123456789, ", 1) < close) {
+    ThrowInputError("{}: .npy header without shape ({})", path, header.substr(0, 200));
   }
+  const std::string dims = shape.substr(1, close - 1);
   // Every dimension and the element count must fit the file's real size: a
   // header's shape is checked, overflow-safe, before anything is allocated.
   NpyArray a;
@@ -56,18 +73,17 @@ NpyArray ParseNpy(const std::string& path, const std::string& bytes) {
   const size_t available = bytes.size() - data;
   const size_t item = f8 ? 8 : 4;
   size_t n = 1;
-  const std::string dims = m[1].str();
-  const std::regex number("[0-9]+");
-  for (std::sregex_iterator it(dims.begin(), dims.end(), number), end; it != end; ++it) {
-    const std::string digits = it->str();
+  for (size_t i = dims.find_first_of("0123456789"); i != std::string::npos;) {
+    const size_t end = std::min(dims.find_first_not_of("0123456789", i), dims.size());
     uint64_t dim = 0;
-    const auto [ptr, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), dim);
+    const auto [ptr, ec] = std::from_chars(dims.data() + i, dims.data() + end, dim);
     if (ec != std::errc() || dim > static_cast<uint64_t>(INT64_MAX) ||
         __builtin_mul_overflow(n, static_cast<size_t>(dim), &n)) {
       ThrowInputError("{}: .npy shape ({}) is too large for the file's {} data bytes", path, dims,
                       available);
     }
     a.shape.push_back(static_cast<int64_t>(dim));
+    i = dims.find_first_of("0123456789", end);
   }
   size_t need = 0;
   if (__builtin_mul_overflow(n, item, &need) || available < need) {

@@ -6,6 +6,7 @@
 #define TINYGLTF_NO_INCLUDE_STB_IMAGE_WRITE
 #include <tiny_gltf.h>
 
+#include <cstdint>
 #include <cstring>
 #include <sstream>
 
@@ -312,9 +313,16 @@ ShapeInstance DecodeGlb(const std::string& bytes, const std::string& what) {
     const int comp = tinygltf::GetComponentSizeInBytes(static_cast<uint32_t>(acc.componentType));
     const size_t stride = view.byteStride ? view.byteStride : static_cast<size_t>(comp * width);
     const auto& data = model.buffers[view.buffer].data;
-    const size_t begin = view.byteOffset + acc.byteOffset;
-    if (comp <= 0 ||
-        (acc.count > 0 && begin + stride * (acc.count - 1) + comp * width > data.size())) {
+    // Overflow-safe: a count near 2^64 / stride used to wrap the end below the
+    // buffer size and pass, then reserve() asked for 2^62 elements.
+    size_t begin = 0, span = 0, end = 0;
+    bool overrun = comp <= 0 || __builtin_add_overflow(view.byteOffset, acc.byteOffset, &begin);
+    if (!overrun && acc.count > 0) {
+      overrun = __builtin_mul_overflow(stride, acc.count - 1, &span) ||
+                __builtin_add_overflow(span, static_cast<size_t>(comp) * width, &span) ||
+                __builtin_add_overflow(begin, span, &end) || end > data.size();
+    }
+    if (overrun) {
       ThrowInputError("{}: accessor {} overruns its buffer", what, index);
     }
     std::vector<T> out;

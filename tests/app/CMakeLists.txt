@@ -10,3 +10,16 @@ if(RBPSIM_WITH_TORCH)
   target_compile_definitions(app_shipped_model_test PRIVATE RBPSIM_BINARY="$<TARGET_FILE:rbpsim>")
   add_dependencies(app_shipped_model_test rbpsim)
 endif()
+
+# render, eval (and train) killed with SIGKILL at seeded points and under a
+# file-size limit (issue 16); needs the render and eval commands.
+if(TARGET rbpsim_harness AND TARGET rbpsim_dataset)
+  rbpsim_add_test(NAME app/crash_safety_test SRCS crash_safety_test.cc LINK_LIBS rbpsim_core)
+  target_compile_definitions(app_crash_safety_test PRIVATE RBPSIM_BINARY="$<TARGET_FILE:rbpsim>")
+  if(TARGET rbpsim_pose_train)
+    target_compile_definitions(app_crash_safety_test PRIVATE RBPSIM_TEST_TRAIN)
+  endif()
+  add_dependencies(app_crash_safety_test rbpsim)
+  set_tests_properties(app/crash_safety_test PROPERTIES TIMEOUT 900
+                       ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
+endif()

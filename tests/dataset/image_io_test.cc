@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <limits>
 
 #include "core/error.h"
@@ -102,6 +103,43 @@ TEST_F(ImageIo, BadPngInputThrowsInputError) {
   WritePreviewPng(dir_ / "rgb.png", Image<uint8_t>(8, 8, 3, 100));
   EXPECT_THROW(ReadLabelPng16(dir_ / "rgb.png"), InputError);
   EXPECT_THROW(WriteLabelPng16(dir_ / "e.png", LabelImage()), InputError);
+}
+
+// A file that declares a huge image is refused from its header, before the
+// decoder allocates it (issue 16). The inputs are the fuzz regression files.
+std::string Regression(const std::string& name) {
+  return ReadFile(fs::path(RBPSIM_SOURCE_DIR) / "fuzz/regression" / name);
+}
+
+void ExpectInputErrorSaying(const std::function<void()>& read, const std::string& what) {
+  try {
+    read();
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(ImageIo, HugeDeclaredPngIsRefusedBeforeDecoding) {
+  // 138 bytes declaring 30000 x 30000 16-bit pixels: OpenCV used to allocate
+  // 1.8 GB first (exit 1 "Insufficient memory" under a 1.5 GB ulimit -v).
+  // (dataset/bop_png.h's decoders call the same CheckPngHeader first.)
+  const std::string bytes = Regression("png/huge_ihdr_16bit");
+  ExpectInputErrorSaying([&] { CheckPngHeader(bytes, "big.png"); }, "30000 x 30000 pixels");
+  ExpectInputErrorSaying([&] { CheckPngHeader(Regression("png/huge_ihdr_8bit_rgb"), "big.png"); },
+                         "at most 8192 per side");
+  WriteFileAtomic(dir_ / "big.png", bytes);
+  ExpectInputErrorSaying([&] { ReadLabelPng16(dir_ / "big.png"); }, "big.png: PNG of 30000");
+  // Not a PNG at all (a BMP or JPEG would reach other decoders): refused by name.
+  ExpectInputErrorSaying([&] { CheckPngHeader("BM not a png, not at all......", "x.png"); },
+                         "x.png: not a PNG file");
+}
+
+TEST_F(ImageIo, HugeDeclaredExrDataWindowIsRefused) {
+  for (const char* name : {"exr/huge_data_window", "exr/overflowing_data_window"}) {
+    WriteFileAtomic(dir_ / "big.exr", Regression(name));
+    EXPECT_THROW(ReadDepthExr(dir_ / "big.exr"), InputError) << name;
+  }
 }
 
 TEST(Preview, DepthColormapMapsNearAndFarToTheEndsAndMissesToBlack) {

@@ -1,7 +1,11 @@
-# Torch-free tests (fast to build).
-foreach(name rotation_test preprocess_test point_io_test pickle_reader_test estimator_test)
-  rbpsim_add_test(NAME pose/${name} SRCS ${name}.cc LINK_LIBS rbpsim_pose)
+# Torch-free tests (fast to build; also in a -DRBPSIM_WITH_TORCH=OFF build).
+foreach(name rotation_test preprocess_test point_io_test pickle_reader_test)
+  rbpsim_add_test(NAME pose/${name} SRCS ${name}.cc LINK_LIBS rbpsim_pose_base)
 endforeach()
+if(NOT TARGET rbpsim_pose)
+  return()
+endif()
+rbpsim_add_test(NAME pose/estimator_test SRCS estimator_test.cc LINK_LIBS rbpsim_pose)
 # Tests that use the LibTorch modules directly.
 foreach(name gcn3d_test network_test official_fixture_test checkpoint_test blas_test)
   rbpsim_add_test(NAME pose/${name} SRCS ${name}.cc LINK_LIBS rbpsim_pose nlohmann_json::nlohmann_json)

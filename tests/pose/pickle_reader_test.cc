@@ -112,5 +112,15 @@ TEST(PickleReader, BadTensorRecordsAreErrors) {
                    "LONG1");
 }
 
+TEST(PickleReader, GlobalNamesCannotGrowWithoutBound) {
+  // SHORT_BINUNICODE "a", then 40 x (DUP, STACK_GLOBAL): each pair doubles the
+  // global's name, so these 85 bytes once asked for a 2^40-byte string (found
+  // reading the parser for its fuzz target; also fuzz/regression/pickle/).
+  std::string bytes("\x80\x02\x8c\x01\x61", 5);
+  for (int k = 0; k < 40; ++k) bytes += "2\x93";
+  bytes += ".";
+  ExpectInputError(bytes, "global name longer than 4096");
+}
+
 }  // namespace
 }  // namespace rbpsim::pose

@@ -93,6 +93,22 @@ TEST(PointIo, NpyShapeMustFitTheFileSize) {
   ExpectInputErrorNamingFile(empty, "no points");
 }
 
+TEST(PointIo, LongNpyHeaderIsParsedWithoutRecursion) {
+  // A v2 header with 60,000 spaces inside the shape tuple: the std::regex parser
+  // overflowed the stack on it (exit 139; fuzz/regression/npy/).
+  const std::string file =
+      std::string(RBPSIM_SOURCE_DIR) + "/fuzz/regression/npy/regex_stack_overflow_header.npy";
+  const Points3f p = LoadPointCloud(file);
+  ASSERT_EQ(p.rows(), 1);
+  EXPECT_FLOAT_EQ(p(0, 2), 0.7f);
+  // Whatever follows the keys, a bad dtype or shape is still an error.
+  const fs::path bad = Tmp("bad_shape.npy");
+  WriteFileAtomic(bad, NpyBytes("{'descr': '<f4', 'fortran_order': False, 'shape': (1, x3), }", 12));
+  ExpectInputErrorNamingFile(bad, "without shape");
+  WriteFileAtomic(bad, NpyBytes("{'descr': '<i4', 'fortran_order': False, 'shape': (1, 3), }", 12));
+  ExpectInputErrorNamingFile(bad, "dtype");
+}
+
 TEST(NetConfig, PresetsAndJsonRoundTrip) {
   const NetConfig paper = NetConfig::Paper();
   EXPECT_EQ(paper.FeatDim(), 1286);

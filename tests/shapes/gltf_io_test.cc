@@ -92,6 +92,15 @@ TEST(Glb, BadFilesAreInputErrors) {
   // A valid glTF without rbpsim metadata.
   EXPECT_THROW(ReadGlb(fs::path(RBPSIM_SOURCE_DIR) / "tests/shapes/data/two_tetra_nodes.gltf"),
                InputError);
+  // An accessor count of 1537228672809129302 (x 12 bytes wraps to 8 mod 2^64):
+  // the bounds check passed and reserve() threw std::length_error, exit 1
+  // (fuzz/regression/glb/).
+  try {
+    ReadGlb(fs::path(RBPSIM_SOURCE_DIR) / "fuzz/regression/glb/accessor_count_wraps");
+    ADD_FAILURE() << "read";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("overruns its buffer"), std::string::npos) << e.what();
+  }
   fs::remove_all(dir);
 }
 

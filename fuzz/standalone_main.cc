@@ -1,0 +1,43 @@
+// A main() for the fuzz targets when they are built without libFuzzer (any
+// compiler, e.g. the GCC or sanitizer builds of CI): runs LLVMFuzzerTestOneInput
+// once on every file named on the command line, or in a folder named there.
+// This is how the committed seed and regression corpora run as CTest tests.
+
+#include <algorithm>
+#include <cstdint>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
+#include <vector>
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size);
+
+namespace fs = std::filesystem;
+
+int main(int argc, char** argv) {
+  std::vector<fs::path> files;
+  for (int i = 1; i < argc; ++i) {
+    const fs::path arg = argv[i];
+    if (arg.string().rfind("-", 0) == 0) continue;  // libFuzzer flags: ignored here
+    if (fs::is_directory(arg)) {
+      for (const auto& entry : fs::directory_iterator(arg))
+        if (entry.is_regular_file()) files.push_back(entry.path());
+    } else if (fs::is_regular_file(arg)) {
+      files.push_back(arg);
+    } else {
+      std::fprintf(stderr, "%s: no such file or folder\n", argv[i]);
+      return 2;
+    }
+  }
+  std::sort(files.begin(), files.end());
+  for (const fs::path& f : files) {
+    std::ifstream in(f, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    std::fprintf(stderr, "running %s (%zu bytes)\n", f.c_str(), bytes.size());
+    LLVMFuzzerTestOneInput(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size());
+  }
+  std::fprintf(stderr, "%zu inputs ran\n", files.size());
+  return files.empty() ? 1 : 0;
+}

@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# Runs every libFuzzer target of build-san/ (scripts/sanitize_tests.sh builds it)
+# for SECONDS each, two at a time, on a scratch copy of its seed corpus (the
+# committed fuzz/corpus is never written), with a 2 GiB RSS limit and a 512 MiB
+# limit on any one allocation (a file declaring a huge array must be refused
+# before it is allocated). Prints libFuzzer's final stats per target; exits 1
+# when a target crashed, hung (-timeout 10 s per input) or ran out of memory,
+# leaving the input in build-san/fuzz-out/<target>/.
+#
+# Usage: scripts/fuzz.sh [SECONDS=30] [target...]   (targets: pickle npy ... eval_folder)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+seconds=${1:-30}
+shift || true
+build=build-san
+targets=("$@")
+if [ ${#targets[@]} -eq 0 ]; then
+  for f in "$build"/fuzz/fuzz_*; do [ -x "$f" ] && targets+=("${f##*/fuzz_}"); done
+fi
+export ASAN_OPTIONS="halt_on_error=1:detect_leaks=1:allocator_may_return_null=0"
+export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
+export LSAN_OPTIONS="suppressions=$PWD/scripts/lsan.supp:print_suppressions=0"
+
+run_one() {
+  local t=$1 out="$build/fuzz-out/$1"
+  rm -rf "$out" && mkdir -p "$out/corpus"
+  cp fuzz/corpus/"$t"/* "$out/corpus/"
+  [ -d fuzz/regression/"$t" ] && cp fuzz/regression/"$t"/* "$out/corpus/"
+  local dict=()
+  [ -f fuzz/dict/"$t".dict ] && dict=(-dict=fuzz/dict/"$t".dict)
+  if "$build/fuzz/fuzz_$t" "$out/corpus" "${dict[@]}" -max_total_time="$seconds" \
+       -timeout=10 -rss_limit_mb=2048 -malloc_limit_mb=512 -max_len=65536 \
+       -print_final_stats=1 -artifact_prefix="$out/" >"$out/log.txt" 2>&1; then
+    echo "fuzz $t: ok $(grep -E '^stat::number_of_executed_units|^#.*DONE' "$out/log.txt" | tr '\n' ' ')"
+  else
+    echo "fuzz $t: FAILED (input and log in $out)"
+    grep -E "^==[0-9]+==|SUMMARY|ERROR|Test unit|^stat::|^#[0-9]+ .*cov:" "$out/log.txt" | cut -c1-300 | tail -n 20
+    return 1
+  fi
+}
+
+status=0
+pids=()
+for t in "${targets[@]}"; do
+  run_one "$t" & pids+=($!)
+  if [ ${#pids[@]} -ge 2 ]; then wait "${pids[0]}" || status=1; pids=("${pids[@]:1}"); fi
+done
+for p in "${pids[@]}"; do wait "$p" || status=1; done
+exit $status
