@@ -99,9 +99,48 @@ void WriteExr(const fs::path& path, const Image<float>& image,
   WriteFileAtomic(path, stream.bytes());
 }
 
+namespace {
+
+// Walks the header attributes of a single-part EXR (name, type, int32 size,
+// value; an empty name ends it) and refuses a size past the end of the file:
+// OpenEXR allocates an unknown attribute's declared size before reading it, so
+// 59 bytes asked for 1.6 GB (fuzz/regression/exr/attribute_size_past_end).
+void CheckExrHeader(const std::string& bytes, const fs::path& path) {
+  if (bytes.size() < 8 || bytes.compare(0, 4, "\x76\x2f\x31\x01", 4) != 0)
+    ThrowInputError("{}: not an OpenEXR file", path.string());
+  const uint8_t flags = static_cast<uint8_t>(bytes[5]);
+  if (flags & 0x18)  // bit 11 non-image (deep), bit 12 multi-part
+    ThrowInputError("{}: deep or multi-part EXR files are not read here", path.string());
+  size_t pos = 8;
+  auto cstring = [&](const char* what) {
+    const size_t end = bytes.find('\0', pos);
+    if (end == std::string::npos || end - pos > 255)
+      ThrowInputError("{}: truncated EXR header ({})", path.string(), what);
+    pos = end + 1;
+    return end;
+  };
+  for (;;) {
+    if (pos >= bytes.size()) ThrowInputError("{}: truncated EXR header", path.string());
+    if (bytes[pos] == '\0') return;  // end of the header
+    cstring("attribute name");
+    cstring("attribute type");
+    if (bytes.size() - pos < 4) ThrowInputError("{}: truncated EXR header", path.string());
+    int32_t size = 0;
+    std::memcpy(&size, bytes.data() + pos, 4);  // little-endian, like the file
+    pos += 4;
+    if (size < 0 || static_cast<size_t>(size) > bytes.size() - pos)
+      ThrowInputError("{}: EXR header attribute of {} bytes past the end of the file",
+                      path.string(), size);
+    pos += static_cast<size_t>(size);
+  }
+}
+
+}  // namespace
+
 Image<float> ReadExr(const fs::path& path, const std::vector<std::string>& channels) {
   CheckChannels(path, channels, static_cast<int>(channels.size()));
   const std::string bytes = ReadFile(path);
+  CheckExrHeader(bytes, path);
   // OpenEXR sizes its line-offset table and buffers from the header's data
   // window: bound it (Header::sanityCheck, called when a file is opened) so a
   // small file declaring a huge window is refused before anything is allocated.

@@ -105,7 +105,7 @@ json ReadMetricsJson(const fs::path& path) {
   json doc;
   try {
     doc = json::parse(ReadFile(path));
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, or out_of_range: "1e309"
     ThrowInputError("{}: malformed JSON ({})", path.string(), e.what());
   }
   if (!doc.is_object() || doc.value("schema", "") != "rbpsim.metrics")

@@ -138,7 +138,7 @@ std::vector<eval::Record> ReadRecordsJsonl(const fs::path& path) {
     json j;
     try {
       j = json::parse(line);
-    } catch (const json::parse_error& e) {
+    } catch (const json::exception& e) {  // parse_error, or out_of_range: "1e309"
       ThrowInputError("{}: malformed JSON ({})", where, e.what());
     }
     records.push_back(RecordFromJson(j, where));

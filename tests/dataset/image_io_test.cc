@@ -136,7 +136,10 @@ TEST_F(ImageIo, HugeDeclaredPngIsRefusedBeforeDecoding) {
 }
 
 TEST_F(ImageIo, HugeDeclaredExrDataWindowIsRefused) {
-  for (const char* name : {"exr/huge_data_window", "exr/overflowing_data_window"}) {
+  // ...and an attribute whose declared size runs past the end of the file (59
+  // bytes; OpenEXR allocated the declared 1.6 GB first, found by fuzz_exr).
+  for (const char* name : {"exr/huge_data_window", "exr/overflowing_data_window",
+                           "exr/attribute_size_past_end"}) {
     WriteFileAtomic(dir_ / "big.exr", Regression(name));
     EXPECT_THROW(ReadDepthExr(dir_ / "big.exr"), InputError) << name;
   }

@@ -70,6 +70,18 @@ TEST(RecordsIo, MalformedJsonNamesFileAndLine) {
   } catch (const InputError& e) {
     EXPECT_THAT(e.what(), HasSubstr(path.string() + ":3: malformed JSON"));
   }
+  // A number beyond double is nlohmann's out_of_range, not parse_error: it
+  // escaped as "internal error", exit 1 (found by fuzz/eval_folder_fuzz.cc,
+  // fuzz/regression/eval_folder/number_overflow_1e309).
+  WriteRecordsJsonl(path, SampleRecords());
+  WriteFileAtomic(path, ReadFile(path) + "{\"suite\": 1e309}\n");
+  try {
+    ReadRecordsJsonl(path);
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr(path.string() + ":3: malformed JSON"));
+    EXPECT_THAT(e.what(), HasSubstr("number overflow"));
+  }
 }
 
 TEST(RecordsIo, BadFieldsAreNamed) {
