@@ -170,190 +170,227 @@ unsigned HitFace(const InstanceInfo& info, unsigned prim, float u, float v, floa
   return ResolveTie(info, prim, dx, dy, tfar);
 }
 
+namespace {
+
+// A shaded packet, gathered into packet-local arrays before StorePacket
+// scatters it into the images: no output store can then alias an input the
+// compiler would have to reload.
 template <int N>
-void ShadePacketPortable(const PacketTargets& t, int px, int py, const int* in_tile,
-                         const typename Packet<N>::RayHit& rh, const InstanceInfo* info_table,
-                         VisibleStats* local, const size_t* part_offset) {
-  constexpr int kW = Packet<N>::kW;
-  const int w = t.width;
-  float* depth = t.depth;
-  uint16_t* inst_map = t.inst_map;
-  uint16_t* cat_map = t.cat_map;
-  uint16_t* part_map = t.part_map;
-  float* nocs = t.nocs;
-  float* normals = t.normals;
-  float* incidence = t.incidence;
-  const bool stats = local != nullptr;
-  // Fast path: a whole packet on one support plane (most of a table
-  // scene) needs only depth and one normal.
-  if (normals) {
-    const unsigned first = rh.hit.instID[0][0];
-    bool flat = first != RTC_INVALID_GEOMETRY_ID && info_table[first].flat;
-    for (int i = 0; i < N && flat; ++i) {
-      flat =
-          in_tile[i] && rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID && rh.hit.instID[0][i] == first;
-    }
-    if (flat) {
-      const Vec3f& n = info_table[first].flat_normal;
-      alignas(64) float fx[N], fy[N], fz[N], one[N], inc[N];
-      for (int i = 0; i < N; ++i) {
-        fx[i] = n.x();
-        fy[i] = n.y();
-        fz[i] = n.z();
-        one[i] = 1.0f;
-      }
-      NormalizeAndIncidence<N>(rh.ray.dir_x, rh.ray.dir_y, one, fx, fy, fz, inc);
-      alignas(64) float zf[N];
-      const InstanceInfo& info = info_table[first];
-      for (int i = 0; i < N; ++i) {
-        RefineHit(info, FaceRecord(*info.mesh, rh.hit.primID[i]), rh.ray.dir_x[i], rh.ray.dir_y[i],
-                  rh.ray.tfar[i], &zf[i], nullptr);
-      }
-      static_assert(kW == 4, "rows of 4 lanes");
-      const __m128 zero = _mm_setzero_ps();
-      for (int row = 0; row < N / kW; ++row) {
-        const size_t p = static_cast<size_t>(py + row) * w + px;
-        const int i = row * kW;
-        _mm_storeu_ps(depth + p, _mm_load_ps(zf + i));
-        if (inst_map) {
-          std::memset(inst_map + p, 0, kW * sizeof(uint16_t));
-          std::memset(cat_map + p, 0, kW * sizeof(uint16_t));
-          if (part_map) std::memset(part_map + p, 0, kW * sizeof(uint16_t));
-        }
-        if (nocs) StoreXyz4(nocs + 3 * p, zero, zero, zero);
-        StoreXyz4(normals + 3 * p, _mm_load_ps(fx + i), _mm_load_ps(fy + i), _mm_load_ps(fz + i));
-        _mm_storeu_ps(incidence + p, _mm_load_ps(inc + i));
-      }
-      return;
-    }
-  }
-  // Two stages so that no output store can alias an input the compiler
-  // would then have to reload: gather into packet-local arrays, then
-  // scatter the packet's rows into the images.
-  alignas(64) float z[N], nx[N], ny[N], nz[N], hitf[N], nocs_v[3][N];
+struct ShadedPacket {
+  alignas(64) float z[N], nx[N], ny[N], nz[N], hitf[N], nocs[3][N], inc[N];
   alignas(64) uint16_t inst[N], cat[N], part[N];
-  // Most packets lie wholly on one object: then the instance, mesh and
-  // statistics are looked up once per packet, not per lane.
+};
+
+// Fast path: a whole packet on one support plane (most of a table scene)
+// needs only depth and one normal. Returns false (nothing written) when the
+// packet is not wholly on one flat support.
+template <int N>
+bool ShadeFlatPacket(const PacketTargets& t, int px, int py, const int* in_tile,
+                     const typename Packet<N>::RayHit& rh, const InstanceInfo* info_table) {
+  constexpr int kW = Packet<N>::kW;
+  const unsigned first = rh.hit.instID[0][0];
+  bool flat = first != RTC_INVALID_GEOMETRY_ID && info_table[first].flat;
+  for (int i = 0; i < N && flat; ++i) {
+    flat = in_tile[i] && rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID && rh.hit.instID[0][i] == first;
+  }
+  if (!flat) return false;
+  const Vec3f& n = info_table[first].flat_normal;
+  alignas(64) float fx[N], fy[N], fz[N], one[N], inc[N];
+  for (int i = 0; i < N; ++i) {
+    fx[i] = n.x();
+    fy[i] = n.y();
+    fz[i] = n.z();
+    one[i] = 1.0f;
+  }
+  NormalizeAndIncidence<N>(rh.ray.dir_x, rh.ray.dir_y, one, fx, fy, fz, inc);
+  alignas(64) float zf[N];
+  const InstanceInfo& info = info_table[first];
+  for (int i = 0; i < N; ++i) {
+    RefineHit(info, FaceRecord(*info.mesh, rh.hit.primID[i]), rh.ray.dir_x[i], rh.ray.dir_y[i],
+              rh.ray.tfar[i], &zf[i], nullptr);
+  }
+  static_assert(kW == 4, "rows of 4 lanes");
+  const __m128 zero = _mm_setzero_ps();
+  for (int row = 0; row < N / kW; ++row) {
+    const size_t p = static_cast<size_t>(py + row) * t.width + px;
+    const int i = row * kW;
+    _mm_storeu_ps(t.depth + p, _mm_load_ps(zf + i));
+    if (t.inst_map) {
+      std::memset(t.inst_map + p, 0, kW * sizeof(uint16_t));
+      std::memset(t.cat_map + p, 0, kW * sizeof(uint16_t));
+      if (t.part_map) std::memset(t.part_map + p, 0, kW * sizeof(uint16_t));
+    }
+    if (t.nocs) StoreXyz4(t.nocs + 3 * p, zero, zero, zero);
+    StoreXyz4(t.normals + 3 * p, _mm_load_ps(fx + i), _mm_load_ps(fy + i), _mm_load_ps(fz + i));
+    _mm_storeu_ps(t.incidence + p, _mm_load_ps(inc + i));
+  }
+  return true;
+}
+
+// Whether every lane of the packet is in the image and hit object instance
+// `g0` (a support does not count): then the instance, mesh and statistics
+// are looked up once per packet, not per lane.
+template <int N>
+bool OnOneObject(const int* in_tile, const typename Packet<N>::RayHit& rh,
+                 const InstanceInfo* info_table) {
   const unsigned g0 = rh.hit.instID[0][0];
   bool uniform = g0 != RTC_INVALID_GEOMETRY_ID && info_table[g0].object_index >= 0;
   for (int i = 0; i < N && uniform; ++i) {
     uniform =
         in_tile[i] && rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID && rh.hit.instID[0][i] == g0;
   }
-  if (uniform) {
-    const InstanceInfo& info = info_table[g0];
-    const MeshRecord& mesh = *info.mesh;
-    const uint16_t* face_parts = mesh.num_parts ? mesh.parts.data() : nullptr;
-    const float* face_normals = mesh.face_normals.data();
-    const Mat3f& m = info.normal_from_mesh;
-    for (int i = 0; i < N; ++i) {
-      inst[i] = info.instance_id;
-      cat[i] = info.category_id;
-      const unsigned prim = HitFace(info, rh.hit.primID[i], rh.hit.u[i], rh.hit.v[i],
-                                    rh.ray.dir_x[i], rh.ray.dir_y[i], rh.ray.tfar[i]);
-      part[i] = face_parts ? static_cast<uint16_t>(face_parts[prim] + 1) : 0;
-      float nocs_i[3] = {0.0f, 0.0f, 0.0f};
-      RefineHit(info, FaceRecord(mesh, prim), rh.ray.dir_x[i], rh.ray.dir_y[i], rh.ray.tfar[i],
-                &z[i], nocs ? nocs_i : nullptr);
-      for (int k = 0; k < 3; ++k) nocs_v[k][i] = nocs_i[k];
-      if (normals) {
-        const float* f = face_normals + 3 * prim;
-        nx[i] = m(0, 0) * f[0] + m(0, 1) * f[1] + m(0, 2) * f[2];
-        ny[i] = m(1, 0) * f[0] + m(1, 1) * f[1] + m(1, 2) * f[2];
-        nz[i] = m(2, 0) * f[0] + m(2, 1) * f[1] + m(2, 2) * f[2];
-      } else {
-        nx[i] = ny[i] = nz[i] = 0.0f;
-      }
-      hitf[i] = normals ? 1.0f : 0.0f;
+  return uniform;
+}
+
+// A packet wholly on one object (OnOneObject).
+template <int N>
+void ShadeObjectPacket(const PacketTargets& t, int px, int py,
+                       const typename Packet<N>::RayHit& rh, const InstanceInfo& info,
+                       VisibleStats* local, const size_t* part_offset, ShadedPacket<N>* s) {
+  constexpr int kW = Packet<N>::kW;
+  const MeshRecord& mesh = *info.mesh;
+  const uint16_t* face_parts = mesh.num_parts ? mesh.parts.data() : nullptr;
+  const float* face_normals = mesh.face_normals.data();
+  const Mat3f& m = info.normal_from_mesh;
+  for (int i = 0; i < N; ++i) {
+    s->inst[i] = info.instance_id;
+    s->cat[i] = info.category_id;
+    const unsigned prim = HitFace(info, rh.hit.primID[i], rh.hit.u[i], rh.hit.v[i],
+                                  rh.ray.dir_x[i], rh.ray.dir_y[i], rh.ray.tfar[i]);
+    s->part[i] = face_parts ? static_cast<uint16_t>(face_parts[prim] + 1) : 0;
+    float nocs_i[3] = {0.0f, 0.0f, 0.0f};
+    RefineHit(info, FaceRecord(mesh, prim), rh.ray.dir_x[i], rh.ray.dir_y[i], rh.ray.tfar[i],
+              &s->z[i], t.nocs ? nocs_i : nullptr);
+    for (int k = 0; k < 3; ++k) s->nocs[k][i] = nocs_i[k];
+    if (t.normals) {
+      const float* f = face_normals + 3 * prim;
+      s->nx[i] = m(0, 0) * f[0] + m(0, 1) * f[1] + m(0, 2) * f[2];
+      s->ny[i] = m(1, 0) * f[0] + m(1, 1) * f[1] + m(1, 2) * f[2];
+      s->nz[i] = m(2, 0) * f[0] + m(2, 1) * f[1] + m(2, 2) * f[2];
+    } else {
+      s->nx[i] = s->ny[i] = s->nz[i] = 0.0f;
     }
-    if (stats) {
-      const int k = info.object_index;
-      local->AddBox(k, N, px, py, px + kW - 1, py + N / kW - 1);
-      if (face_parts) {
-        int64_t* counts = &local->parts[part_offset[k]];
-        for (int i = 0; i < N; ++i) ++counts[part[i] - 1];
-      }
-    }
-  } else {
-    for (int i = 0; i < N; ++i) {
-      z[i] = nx[i] = ny[i] = nz[i] = hitf[i] = 0.0f;
-      nocs_v[0][i] = nocs_v[1][i] = nocs_v[2][i] = 0.0f;
-      inst[i] = cat[i] = part[i] = 0;
-      if (!in_tile[i] || rh.hit.geomID[i] == RTC_INVALID_GEOMETRY_ID) continue;
-      const InstanceInfo& info = info_table[rh.hit.instID[0][i]];
-      const MeshRecord& mesh = *info.mesh;
-      const unsigned prim = HitFace(info, rh.hit.primID[i], rh.hit.u[i], rh.hit.v[i],
-                                    rh.ray.dir_x[i], rh.ray.dir_y[i], rh.ray.tfar[i]);
-      float nocs_i[3];
-      const bool object = info.object_index >= 0;
-      RefineHit(info, FaceRecord(mesh, prim), rh.ray.dir_x[i], rh.ray.dir_y[i], rh.ray.tfar[i],
-                &z[i], nocs && object ? nocs_i : nullptr);
-      if (object) {
-        inst[i] = info.instance_id;
-        cat[i] = info.category_id;
-        if (mesh.num_parts) part[i] = static_cast<uint16_t>(mesh.parts[prim] + 1);
-        if (stats) {
-          local->Add(info.object_index, px + i % kW, py + i / kW);
-          if (part[i]) ++local->parts[part_offset[info.object_index] + part[i] - 1];
-        }
-        if (nocs) {
-          for (int k = 0; k < 3; ++k) nocs_v[k][i] = nocs_i[k];
-        }
-      }
-      if (normals) {
-        const float* f = &mesh.face_normals[3 * prim];
-        const Mat3f& m = info.normal_from_mesh;
-        nx[i] = m(0, 0) * f[0] + m(0, 1) * f[1] + m(0, 2) * f[2];
-        ny[i] = m(1, 0) * f[0] + m(1, 1) * f[1] + m(1, 2) * f[2];
-        nz[i] = m(2, 0) * f[0] + m(2, 1) * f[1] + m(2, 2) * f[2];
-        hitf[i] = 1.0f;
-      }
+    s->hitf[i] = t.normals ? 1.0f : 0.0f;
+  }
+  if (local) {
+    const int k = info.object_index;
+    local->AddBox(k, N, px, py, px + kW - 1, py + N / kW - 1);
+    if (face_parts) {
+      int64_t* counts = &local->parts[part_offset[k]];
+      for (int i = 0; i < N; ++i) ++counts[s->part[i] - 1];
     }
   }
-  alignas(64) float inc[N];
-  if (normals) NormalizeAndIncidence<N>(rh.ray.dir_x, rh.ray.dir_y, hitf, nx, ny, nz, inc);
-  // Whole rows of 4 in-tile lanes (every row but at a ragged image
-  // edge) are stored with vector stores.
+}
+
+// Any other packet, lane by lane: misses, lanes outside the image, several
+// instances, supports mixed with objects.
+template <int N>
+void ShadeMixedPacket(const PacketTargets& t, int px, int py, const int* in_tile,
+                      const typename Packet<N>::RayHit& rh, const InstanceInfo* info_table,
+                      VisibleStats* local, const size_t* part_offset, ShadedPacket<N>* s) {
+  constexpr int kW = Packet<N>::kW;
+  for (int i = 0; i < N; ++i) {
+    s->z[i] = s->nx[i] = s->ny[i] = s->nz[i] = s->hitf[i] = 0.0f;
+    s->nocs[0][i] = s->nocs[1][i] = s->nocs[2][i] = 0.0f;
+    s->inst[i] = s->cat[i] = s->part[i] = 0;
+    if (!in_tile[i] || rh.hit.geomID[i] == RTC_INVALID_GEOMETRY_ID) continue;
+    const InstanceInfo& info = info_table[rh.hit.instID[0][i]];
+    const MeshRecord& mesh = *info.mesh;
+    const unsigned prim = HitFace(info, rh.hit.primID[i], rh.hit.u[i], rh.hit.v[i],
+                                  rh.ray.dir_x[i], rh.ray.dir_y[i], rh.ray.tfar[i]);
+    float nocs_i[3];
+    const bool object = info.object_index >= 0;
+    RefineHit(info, FaceRecord(mesh, prim), rh.ray.dir_x[i], rh.ray.dir_y[i], rh.ray.tfar[i],
+              &s->z[i], t.nocs && object ? nocs_i : nullptr);
+    if (object) {
+      s->inst[i] = info.instance_id;
+      s->cat[i] = info.category_id;
+      if (mesh.num_parts) s->part[i] = static_cast<uint16_t>(mesh.parts[prim] + 1);
+      if (local) {
+        local->Add(info.object_index, px + i % kW, py + i / kW);
+        if (s->part[i]) ++local->parts[part_offset[info.object_index] + s->part[i] - 1];
+      }
+      if (t.nocs) {
+        for (int k = 0; k < 3; ++k) s->nocs[k][i] = nocs_i[k];
+      }
+    }
+    if (t.normals) {
+      const float* f = &mesh.face_normals[3 * prim];
+      const Mat3f& m = info.normal_from_mesh;
+      s->nx[i] = m(0, 0) * f[0] + m(0, 1) * f[1] + m(0, 2) * f[2];
+      s->ny[i] = m(1, 0) * f[0] + m(1, 1) * f[1] + m(1, 2) * f[2];
+      s->nz[i] = m(2, 0) * f[0] + m(2, 1) * f[1] + m(2, 2) * f[2];
+      s->hitf[i] = 1.0f;
+    }
+  }
+}
+
+// Scatters a shaded packet into the images: whole rows of 4 in-tile lanes
+// (every row but at a ragged image edge) with vector stores, the rest lane
+// by lane.
+template <int N>
+void StorePacket(const PacketTargets& t, int px, int py, const int* in_tile,
+                 const ShadedPacket<N>& s) {
+  constexpr int kW = Packet<N>::kW;
+  const int w = t.width;
   for (int row = 0; row < N / kW; ++row) {
     const int i = row * kW;
     if (!(in_tile[i] && in_tile[i + kW - 1])) continue;
     const size_t p = static_cast<size_t>(py + row) * w + px;
-    _mm_storeu_ps(depth + p, _mm_load_ps(z + i));
-    if (inst_map) {
-      std::memcpy(inst_map + p, inst + i, kW * sizeof(uint16_t));
-      std::memcpy(cat_map + p, cat + i, kW * sizeof(uint16_t));
-      if (part_map) std::memcpy(part_map + p, part + i, kW * sizeof(uint16_t));
+    _mm_storeu_ps(t.depth + p, _mm_load_ps(s.z + i));
+    if (t.inst_map) {
+      std::memcpy(t.inst_map + p, s.inst + i, kW * sizeof(uint16_t));
+      std::memcpy(t.cat_map + p, s.cat + i, kW * sizeof(uint16_t));
+      if (t.part_map) std::memcpy(t.part_map + p, s.part + i, kW * sizeof(uint16_t));
     }
-    if (nocs) {
-      StoreXyz4(nocs + 3 * p, _mm_load_ps(nocs_v[0] + i), _mm_load_ps(nocs_v[1] + i),
-                _mm_load_ps(nocs_v[2] + i));
+    if (t.nocs) {
+      StoreXyz4(t.nocs + 3 * p, _mm_load_ps(s.nocs[0] + i), _mm_load_ps(s.nocs[1] + i),
+                _mm_load_ps(s.nocs[2] + i));
     }
-    if (normals) {
-      StoreXyz4(normals + 3 * p, _mm_load_ps(nx + i), _mm_load_ps(ny + i), _mm_load_ps(nz + i));
-      _mm_storeu_ps(incidence + p, _mm_load_ps(inc + i));
+    if (t.normals) {
+      StoreXyz4(t.normals + 3 * p, _mm_load_ps(s.nx + i), _mm_load_ps(s.ny + i),
+                _mm_load_ps(s.nz + i));
+      _mm_storeu_ps(t.incidence + p, _mm_load_ps(s.inc + i));
     }
   }
   for (int i = 0; i < N; ++i) {
     if (!in_tile[i] || (in_tile[i - i % kW] && in_tile[i - i % kW + kW - 1])) continue;
     const size_t p = static_cast<size_t>(py + i / kW) * w + px + i % kW;
-    depth[p] = z[i];
-    if (inst_map) {
-      inst_map[p] = inst[i];
-      cat_map[p] = cat[i];
-      if (part_map) part_map[p] = part[i];
+    t.depth[p] = s.z[i];
+    if (t.inst_map) {
+      t.inst_map[p] = s.inst[i];
+      t.cat_map[p] = s.cat[i];
+      if (t.part_map) t.part_map[p] = s.part[i];
     }
-    if (nocs) {
-      nocs[3 * p] = nocs_v[0][i];
-      nocs[3 * p + 1] = nocs_v[1][i];
-      nocs[3 * p + 2] = nocs_v[2][i];
+    if (t.nocs) {
+      t.nocs[3 * p] = s.nocs[0][i];
+      t.nocs[3 * p + 1] = s.nocs[1][i];
+      t.nocs[3 * p + 2] = s.nocs[2][i];
     }
-    if (normals) {
-      normals[3 * p] = nx[i];
-      normals[3 * p + 1] = ny[i];
-      normals[3 * p + 2] = nz[i];
-      incidence[p] = inc[i];
+    if (t.normals) {
+      t.normals[3 * p] = s.nx[i];
+      t.normals[3 * p + 1] = s.ny[i];
+      t.normals[3 * p + 2] = s.nz[i];
+      t.incidence[p] = s.inc[i];
     }
   }
+}
+
+}  // namespace
+
+template <int N>
+void ShadePacketPortable(const PacketTargets& t, int px, int py, const int* in_tile,
+                         const typename Packet<N>::RayHit& rh, const InstanceInfo* info_table,
+                         VisibleStats* local, const size_t* part_offset) {
+  if (t.normals && ShadeFlatPacket<N>(t, px, py, in_tile, rh, info_table)) return;
+  ShadedPacket<N> s;
+  if (OnOneObject<N>(in_tile, rh, info_table)) {
+    ShadeObjectPacket<N>(t, px, py, rh, info_table[rh.hit.instID[0][0]], local, part_offset, &s);
+  } else {
+    ShadeMixedPacket<N>(t, px, py, in_tile, rh, info_table, local, part_offset, &s);
+  }
+  if (t.normals) NormalizeAndIncidence<N>(rh.ray.dir_x, rh.ray.dir_y, s.hitf, s.nx, s.ny, s.nz, s.inc);
+  StorePacket<N>(t, px, py, in_tile, s);
 }
 
 template void ShadePacketPortable<4>(const PacketTargets&, int, int, const int*, const RTCRayHit4&,
