@@ -3,9 +3,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <ctime>
 #include <vector>
 
+#include "core/cpu_time.h"
 #include "core/error.h"
 #include "renderer/primitive_meshes.h"
 
@@ -23,12 +23,6 @@ Pose LookAt(const Vec3d& eye, const Vec3d& target) {
   camera_from_world.R.row(2) = z;
   camera_from_world.t = -camera_from_world.R * eye;
   return camera_from_world;
-}
-
-double ProcessCpuMs() {
-  timespec ts;
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
 }
 
 // Samples of one figure: wall ms per call, and CPU ms summed over all threads
@@ -174,6 +168,7 @@ RaycasterBenchmarkResult RunRaycasterBenchmark(
   const BenchmarkScene bench = make_scene(&raycaster);
   RaycasterBenchmarkResult r;
   r.packet_width = raycaster.PacketWidth();
+  r.description = raycaster.Description();
   r.rays = static_cast<int64_t>(bench.camera.width) * bench.camera.height;
   r.triangles = bench.object_triangles;
   const int64_t hits = raycaster.TraceBare(bench.scene, bench.camera);

@@ -46,6 +46,7 @@ struct Timing {
 
 struct RaycasterBenchmarkResult {
   int packet_width = 0;
+  std::string description;  ///< Raycaster::Description(): packets, shading path, Embree ISA
   int64_t rays = 0;         ///< primary rays per frame (W * H)
   double hit_rate = 0.0;    ///< fraction of primary rays that hit
   size_t triangles = 0;     ///< object triangles in the frame

@@ -67,20 +67,38 @@ void PutChunk(std::string* out, const char type[4], const std::string& data) {
   PutU32(out, static_cast<uint32_t>(crc));
 }
 
-// 8-bit greyscale PNG with filter type 0 on every row and zlib's run-length
-// strategy: masks are long runs of 0 and 255, which RLE deflate captures at a
-// fraction of the cost of libpng's adaptive filter search (the largest cost of
-// BOP writing, measured with perf). Any PNG reader decodes it.
-std::string EncodeGrayPng(const Image<uint8_t>& image, int level) {
-  const int w = image.width, h = image.height;
-  std::string raw(static_cast<size_t>(w + 1) * h, '\0');
+// PNG scanline filters (PNG spec §9.2) this encoder uses on every row.
+enum class Filter : uint8_t { kNone = 0, kSub = 1, kUp = 2 };
+
+// A PNG of `h` rows of `row_bytes` bytes each (samples already in file
+// order: R, G, B; 16-bit big-endian), every row filtered with `filter`,
+// deflated at `level` with `strategy`. libpng's adaptive search tries all
+// five filters on every row and was the largest cost of writing a frame
+// (perf); one fixed filter per kind of image, chosen by measurement (below),
+// gives smaller files at a fraction of the time.
+std::string EncodeRows(const uint8_t* samples, int w, int h, int channels, int bit_depth,
+                       Filter filter, int level, int strategy) {
+  const size_t bpp = static_cast<size_t>(channels) * bit_depth / 8;  // bytes per pixel
+  const size_t row_bytes = bpp * w;
+  std::string raw((row_bytes + 1) * h, '\0');
   for (int v = 0; v < h; ++v) {
-    std::memcpy(&raw[static_cast<size_t>(v) * (w + 1) + 1], &image.data[static_cast<size_t>(v) * w],
-                w);
+    uint8_t* out = reinterpret_cast<uint8_t*>(&raw[(row_bytes + 1) * v]);
+    const uint8_t* cur = samples + row_bytes * v;
+    out[0] = static_cast<uint8_t>(filter);
+    ++out;
+    if (filter == Filter::kSub) {
+      for (size_t i = 0; i < bpp && i < row_bytes; ++i) out[i] = cur[i];
+      for (size_t i = bpp; i < row_bytes; ++i) out[i] = static_cast<uint8_t>(cur[i] - cur[i - bpp]);
+    } else if (filter == Filter::kUp && v > 0) {
+      const uint8_t* prev = cur - row_bytes;
+      for (size_t i = 0; i < row_bytes; ++i) out[i] = static_cast<uint8_t>(cur[i] - prev[i]);
+    } else {
+      std::memcpy(out, cur, row_bytes);
+    }
   }
   z_stream zs{};
-  RBPSIM_CHECK_EQ(
-      deflateInit2(&zs, level, Z_DEFLATED, 15, 8, level == 0 ? Z_DEFAULT_STRATEGY : Z_RLE), Z_OK);
+  RBPSIM_CHECK_EQ(deflateInit2(&zs, level, Z_DEFLATED, 15, 8, level == 0 ? Z_DEFAULT_STRATEGY : strategy),
+                  Z_OK);
   std::string compressed(deflateBound(&zs, raw.size()), '\0');
   zs.next_in = reinterpret_cast<Bytef*>(raw.data());
   zs.avail_in = static_cast<uInt>(raw.size());
@@ -93,24 +111,52 @@ std::string EncodeGrayPng(const Image<uint8_t>& image, int level) {
   std::string ihdr;
   PutU32(&ihdr, w);
   PutU32(&ihdr, h);
-  ihdr.append("\x08\x00\x00\x00\x00", 5);  // 8-bit greyscale, deflate, no filter, no interlace
+  ihdr.push_back(static_cast<char>(bit_depth));
+  ihdr.push_back(channels == 3 ? 2 : 0);  // colour type: truecolour or greyscale
+  ihdr.append("\x00\x00\x00", 3);         // deflate, adaptive filtering (per row), no interlace
   PutChunk(&out, "IHDR", ihdr);
   PutChunk(&out, "IDAT", compressed);
   PutChunk(&out, "IEND", "");
   return out;
 }
 
+// Filter and strategy per kind of image, chosen by measurement on a
+// robustness.yaml frame at level 1 (zlib CPU time; the file libpng's adaptive
+// filters wrote, at level 1, in brackets): masks (runs of 0 and 255, or ids)
+// need no filter; depth (16-bit, smooth along rows) 33.3 kB in 1.5 ms with
+// Sub + run-length (39.4 kB; Up 39.8 kB, Sub with the default strategy
+// 36.9 kB in 1.7 ms); NOCS colour maps 43.8 kB in 2.3 ms with Up + run-length
+// (48.9 kB; Sub 51.8 kB, no filter 105 kB). Run-length deflate finds only
+// repeats of the previous byte, which filtered smooth images are mostly made
+// of; at levels 2-9 (asking for size, not speed) depth and NOCS maps use the
+// default strategy (depth 25.4 kB at level 6, 5.6 ms).
+int SmoothStrategy(int level) { return level <= 1 ? Z_RLE : Z_DEFAULT_STRATEGY; }
+
 }  // namespace
 
 std::string EncodePng8(const Image<uint8_t>& image, int level) {
-  if (image.channels == 1 && image.width > 0 && image.height > 0) {
-    RBPSIM_CHECK(level >= 0 && level <= 9);
-    return EncodeGrayPng(image, level);
+  RBPSIM_CHECK(image.channels == 1 || image.channels == 3);
+  RBPSIM_CHECK(level >= 0 && level <= 9);
+  if (image.width == 0 || image.height == 0) return Encode(image, CV_8U, level);
+  if (image.channels == 1) {
+    return EncodeRows(image.data.data(), image.width, image.height, 1, 8, Filter::kNone, level,
+                      Z_RLE);
   }
-  return Encode(image, CV_8U, level);
+  return EncodeRows(image.data.data(), image.width, image.height, 3, 8, Filter::kUp, level,
+                    SmoothStrategy(level));
 }
 std::string EncodePng16(const Image<uint16_t>& image, int level) {
-  return Encode(image, CV_16U, level);
+  RBPSIM_CHECK(level >= 0 && level <= 9);
+  // 3-channel 16-bit PNGs (only tests write them) and empty images go through OpenCV.
+  if (image.channels != 1 || image.width == 0 || image.height == 0)
+    return Encode(image, CV_16U, level);
+  std::vector<uint8_t> big_endian(image.data.size() * 2);
+  for (size_t i = 0; i < image.data.size(); ++i) {
+    big_endian[2 * i] = static_cast<uint8_t>(image.data[i] >> 8);
+    big_endian[2 * i + 1] = static_cast<uint8_t>(image.data[i] & 0xff);
+  }
+  return EncodeRows(big_endian.data(), image.width, image.height, 1, 16, Filter::kSub, level,
+                    SmoothStrategy(level));
 }
 Image<uint8_t> DecodePng8(const std::string& bytes, const std::string& what) {
   return Decode<uint8_t>(bytes, CV_8U, what);
@@ -121,9 +167,16 @@ Image<uint16_t> DecodePng16(const std::string& bytes, const std::string& what) {
 
 Image<uint16_t> DepthToU16(const DepthImage& depth, double depth_scale_mm) {
   Image<uint16_t> out(depth.width, depth.height, 1, 0);
+  // round(x) clipped to [0, 65535] without the libm call: for 0 < x <= 65535,
+  // x - trunc(x) is exact, so this is round-half-away-from-zero bit for bit.
   for (size_t i = 0; i < depth.data.size(); ++i) {
-    const double units = std::round(depth.data[i] * 1000.0 / depth_scale_mm);
-    out.data[i] = static_cast<uint16_t>(std::clamp(units, 0.0, 65535.0));
+    const double x = std::min(depth.data[i] * 1000.0 / depth_scale_mm, 65535.0);
+    if (!(x > 0)) {
+      out.data[i] = 0;
+      continue;
+    }
+    const int whole = static_cast<int>(x);
+    out.data[i] = static_cast<uint16_t>(whole + (x - whole >= 0.5 ? 1 : 0));
   }
   return out;
 }

@@ -26,6 +26,3 @@ rbpsim_add_library(
   SRCS ${SCENE_SRCS}
   PUBLIC_LINK_LIBS ${SCENE_LIBS}
   PRIVATE_LINK_LIBS yaml-cpp)
-if(TARGET rbpsim_shapes AND TARGET rbpsim_renderer)
-  target_compile_definitions(rbpsim_scene PUBLIC RBPSIM_SCENE_HAVE_SYNTHESIS=1)
-endif()

@@ -84,6 +84,22 @@ std::vector<DetectedMask> SegmentationModel::Apply(const LabelImage& instances,
   const MaskErrorOptions& o = options_;
   std::vector<DetectedMask> out;
   out.reserve(ids.size());
+  // Every object's exact-mask box and depths (row-major order) in one pass
+  // over the image, not one pass per object.
+  int max_id = 0;
+  for (int id : ids) max_id = std::max(max_id, std::min(id, 65535));
+  std::vector<Box> boxes(static_cast<size_t>(max_id) + 1, Box{w, h, -1, -1});
+  std::vector<std::vector<float>> object_depths(boxes.size());
+  for (int v = 0; v < h; ++v) {
+    const uint16_t* labels = &instances.at(0, v);
+    for (int u = 0; u < w; ++u) {
+      const int id = labels[u];
+      if (id == 0 || id > max_id) continue;
+      Box& box = boxes[id];
+      box = {std::min(box.u0, u), std::min(box.v0, v), std::max(box.u1, u), std::max(box.v1, v)};
+      object_depths[id].push_back(depth.at(u, v));
+    }
+  }
   for (int id : ids) {
     DetectedMask det;
     det.instance = id;
@@ -91,11 +107,16 @@ std::vector<DetectedMask> SegmentationModel::Apply(const LabelImage& instances,
     // Exact mask, its box and median depth.
     Box box{w, h, -1, -1};
     std::vector<float> depths;
-    for (int v = 0; v < h; ++v) {
-      for (int u = 0; u < w; ++u) {
-        if (instances.at(u, v) != id) continue;
-        box = {std::min(box.u0, u), std::min(box.v0, v), std::max(box.u1, u), std::max(box.v1, v)};
-        depths.push_back(depth.at(u, v));
+    if (id > 0 && id <= 65535) {
+      box = boxes[id];
+      depths = object_depths[id];  // a copy: ids may repeat
+    } else {  // not an instance id (0 = background): scan for it
+      for (int v = 0; v < h; ++v) {
+        for (int u = 0; u < w; ++u) {
+          if (instances.at(u, v) != id) continue;
+          box = {std::min(box.u0, u), std::min(box.v0, v), std::max(box.u1, u), std::max(box.v1, v)};
+          depths.push_back(depth.at(u, v));
+        }
       }
     }
     const int visible = static_cast<int>(depths.size());

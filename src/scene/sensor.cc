@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "core/cpu_time.h"
 #include "core/error.h"
 
 namespace rbpsim::scene {
@@ -17,7 +18,7 @@ std::string SensorModel::Describe() const {
 }
 
 void SensorModel::Apply(const SensorContext& context, uint64_t seed, uint64_t frame,
-                        DepthImage* depth) const {
+                        DepthImage* depth, std::vector<double>* stage_cpu_ms) const {
   RBPSIM_CHECK(depth != nullptr);
   RBPSIM_CHECK_EQ(depth->width, context.camera.width);
   RBPSIM_CHECK_EQ(depth->height, context.camera.height);
@@ -31,9 +32,12 @@ void SensorModel::Apply(const SensorContext& context, uint64_t seed, uint64_t fr
     RBPSIM_CHECK_EQ(context.incidence->height, depth->height);
   }
   RBPSIM_CHECK_GE(context.level, 0.0);
+  if (stage_cpu_ms) stage_cpu_ms->resize(stages_.size(), 0.0);
   for (size_t i = 0; i < stages_.size(); ++i) {
+    const double start = stage_cpu_ms ? ProcessCpuMs() : 0.0;
     Rng rng = Rng::Derive(seed, {frame, kSensorStream, static_cast<uint64_t>(i)});
     stages_[i]->Apply(context, rng, depth);
+    if (stage_cpu_ms) (*stage_cpu_ms)[i] += ProcessCpuMs() - start;
   }
 }
 

@@ -62,7 +62,10 @@ class SensorModel {
   std::string Describe() const;
 
   /// Runs every stage in order on `depth` (must match context.camera's size).
-  void Apply(const SensorContext& context, uint64_t seed, uint64_t frame, DepthImage* depth) const;
+  /// `stage_cpu_ms`, when given, gets each stage's process CPU ms added (it is
+  /// resized to size()): `rbpsim bench`'s per-stage figures.
+  void Apply(const SensorContext& context, uint64_t seed, uint64_t frame, DepthImage* depth,
+             std::vector<double>* stage_cpu_ms = nullptr) const;
 
  private:
   std::vector<std::shared_ptr<const DepthStage>> stages_;

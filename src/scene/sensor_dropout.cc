@@ -57,28 +57,29 @@ class EdgeDropout : public DepthStage {
     Image<uint8_t> edge(w, h, 1, 0);
     const float jump = static_cast<float>(options_.jump_m);
     const DepthImage& surface = context.clean_depth ? *context.clean_depth : *depth;
+    // A pixel is on an edge when a 4-neighbour inside the image has no
+    // surface or a depth further than `jump` away; rows at a time.
     for (int v = 0; v < h; ++v) {
+      const float* row = &surface.at(0, v);
+      const float* above = v > 0 ? &surface.at(0, v - 1) : nullptr;
+      const float* below = v + 1 < h ? &surface.at(0, v + 1) : nullptr;
+      uint8_t* out = &edge.at(0, v);
       for (int u = 0; u < w; ++u) {
-        const float z = surface.at(u, v);
+        const float z = row[u];
         if (z <= 0) continue;
-        const int du[4] = {1, -1, 0, 0}, dv[4] = {0, 0, 1, -1};
-        for (int k = 0; k < 4; ++k) {
-          const int nu = u + du[k], nv = v + dv[k];
-          if (!surface.Contains(nu, nv)) continue;
-          const float zn = surface.at(nu, nv);
-          if (zn <= 0 || std::fabs(zn - z) > jump) {
-            edge.at(u, v) = 1;
-            break;
-          }
-        }
+        auto apart = [&](float zn) { return zn <= 0 || std::fabs(zn - z) > jump; };
+        out[u] = (u + 1 < w && apart(row[u + 1])) || (u > 0 && apart(row[u - 1])) ||
+                 (below && apart(below[u])) || (above && apart(above[u]));
       }
     }
     const int r = options_.width_px - 1;
     for (int v = 0; v < h; ++v) {
+      float* row = &depth->at(0, v);
+      const uint8_t* on_edge = &edge.at(0, v);
       for (int u = 0; u < w; ++u) {
-        float& z = depth->at(u, v);
+        float& z = row[u];
         if (z <= 0) continue;
-        bool near_edge = false;
+        bool near_edge = on_edge[u];
         for (int dv = -r; dv <= r && !near_edge; ++dv) {
           for (int du = -r; du <= r && !near_edge; ++du) {
             near_edge = edge.Contains(u + du, v + dv) && edge.at(u + du, v + dv);
@@ -119,9 +120,11 @@ class Shadow : public DepthStage {
       // Per-row projector z-buffer, one bin per projector column, bin b covering
       // [lo + b, lo + b + 1). Each pair of neighbouring pixels on one surface
       // fills the bins between their projector columns, interpolating depth.
-      const int bins = static_cast<int>(std::floor(hi - lo)) + 2;
+      // x - lo >= 0 for every projector column of the row, where truncation
+      // is floor without the libm call.
+      const int bins = static_cast<int>(hi - lo) + 2;
       zbuf.assign(bins, inf);
-      auto bin_of = [lo](double x) { return static_cast<int>(std::floor(x - lo)); };
+      auto bin_of = [lo](double x) { return static_cast<int>(x - lo); };
       auto same_surface = [&](int a, int b) {
         return row[a] > 0 && row[b] > 0 && std::fabs(row[a] - row[b]) <= options_.jump_m;
       };

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "core/error.h"
 #include "scene/fast_normal.h"
@@ -78,14 +79,27 @@ class KinectNoise : public DepthStage {
     const double level = context.level;
     if (level <= 0) return;
     const int w = depth->width, h = depth->height;
+    // Per row, the clamped incidence angles first (no draws, so the compiler
+    // vectorises it), then the draws in pixel order: the same values as a
+    // pixel-by-pixel loop, the same stream.
+    std::vector<double> theta(w);
+    auto row_angles = [&](int v) {
+      const float* inc = context.incidence ? &context.incidence->at(0, v) : nullptr;
+      const double max_angle = options_.max_angle_rad;
+      for (int u = 0; u < w; ++u)
+        theta[u] = std::clamp(static_cast<double>(inc ? inc[u] : 0.0f), 0.0, max_angle);
+    };
     if (options_.lateral) {
       // Resample from the clean input so shifts do not compound.
       const DepthImage source = *depth;
       const RoundedNormalTable& table = RoundedNormals();
+      std::vector<double> sigma(w);
       for (int v = 0; v < h; ++v) {
+        row_angles(v);
+        for (int u = 0; u < w; ++u) sigma[u] = level * NguyenLateralSigmaPx(theta[u]);
+        float* out = &depth->at(0, v);
         for (int u = 0; u < w; ++u) {
-          const double theta = Angle(context, u, v);
-          const double sigma_px = level * NguyenLateralSigmaPx(theta);
+          const double sigma_px = sigma[u];
           int su, sv;
           if (RoundedNormalTable::Covers(sigma_px)) {
             const uint64_t bits = rng.NextU64();
@@ -95,16 +109,19 @@ class KinectNoise : public DepthStage {
             su = u + static_cast<int>(std::lround(sigma_px * FastNormal(rng)));
             sv = v + static_cast<int>(std::lround(sigma_px * FastNormal(rng)));
           }
-          if (source.Contains(su, sv)) depth->at(u, v) = source.at(su, sv);
+          if (su == u && sv == v) continue;  // the pixel keeps its own value
+          if (source.Contains(su, sv)) out[u] = source.at(su, sv);
         }
       }
     }
     if (options_.axial) {
       for (int v = 0; v < h; ++v) {
+        row_angles(v);
+        float* row = &depth->at(0, v);
         for (int u = 0; u < w; ++u) {
-          float& z = depth->at(u, v);
+          float& z = row[u];
           if (z <= 0) continue;
-          const double sigma = level * NguyenAxialSigma(z, Angle(context, u, v));
+          const double sigma = level * NguyenAxialSigma(z, theta[u]);
           z = static_cast<float>(std::max(0.0, z + sigma * FastNormal(rng)));
         }
       }
@@ -112,9 +129,6 @@ class KinectNoise : public DepthStage {
   }
 
  private:
-  double Angle(const SensorContext& context, int u, int v) const {
-    return std::clamp(static_cast<double>(context.Incidence(u, v)), 0.0, options_.max_angle_rad);
-  }
   KinectNoiseOptions options_;
 };
 

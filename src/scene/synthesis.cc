@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/cpu_time.h"
 #include "core/error.h"
 #include "core/rng.h"
 #include "renderer/raycaster.h"
@@ -23,35 +24,52 @@ FrameSynthesizer::FrameSynthesizer(Suite suite) : suite_(std::move(suite)) {
   imported_ = ImportMeshes(suite_);
 }
 
-Observation FrameSynthesizer::Synthesize(int frame) const {
-  Observation obs;
-  obs.frame = frame;
-  obs.camera = suite_.camera;
-  obs.scene = SampleScene(suite_, frame, imported_.empty() ? nullptr : &imported_);
-  obs.cell = obs.scene.cell;
-  const Camera& camera = obs.camera;
-
-  renderer::Raycaster raycaster;
+renderer::RenderScene FrameSynthesizer::PlaceScene(const SampledScene& scene,
+                                                   renderer::Raycaster* raycaster) const {
+  const Camera& camera = suite_.camera;
   renderer::RenderScene render_scene;
-  for (const SceneObject& o : obs.scene.objects) {
+  for (const SceneObject& o : scene.objects) {
     std::vector<uint16_t> parts(o.shape.face_part.begin(), o.shape.face_part.end());
-    const renderer::MeshId mesh = raycaster.AddMesh(o.shape.mesh, parts);
+    const renderer::MeshId mesh = raycaster->AddMesh(o.shape.mesh, parts);
     renderer::ObjectInstance instance;
     instance.mesh = mesh;
-    instance.camera_from_object = obs.scene.CameraFromObject(o);
+    instance.camera_from_object = scene.CameraFromObject(o);
     instance.scale = o.shape.scale;
     instance.instance_id = static_cast<uint16_t>(o.instance_id);
     instance.category_id = static_cast<uint16_t>(CategoryId(o.shape.category) + 1);
     render_scene.objects.push_back(instance);
   }
   render_scene.supports.push_back(renderer::SupportPrimitive::Plane(
-      obs.scene.camera_from_world, suite_.table.size_x_m, suite_.table.size_z_m));
+      scene.camera_from_world, suite_.table.size_x_m, suite_.table.size_z_m));
   if (suite_.table.background) {
     const double tan_x = std::max(camera.cx, camera.width - camera.cx) / camera.fx;
     const double tan_y = std::max(camera.cy, camera.height - camera.cy) / camera.fy;
-    const double z = obs.scene.camera_from_world.t.norm() + 2.0;
+    const double z = scene.camera_from_world.t.norm() + 2.0;
     render_scene.supports.push_back(renderer::SupportPrimitive::Background(z, tan_x, tan_y));
   }
+  return render_scene;
+}
+
+Observation FrameSynthesizer::Synthesize(int frame, SynthesisProfile* profile) const {
+  // Adds the CPU time since the last lap to one stage of the profile.
+  double lap = profile ? ProcessCpuMs() : 0.0;
+  auto stage_done = [&](double SynthesisProfile::*stage) {
+    if (!profile) return;
+    const double now = ProcessCpuMs();
+    profile->*stage += now - lap;
+    lap = now;
+  };
+  Observation obs;
+  obs.frame = frame;
+  obs.camera = suite_.camera;
+  obs.scene = SampleScene(suite_, frame, imported_.empty() ? nullptr : &imported_);
+  obs.cell = obs.scene.cell;
+  const Camera& camera = obs.camera;
+  stage_done(&SynthesisProfile::sample_ms);
+
+  renderer::Raycaster raycaster;
+  renderer::RenderScene render_scene = PlaceScene(obs.scene, &raycaster);
+  stage_done(&SynthesisProfile::place_ms);
 
   Rng occluder_rng = Rng::Derive(suite_.seed, {static_cast<uint64_t>(frame), kOccluderStream});
   const OccluderSpec& occ = obs.cell.occluders;
@@ -66,19 +84,32 @@ Observation FrameSynthesizer::Synthesize(int frame) const {
                       occ.visib_fract.hi);
     }
   }
+  stage_done(&SynthesisProfile::occluder_ms);
 
   obs.render = raycaster.Render(render_scene, camera);
+  stage_done(&SynthesisProfile::render_ms);
   obs.depth = obs.render.depth;
   const SensorContext context{camera, &obs.render.incidence, obs.cell.noise_level,
                               &obs.render.depth};
-  suite_.sensor.model.Apply(context, suite_.seed, static_cast<uint64_t>(frame), &obs.depth);
+  suite_.sensor.model.Apply(context, suite_.seed, static_cast<uint64_t>(frame), &obs.depth,
+                            profile ? &profile->sensor_stage_ms : nullptr);
+  stage_done(&SynthesisProfile::sensor_ms);
 
   std::vector<int> ids;
   for (const SceneObject& o : obs.scene.objects) ids.push_back(o.instance_id);
   const SegmentationModel segmentation(suite_.segmentation.options);
   obs.masks = segmentation.Apply(obs.render.instance_ids, obs.render.depth, ids,
                                  obs.cell.mask_level, suite_.seed, static_cast<uint64_t>(frame));
+  stage_done(&SynthesisProfile::detector_ms);
 
+  // Visible pixels with a sensor depth value, per instance id, in one pass.
+  int max_id = 0;
+  for (const SceneObject& o : obs.scene.objects) max_id = std::max(max_id, o.instance_id);
+  std::vector<int64_t> valid_px(static_cast<size_t>(max_id) + 1, 0);
+  for (size_t p = 0; p < obs.depth.data.size(); ++p) {
+    const uint16_t id = obs.render.instance_ids.data[p];
+    if (id <= max_id) valid_px[id] += obs.depth.data[p] > 0;
+  }
   for (size_t i = 0; i < obs.scene.objects.size(); ++i) {
     const SceneObject& o = obs.scene.objects[i];
     ObjectTruth t;
@@ -88,9 +119,7 @@ Observation FrameSynthesizer::Synthesize(int frame) const {
     t.box.size = o.shape.size;
     t.scale = o.shape.scale;
     t.stats = obs.render.objects[i];
-    for (size_t p = 0; p < obs.depth.data.size(); ++p) {
-      t.px_count_valid += obs.render.instance_ids.data[p] == o.instance_id && obs.depth.data[p] > 0;
-    }
+    t.px_count_valid = valid_px[o.instance_id];
     if (t.category == Category::kMug) {
       const auto& all = t.stats.part_px_all;
       const auto& vis = t.stats.part_px_visib;
@@ -102,6 +131,7 @@ Observation FrameSynthesizer::Synthesize(int frame) const {
                                frame, o.instance_id);
     obs.objects.push_back(std::move(t));
   }
+  stage_done(&SynthesisProfile::truth_ms);
   return obs;
 }
 

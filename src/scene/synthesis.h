@@ -21,6 +21,10 @@
 #include "scene/segmentation.h"
 #include "scene/suite.h"
 
+namespace rbpsim::renderer {
+class Raycaster;
+}
+
 namespace rbpsim::scene {
 
 /// Ground truth of one object in one frame.
@@ -47,6 +51,22 @@ struct Observation {
   std::optional<OccluderInfo> occluder;
 };
 
+/// Where one Synthesize call spent its CPU time, process CPU ms per stage:
+/// meaningful when the frame is made alone on one thread (`rbpsim bench`).
+struct SynthesisProfile {
+  double sample_ms = 0;    ///< SampleScene: cell, shapes (generation, deformation), poses
+  double place_ms = 0;     ///< meshes into the ray-caster (BVH builds), supports
+  double occluder_ms = 0;  ///< the occluder search (its renders)
+  double render_ms = 0;    ///< the main render, all outputs
+  double sensor_ms = 0;    ///< the depth-sensor model
+  std::vector<double> sensor_stage_ms;  ///< per stage of the sensor model (its order)
+  double detector_ms = 0;  ///< the segmentation-error model
+  double truth_ms = 0;     ///< per-object ground truth
+  double Total() const {
+    return sample_ms + place_ms + occluder_ms + render_ms + sensor_ms + detector_ms + truth_ms;
+  }
+};
+
 class FrameSynthesizer {
  public:
   /// Imports the suite's user meshes once (InputError when one cannot be read).
@@ -54,7 +74,11 @@ class FrameSynthesizer {
   const Suite& suite() const { return suite_; }
   int NumFrames() const { return suite_.NumFrames(); }
   /// Frame k (0 <= k < NumFrames()). Thread-safe: each call builds its own scene.
-  Observation Synthesize(int frame) const;
+  /// `profile`, when given, receives the CPU time of each stage.
+  Observation Synthesize(int frame, SynthesisProfile* profile = nullptr) const;
+  /// The ray-caster scene of a sampled frame without its occluder: the
+  /// objects' meshes stored in `raycaster`, the table and the background.
+  renderer::RenderScene PlaceScene(const SampledScene& scene, renderer::Raycaster* raycaster) const;
 
  private:
   Suite suite_;
