@@ -11,6 +11,7 @@
 #include "core/error.h"
 #include "report/html_report.h"
 #include "report/svg_plot.h"
+#include "coverage/trend.h"
 
 namespace rbpsim::coverage {
 namespace {
@@ -79,6 +80,87 @@ json ShapeEntryJson(const ShapeEntry& e) {
   return j;
 }
 
+// Non-finite numbers (a crossing "beyond end") as null.
+json Finite(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+json TrendJson(const Trend& t) {
+  json bins = json::array();
+  for (const RateBin& b : t.bins)
+    bins.push_back({{"x_lo", b.x_lo}, {"x_hi", b.x_hi}, {"x_mean", b.x_mean}, {"n", b.n}, {"passes", b.passes},
+                    {"rate", b.rate}, {"lo", b.lo}, {"hi", b.hi}});
+  return {{"n", t.n},
+          {"passes", t.passes},
+          {"clusters", t.clusters},
+          {"intercept", t.fit.intercept},
+          {"slope", t.fit.slope},
+          {"converged", t.fit.converged},
+          {"slope_interval", {t.slope_lo, t.slope_hi}},
+          {"share_slope_negative", t.share_slope_negative},
+          {"curve", {{"x", t.grid}, {"rate", t.rate}, {"lo", t.band_lo}, {"hi", t.band_hi}}},
+          {"bins", bins}};
+}
+
+json AccuracyJson(const AccuracyRun& a) {
+  json entries = json::array();
+  for (const AccuracyEntry& e : a.entries) {
+    entries.push_back({{"aug", e.aug},
+                       {"category", e.category},
+                       {"undetected", e.undetected},
+                       {"trend", TrendJson(e.trend)},
+                       {"per_object",
+                        {{"chamfer", e.chamfer},
+                         {"rotation_deg", e.rotation_deg},
+                         {"translation_cm", e.translation_cm},
+                         {"pass", e.pass},
+                         {"frame", e.frame}}}});
+  }
+  return {{"estimator", a.estimator},
+          {"metric", a.metric},
+          {"records", a.records},
+          {"trend_method",
+           "logistic regression of per-object pass/fail on CD to the nearest training shape; band and slope "
+           "interval: percentile cluster bootstrap over frames; bins: equal-count, Wilson intervals"},
+          {"bootstrap", a.trend_options.bootstrap},
+          {"confidence", a.trend_options.confidence},
+          {"entries", entries}};
+}
+
+json PointJson(const BreakingPoint::Point& p) {
+  return {{"value", p.value}, {"frames", p.frames}, {"objects", p.objects},
+          {"metric", p.metric}, {"lo", p.lo}, {"hi", p.hi}};
+}
+
+json BreakingJson(const BreakingPoint& b) {
+  json points = json::array();
+  for (const auto& p : b.points) points.push_back(PointJson(p));
+  json rounds = json::array();
+  for (const auto& r : b.rounds)
+    rounds.push_back({{"frames", r.frames}, {"found", r.found}, {"estimate", Finite(r.estimate)},
+                      {"interval", {Finite(r.lo), Finite(r.hi)}}});
+  json j = {{"axis", b.axis.name},
+            {"label", b.axis.label},
+            {"unit", b.axis.unit},
+            {"categorical", b.axis.categorical},
+            {"inside", b.axis.inside},
+            {"end", b.axis.end},
+            {"tolerance", b.axis.tolerance},
+            {"metric", b.metric},
+            {"drop", b.drop},
+            {"baseline", PointJson(b.baseline)},
+            {"target", b.target},
+            {"points", points},
+            {"found", b.found},
+            {"estimate", Finite(b.estimate)},
+            {"interval", {Finite(b.lo), Finite(b.hi)}},
+            {"drop_at_end", b.drop_at_end},
+            {"drop_at_end_interval", {b.drop_at_end_lo, b.drop_at_end_hi}},
+            {"frames", b.frames},
+            {"rounds", rounds},
+            {"stop", b.stop}};
+  if (b.axis.categorical) j["values"] = {b.axis.inside_label, b.axis.end_label};
+  return j;
+}
+
 }  // namespace
 
 std::vector<double> ChamferThresholds() { return Steps(0.0, 0.08, 0.001); }
@@ -117,6 +199,18 @@ json CoverageJson(const CoverageRun& run) {
     conditions.push_back({{"aug", a.aug}, {"factors", factors}});
   }
   doc["conditions"] = conditions;
+  json examples = json::array();
+  for (const ExamplePair& e : run.examples)
+    examples.push_back({{"aug", e.aug}, {"category", e.category}, {"group", e.group_label}, {"why", e.why},
+                        {"test_index", e.test_index}, {"reference_index", e.reference_index},
+                        {"chamfer", e.chamfer}, {"test_png", e.test_png}, {"reference_png", e.reference_png}});
+  doc["examples"] = examples;
+  if (run.accuracy) doc["accuracy"] = AccuracyJson(*run.accuracy);
+  if (!run.breaking_points.empty()) {
+    json bps = json::array();
+    for (const BreakingPoint& b : run.breaking_points) bps.push_back(BreakingJson(b));
+    doc["breaking_points"] = {{"estimator", run.estimator}, {"axes", bps}};
+  }
   doc["timing_s"] = run.timing_s;
   return doc;
 }
@@ -225,6 +319,209 @@ std::string StatusCell(const std::string& status) {
   return fmt::format("<td class=\"left\" style=\"background:{}\">{}</td>", bg, EscapeXml(status));
 }
 
+// Vertical segments (x, lo) - (x, hi) as one series broken by NaNs.
+report::PlotSeries Segments(const std::string& name, const std::string& color, const std::vector<double>& x,
+                            const std::vector<double>& lo, const std::vector<double>& hi) {
+  report::PlotSeries s;
+  s.name = name;
+  s.color = color;
+  s.markers = false;
+  s.width = 1.2;
+  for (size_t i = 0; i < x.size(); ++i) {
+    s.x.insert(s.x.end(), {x[i], x[i], x[i]});
+    s.y.insert(s.y.end(), {lo[i], hi[i], std::nan("")});
+  }
+  return s;
+}
+
+std::string IntervalText(const json& a, const json& b, int decimals) {
+  // null: resamples that never fell to their target ("beyond end"; the low end on downward axes).
+  auto f = [&](const json& v) { return v.is_null() ? std::string("beyond end") : FormatValue(v.get<double>(), decimals); };
+  return "[" + f(a) + ", " + f(b) + "]";
+}
+
+std::string ExamplesSection(const json& examples) {
+  if (examples.empty()) return "";
+  std::string o =
+      "<section class=\"card\">\n<h2>Example shapes</h2>\n<p class=\"note\">Each test shape (left) beside "
+      "the nearest of the K training shapes under the augmentation (right), in the NOCS frame, coloured by "
+      "NOCS coordinate, from one fixed view. Per category: the worst-covered test shape (largest CD) and "
+      "the one at the median CD.</p>\n<div style=\"display:flex;flex-wrap:wrap;gap:12px\">\n";
+  for (const json& e : examples) {
+    o += fmt::format(
+        "<figure style=\"margin:0;border:1px solid #e5e7eb;border-radius:6px;padding:6px\">"
+        "<div style=\"display:flex;gap:4px\"><img src=\"{}\" width=\"140\" height=\"140\" alt=\"test shape\">"
+        "<img src=\"{}\" width=\"140\" height=\"140\" alt=\"nearest training shape\"></div>"
+        "<figcaption style=\"font-size:12px\"><b>{}</b>, {} ({}), aug {}<br>test #{} &rarr; training #{}, "
+        "CD {}</figcaption></figure>\n",
+        EscapeXml(e["test_png"].get<std::string>()), EscapeXml(e["reference_png"].get<std::string>()),
+        EscapeXml(e["category"].get<std::string>()), EscapeXml(e["group"].get<std::string>()),
+        EscapeXml(e["why"].get<std::string>()), EscapeXml(e["aug"].get<std::string>()), e["test_index"].get<int>(),
+        e["reference_index"].get<int>(), FormatValue(e["chamfer"].get<double>(), 4));
+  }
+  return o + "</div>\n</section>\n";
+}
+
+std::string AccuracySection(const json& acc) {
+  const std::string metric = acc["metric"];
+  std::string o = fmt::format(
+      "<section class=\"card\">\n<h2>Accuracy against coverage</h2>\n<p class=\"note\">Estimator "
+      "<code>{}</code>, {} records. Per detected test object: its own shape's CD to the nearest training "
+      "shape, and whether it passes {} (as one object). Trend: logistic regression of pass/fail on CD; band "
+      "and slope interval: {:g} % percentile bootstrap over frames ({} resamples; objects of a frame are not "
+      "independent); dots: equal-count bins with Wilson intervals. Undetected objects are left out (the "
+      "detector's miss, not the estimator's).</p>\n",
+      EscapeXml(acc["estimator"].get<std::string>()), acc["records"].get<int>(), EscapeXml(metric),
+      100 * acc["confidence"].get<double>(), acc["bootstrap"].get<int>());
+  std::vector<std::string> augs;
+  for (const json& e : acc["entries"])
+    if (std::find(augs.begin(), augs.end(), e["aug"].get<std::string>()) == augs.end()) augs.push_back(e["aug"]);
+  for (const std::string& aug : augs) {
+    o += fmt::format("<h3>aug {}</h3>\n<table>\n<thead><tr><th class=\"left\">class</th><th>objects</th>"
+                     "<th>undetected</th><th>pass rate</th><th>median CD</th><th>slope (per 0.01 CD)</th>"
+                     "<th>interval</th><th>P(slope &lt; 0)</th><th>fitted at min CD</th><th>fitted at max CD</th>"
+                     "</tr></thead>\n<tbody>\n",
+                     EscapeXml(aug));
+    std::vector<report::PlotPanel> panels;
+    for (const json& e : acc["entries"]) {
+      if (e["aug"] != aug) continue;
+      const json& t = e["trend"];
+      const std::vector<double> cd = Doubles(e["per_object"]["chamfer"]);
+      const std::vector<double> rate = Doubles(t["curve"]["rate"]);
+      o += fmt::format(
+          "<tr><td class=\"left\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}%"
+          "</td><td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">[{}, {}]</td>"
+          "<td class=\"num\">{}</td><td class=\"num\">{}%</td><td class=\"num\">{}%</td></tr>\n",
+          EscapeXml(e["category"].get<std::string>()), t["n"].get<int>(), e["undetected"].get<int>(),
+          FormatValue(100.0 * t["passes"].get<int>() / std::max(1, t["n"].get<int>()), 1), FormatValue(Median(cd), 4),
+          FormatValue(0.01 * t["slope"].get<double>(), 2), FormatValue(0.01 * t["slope_interval"][0].get<double>(), 2),
+          FormatValue(0.01 * t["slope_interval"][1].get<double>(), 2),
+          FormatValue(t["share_slope_negative"].get<double>(), 3), FormatValue(100 * rate.front(), 1),
+          FormatValue(100 * rate.back(), 1));
+      report::PlotPanel p;
+      p.title = e["category"].get<std::string>();
+      p.x.label = "CD to nearest training shape";
+      p.y.label = "P(pass " + metric + ")";
+      p.y.min = 0;
+      p.y.max = 1;
+      const std::vector<double> gx = Doubles(t["curve"]["x"]);
+      report::PlotSeries fit{"logistic fit", "#dc2626", gx, rate};
+      fit.markers = false;
+      fit.width = 2;
+      report::PlotSeries lo{"bootstrap band", "#dc2626", gx, Doubles(t["curve"]["lo"])};
+      lo.markers = false;
+      lo.dashed = true;
+      lo.width = 1;
+      report::PlotSeries hi = lo;
+      hi.name = "bootstrap band (upper)";
+      hi.y = Doubles(t["curve"]["hi"]);
+      std::vector<double> bx, by, blo, bhi;
+      for (const json& b : t["bins"]) {
+        bx.push_back(b["x_mean"].get<double>());
+        by.push_back(b["rate"].get<double>());
+        blo.push_back(b["lo"].get<double>());
+        bhi.push_back(b["hi"].get<double>());
+      }
+      report::PlotSeries bins{"binned rate", "#2563eb", bx, by};
+      bins.width = 0.01;
+      p.series = {fit, lo, hi, bins, Segments("Wilson interval", "#2563eb", bx, blo, bhi)};
+      panels.push_back(p);
+    }
+    o += "</tbody>\n</table>\n";
+    report::PlotLayout layout;
+    layout.panel_width = 300;
+    layout.panel_height = 220;
+    // Four panels per row, so each stays readable.
+    for (size_t i = 0; i < panels.size(); i += 4) {
+      const std::vector<report::PlotPanel> row(panels.begin() + i, panels.begin() + std::min(panels.size(), i + 4));
+      layout.legend = i == 0;
+      o += "<div class=\"plot\">" + report::PlotSvg(row, "pass rate against CD, aug " + aug, layout) + "</div>\n";
+    }
+  }
+  return o + "</section>\n";
+}
+
+std::string BreakingSection(const json& bps) {
+  std::string o = fmt::format(
+      "<section class=\"card\">\n<h2>Breaking points</h2>\n<p class=\"note\">Estimator <code>{}</code>. For "
+      "each axis: the factor value where the metric falls <em>drop</em> points below its value at a setting "
+      "inside the training range, walking outward; interval: percentile bootstrap over frames. Frames were "
+      "added near the crossing until the interval was at most the tolerance wide or the frame budget was "
+      "spent (src/coverage/breaking_point.h).</p>\n<table>\n<thead><tr><th class=\"left\">axis</th>"
+      "<th>baseline at</th><th>baseline</th><th>target</th><th>breaking point</th><th>interval</th>"
+      "<th>drop at end</th><th>frames</th><th>rounds</th><th class=\"left\">stopped</th></tr></thead>\n<tbody>\n",
+      EscapeXml(bps["estimator"].get<std::string>()));
+  std::vector<report::PlotPanel> panels;
+  for (const json& b : bps["axes"]) {
+    const bool cat = b["categorical"].get<bool>();
+    const json& base = b["baseline"];
+    std::string at = cat ? b["values"][0].get<std::string>() : FormatValue(b["inside"].get<double>(), 3);
+    std::string point = cat ? (b["found"].get<bool>() ? b["values"][1].get<std::string>() + " breaks" : "does not break")
+                            : (b["found"].get<bool>() ? FormatValue(b["estimate"].get<double>(), 3)
+                                                      : "beyond " + FormatValue(b["end"].get<double>(), 3));
+    o += fmt::format(
+        "<tr><td class=\"left\">{}</td><td class=\"num\">{}</td><td class=\"num\">{} [{}, {}]</td>"
+        "<td class=\"num\">{}</td><td class=\"num\"><b>{}</b></td><td class=\"num\">{}</td>"
+        "<td class=\"num\">{} [{}, {}]</td><td class=\"num\">{}</td><td class=\"num\">{}</td>"
+        "<td class=\"left\">{}</td></tr>\n",
+        EscapeXml(b["label"].get<std::string>()), EscapeXml(at), FormatValue(base["metric"].get<double>(), 1),
+        FormatValue(base["lo"].get<double>(), 1), FormatValue(base["hi"].get<double>(), 1),
+        FormatValue(b["target"].get<double>(), 1), EscapeXml(point),
+        cat ? "" : IntervalText(b["interval"][0], b["interval"][1], 3), FormatValue(b["drop_at_end"].get<double>(), 1),
+        FormatValue(b["drop_at_end_interval"][0].get<double>(), 1),
+        FormatValue(b["drop_at_end_interval"][1].get<double>(), 1), b["frames"].get<int>(), b["rounds"].size(),
+        EscapeXml(b["stop"].get<std::string>()));
+    report::PlotPanel p;
+    p.title = b["label"].get<std::string>();
+    p.y.label = b["metric"].get<std::string>() + " (AP, %)";
+    p.x.label = b["axis"].get<std::string>() + (cat ? "" : " (" + b["unit"].get<std::string>() + ")");
+    std::vector<double> x, y, lo, hi;
+    std::vector<const json*> pts = {&base};
+    for (const json& q : b["points"]) pts.push_back(&q);
+    for (const json* q : pts) {
+      x.push_back(cat ? static_cast<double>(x.size()) : (*q)["value"].get<double>());
+      y.push_back((*q)["metric"].get<double>());
+      lo.push_back((*q)["lo"].get<double>());
+      hi.push_back((*q)["hi"].get<double>());
+    }
+    if (cat) p.x.categories = {b["values"][0].get<std::string>(), b["values"][1].get<std::string>()};
+    // By x for the line (the baseline may sit in the middle when searching downward).
+    std::vector<size_t> order(x.size());
+    for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::sort(order.begin(), order.end(), [&](size_t a, size_t c) { return x[a] < x[c]; });
+    report::PlotSeries m{"metric", "#111827", {}, {}};
+    for (const size_t i : order) {
+      m.x.push_back(x[i]);
+      m.y.push_back(y[i]);
+    }
+    const double x_min = m.x.front(), x_max = m.x.back();
+    report::PlotSeries target{"target (baseline - drop)", "#dc2626", {x_min, x_max},
+                              {b["target"].get<double>(), b["target"].get<double>()}};
+    target.dashed = true;
+    target.markers = false;
+    p.series = {m, Segments("95% interval", "#6b7280", x, lo, hi), target};
+    if (!cat) {
+      for (const char* key : {"estimate"})
+        if (!b[key].is_null() && b["found"].get<bool>()) p.x_refs.push_back(b[key].get<double>());
+      for (const json& v : b["interval"])
+        if (!v.is_null() && b["found"].get<bool>()) p.x_refs.push_back(v.get<double>());
+    }
+    panels.push_back(p);
+  }
+  o += "</tbody>\n</table>\n";
+  report::PlotLayout layout;
+  layout.panel_width = 300;
+  layout.panel_height = 230;
+  o += "<p class=\"note\">Dashed vertical lines: the breaking point and its interval.</p>\n";
+  for (size_t i = 0; i < panels.size(); i += 4) {
+    const std::vector<report::PlotPanel> row(panels.begin() + i, panels.begin() + std::min(panels.size(), i + 4));
+    layout.legend = i == 0;
+    o += "<div class=\"plot\">" + report::PlotSvg(row, "breaking points", layout) + "</div>\n";
+  }
+  o += "</section>\n";
+  return o;
+}
+
 }  // namespace
 
 std::string CoverageHtml(const json& doc) {
@@ -298,7 +595,11 @@ std::string CoverageHtml(const json& doc) {
       o += fmt::format("<td class=\"num\">{}</td></tr>\n", FormatValue(floor, 4));
     }
   }
-  o += "</tbody>\n</table>\n";
+  o += "</tbody>\n</table>\n</section>\n";
+  if (doc.contains("examples")) o += ExamplesSection(doc["examples"]);
+  if (doc.contains("breaking_points")) o += BreakingSection(doc["breaking_points"]);
+  if (doc.contains("accuracy")) o += AccuracySection(doc["accuracy"]);
+  o += "<section class=\"card\">\n<h2>Coverage curves</h2>\n";
   for (const std::string& g : groups) {
     o += fmt::format("<div class=\"axis-block\"><h3>{}</h3>\n", EscapeXml(labels[g]));
     o += CurveFigure(entries, g, "chamfer_share", ChamferThresholds(), "CD threshold", 0.02);
@@ -306,7 +607,8 @@ std::string CoverageHtml(const json& doc) {
     o += CurveFigure(entries, g, "lid_gap_share", LidGapThresholds(), "lid angle gap (deg)", 0);
     o += "</div>\n";
   }
-  o += "</section>\n<section class=\"card\">\n<h2>Convergence in K</h2>\n<p class=\"note\">MMD over the test "
+  o += "</section>\n";
+  o += "<section class=\"card\">\n<h2>Convergence in K</h2>\n<p class=\"note\">MMD over the test "
        "shapes when only the first K training shapes are searched; flat at the right end means K is "
        "large enough.</p>\n";
   o += ConvergenceFigure(entries);

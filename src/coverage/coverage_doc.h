@@ -1,20 +1,23 @@
 #pragma once
-// coverage.json (schema "rbpsim.coverage", version 1; src/coverage/README.md
+// coverage.json (schema "rbpsim.coverage", version 2; src/coverage/README.md
 // documents every field) and the self-contained coverage.html (inline CSS and
 // SVG from src/report, no scripts). Both depend only on the run, not the clock
 // (timings live in coverage.json's "timing_s" and are left out of the page).
 
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "coverage/accuracy.h"
+#include "coverage/breaking_point.h"
 #include "coverage/conditions.h"
 #include "coverage/shape_coverage.h"
 
 namespace rbpsim::coverage {
 
 inline constexpr const char* kSchema = "rbpsim.coverage";
-inline constexpr int kSchemaVersion = 1;
+inline constexpr int kSchemaVersion = 2;
 
 /// One (augmentation, category, test shape group) comparison.
 struct ShapeEntry {
@@ -29,6 +32,14 @@ struct AugmentationConditions {
   std::vector<FactorCoverage> factors;
 };
 
+/// A test shape beside its nearest training shape, rendered (preview.h).
+struct ExamplePair {
+  std::string aug, category, group_label, why;  ///< why: "worst covered", "median"
+  int test_index = 0, reference_index = 0;
+  double chamfer = 0.0;
+  std::string test_png, reference_png;  ///< data: URIs
+};
+
 struct CoverageRun {
   std::string train_suite, test_suite;
   uint64_t seed = 0;
@@ -37,6 +48,10 @@ struct CoverageRun {
   SamplingOptions sampling;
   std::vector<ShapeEntry> shapes;
   std::vector<AugmentationConditions> conditions;
+  std::vector<ExamplePair> examples;
+  std::optional<AccuracyRun> accuracy;        ///< with --estimator
+  std::vector<BreakingPoint> breaking_points;  ///< with --axis
+  std::string estimator;                       ///< for breaking points
   nlohmann::json timing_s = nlohmann::json::object();
 };
 

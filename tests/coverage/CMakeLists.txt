@@ -1,4 +1,5 @@
-foreach(name point_set_test shape_coverage_test conditions_test)
+foreach(name point_set_test shape_coverage_test conditions_test trend_test breaking_point_test preview_test
+             breaking_axes_test)
   rbpsim_add_test(NAME coverage/${name} SRCS ${name}.cc LINK_LIBS rbpsim_coverage)
 endforeach()
 
