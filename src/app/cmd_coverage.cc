@@ -375,6 +375,7 @@ void RunCoverage(CoverageOptions o) {
 
 void AddCoverageCommand(CLI::App& app) {
   auto options = std::make_shared<CoverageOptions>();
+  options->estimator.name.clear();  // EstimatorOptions defaults to the oracle; no study unless asked
   CLI::App* cmd = app.add_subcommand(
       "coverage", "How well a training augmentation covers a test suite's shapes and conditions");
   cmd->add_option("--train", options->train, "Training suite (YAML; required)");
