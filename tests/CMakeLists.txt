@@ -10,3 +10,7 @@ foreach(module core renderer shapes scene dataset pose eval baselines report har
     add_subdirectory(${module})
   endif()
 endforeach()
+# A single-node Slurm cluster running the scripts/slurm jobs (skips without slurm-wlm).
+if(TARGET rbpsim AND TARGET rbpsim_harness AND TARGET rbpsim_dataset AND TARGET rbpsim_pose_train)
+  add_subdirectory(slurm)
+endif()

@@ -39,7 +39,7 @@ if(TARGET rbpsim_pose_train AND TARGET rbpsim_scene)
 endif()
 rbpsim_app_module(rbpsim_pose RBPSIM_HAVE_POSE cmd_pose_net.cc bench_pose.cc)
 # `rbpsim eval` runs the evaluation loop (src/harness: frames, estimators, eval folders).
-rbpsim_app_module(rbpsim_harness RBPSIM_HAVE_EVAL cmd_eval.cc)
+rbpsim_app_module(rbpsim_harness RBPSIM_HAVE_EVAL cmd_eval.cc cmd_merge.cc)
 # `rbpsim regress` compares eval folders (report files, eval statistics).
 rbpsim_app_module(rbpsim_report RBPSIM_HAVE_REGRESS cmd_regress.cc)
 # `rbpsim coverage`: augmentation coverage of a test suite (src/coverage).

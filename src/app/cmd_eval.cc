@@ -12,6 +12,7 @@
 #include "harness/estimators.h"
 #include "harness/eval_folder.h"
 #include "harness/eval_loop.h"
+#include "harness/eval_shard.h"
 #include "scene/suite.h"
 
 namespace rbpsim::app {
@@ -24,6 +25,7 @@ struct EvalOptions {
   std::string split = "test";
   std::string out = "reports/latest";
   int64_t seed = -1;  ///< -1 = the suite's
+  std::string shard;  ///< "I/N": write shard I's eval folder for `rbpsim merge`
   harness::LoopOptions loop;
   harness::EstimatorOptions estimator;
 };
@@ -46,23 +48,28 @@ void PrintSummary(const harness::EvalRun& run, const eval::Summary& summary,
 
 void RunEval(EvalOptions o) {
   o.loop.threads = Globals().threads;
+  if (!o.shard.empty()) o.loop.shard = ParseShardFlag(o.shard);
   o.estimator.threads = Globals().threads;
   o.loop.Check();
   o.estimator.Check();
   harness::EvalRun run;
+  nlohmann::json identity;  // what every shard of this run shares (eval_shard.h)
   if (!o.data.empty()) {
     const harness::DatasetLayout layout = harness::DetectDataLayout(o.data, o.format, o.split);
     std::unique_ptr<PoseEstimator> estimator = harness::MakeEstimator(o.estimator);
     harness::CheckEvalOutput(o.out);
     run = harness::EvaluateDataset(layout, *estimator, o.loop);
+    identity = harness::DatasetRunIdentity(layout, o.estimator, o.loop);
   } else {
     scene::Suite suite = scene::LoadSuite(o.suite);
     if (o.seed >= 0) suite.seed = static_cast<uint64_t>(o.seed);
     harness::CheckEvalOutput(o.out);
     std::unique_ptr<PoseEstimator> estimator = harness::MakeEstimator(o.estimator);
     run = harness::EvaluateSuite(suite, *estimator, o.loop);
+    identity = harness::SuiteRunIdentity(o.suite, suite, o.estimator, o.loop);
   }
-  const eval::Summary summary = harness::WriteEvalFolder(o.out, run);
+  const eval::Summary summary = o.shard.empty() ? harness::WriteEvalFolder(o.out, run)
+                                                : harness::WriteEvalShard(o.out, run, identity);
   PrintSummary(run, summary, o.out);
 }
 
@@ -86,6 +93,8 @@ void AddEvalCommand(CLI::App& app) {
   cmd->add_option("--frames", o->loop.frames, "Evaluate the first N frames (0 = all)")
       ->capture_default_str();
   cmd->add_option("--seed", o->seed, "Override the suite's seed");
+  cmd->add_option("--shard", o->shard,
+                  "Evaluate shard I/N (frames k with k mod N = I-1) into a folder for merge");
   cmd->add_option("--priors", o->estimator.priors, "Shape priors folder (icp)")
       ->capture_default_str();
   cmd->add_flag("--gt-masks", o->loop.gt_masks,

@@ -1,18 +1,20 @@
 // `rbpsim render`: render a scene suite into BOP and/or NOCS-layout datasets
-// (+ EXR), sharded, multi-threaded and resumable (dataset/bop_render_job.h).
+// (+ EXR), sharded, multi-threaded and resumable (dataset/render_job.h).
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <cstdio>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "app/commands.h"
 #include "core/error.h"
 #include "core/log.h"
-#include "dataset/bop_render_job.h"
+#include "dataset/render_job.h"
 #include "scene/suite.h"
 
 namespace rbpsim::app {
@@ -27,6 +29,7 @@ struct RenderOptions {
   std::string shard = "1/1";
   int png_level = 1;
   bool no_models = false;
+  int missing_shards = 0;  ///< > 0: print the shards of this split not yet done, render nothing
 };
 
 void ParseFormats(const std::string& text, dataset::RenderJobOptions* job) {
@@ -45,16 +48,6 @@ void ParseFormats(const std::string& text, dataset::RenderJobOptions* job) {
     }
   }
   if (job->exr && !job->nocs) job->nocs = true;  // EXR files sit beside the NOCS layout
-}
-
-void ParseShard(const std::string& text, dataset::RenderJobOptions* job) {
-  int i = 0, n = 0;
-  char slash = 0, extra = 0;
-  if (std::sscanf(text.c_str(), "%d%c%d%c", &i, &slash, &n, &extra) != 3 || slash != '/' || n < 1 ||
-      i < 1 || i > n)
-    ThrowInputError("--shard: expected I/N with 1 <= I <= N (got \"{}\")", text);
-  job->shard_index = i - 1;
-  job->shard_count = n;
 }
 
 // A one-line bar on a terminal, plain log lines (every 10 % or 10 s) otherwise.
@@ -97,10 +90,18 @@ void RunRender(const RenderOptions& o) {
   dataset::RenderJobOptions job;
   job.out = o.out;
   ParseFormats(o.formats, &job);
-  ParseShard(o.shard, &job);
+  job.shard = ParseShardFlag(o.shard);
   job.max_frames = o.frames;
   job.png_level = o.png_level;
   job.bop_models = !o.no_models;
+  if (o.missing_shards > 0) {
+    // A Slurm array spec ("1,4,7"): `sbatch --array=$(rbpsim render ... --missing-shards N)`.
+    std::vector<std::string> indices;
+    for (const Shard& s : dataset::MissingShards(suite, job, o.missing_shards))
+      indices.push_back(std::to_string(s.index + 1));
+    fmt::print("{}\n", fmt::join(indices, ","));
+    return;
+  }
   spdlog::info("render: suite {} ({} cells x {} frames, seed {}), shard {}, {} threads -> {}",
                suite.name, suite.NumCells(), suite.frames, suite.seed, o.shard, limit.threads(),
                o.out);
@@ -138,6 +139,10 @@ void AddRenderCommand(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::Range(0, 9));
   cmd->add_flag("--no-models", options->no_models, "Skip the BOP models/obj_*.ply files");
+  cmd->add_option("--missing-shards", options->missing_shards,
+                  "Print the shards I of a split into N that the manifest does not list as done "
+                  "(comma list, empty when complete) and render nothing")
+      ->check(CLI::PositiveNumber);
   cmd->callback([options] { RunRender(*options); });
 }
 

@@ -101,7 +101,8 @@ void RunTrain(TrainCliOptions o) {
   t.loss.predict_uncertainty = o.predict_uncertainty;
   if (!o.shape_aug.empty()) aug = o.shape_aug;
   t.augment.shape = shapes::ParseDeformMode(aug);
-  if (o.stage == 2 && o.init.empty() && !o.resume) {
+  if (o.stage == 2 && o.init.empty() && !o.resume &&
+      !fs::exists(fs::path(o.out) / "checkpoint.pt")) {
     spdlog::warn("train: stage 2 without --init starts from random weights (pass the stage-1 model.ckpt)");
   }
 
@@ -116,14 +117,31 @@ void RunTrain(TrainCliOptions o) {
   SceneSampleSource val_source(val_suite, 0, t.model_points);
   std::vector<pose::TrainSample> validation = val_source.Next(o.val_size);
 
+  // A requeued job (Slurm --requeue) reruns the same command line: a folder
+  // holding a checkpoint resumes from it, bit-exactly (the trainer refuses
+  // other options). A run killed before its first checkpoint (SIGKILL, node
+  // failure) holds only its options and log: nothing to resume, so it restarts.
+  const fs::path out_dir(o.out);
+  bool resume = o.resume;
+  if (!resume && fs::exists(out_dir / "checkpoint.pt")) {
+    resume = true;
+    spdlog::info("train: {} holds a checkpoint; resuming from it", o.out);
+  } else if (!resume && !fs::exists(out_dir / "model.ckpt") &&
+             fs::exists(out_dir / "options.json")) {
+    spdlog::warn("train: {} holds a run killed before its first checkpoint; starting it again",
+                 o.out);
+    fs::remove(out_dir / "log.csv");
+    fs::remove(out_dir / "options.json");
+  }
+
   SceneSampleSource source(suite, 0, 1024);
   pose::Trainer trainer(t, std::move(prior_data), &source, std::move(validation));
   spdlog::info("train: stage {} preset {} {} iters batch {} on {}, {} threads -> {}{}", t.stage, o.preset, t.iters,
-               t.batch_size, source.Describe(), t.threads, o.out, o.resume ? " (resume)" : "");
+               t.batch_size, source.Describe(), t.threads, o.out, resume ? " (resume)" : "");
   g_stop.store(false);
   std::signal(SIGINT, OnStopSignal);
   std::signal(SIGTERM, OnStopSignal);
-  const pose::TrainSummary s = trainer.Run(o.out, o.resume, &g_stop);
+  const pose::TrainSummary s = trainer.Run(o.out, resume, &g_stop);
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
   fmt::print("{} steps {}..{} ({:.3f} s/step incl. data wait; source {:.1f} samples/s), last loss {:.4f}{}\n",
@@ -185,7 +203,9 @@ void AddTrainCommand(CLI::App& app) {
       ->check(CLI::IsMember({1, 2}));
   cmd->add_option("--iters", o->iters, "Steps of this stage")->capture_default_str()->check(CLI::PositiveNumber);
   cmd->add_option("--out", o->out, "Output folder (checkpoint.pt, model.ckpt, log.csv)")->required();
-  cmd->add_flag("--resume", o->resume, "Continue the run in --out from its checkpoint (bit-exact)");
+  cmd->add_flag("--resume", o->resume,
+                "Continue the run in --out from its checkpoint (bit-exact); implied when --out "
+                "holds checkpoint.pt, so a requeued job resumes with the same command line");
   cmd->add_option("--batch", o->batch, "Batch size")->capture_default_str()->check(CLI::Range(2, 4096));
   cmd->add_option("--seed", o->seed, "Training seed (augmentation, pooling, dropout, init)")->capture_default_str();
   cmd->add_option("--checkpoint-every", o->checkpoint_every, "Checkpoint every K steps")

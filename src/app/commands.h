@@ -4,6 +4,10 @@
 // from its callback; bad input throws InputError, which main turns into exit 2.
 
 #include <CLI/CLI.hpp>
+#include <string>
+
+#include "core/error.h"
+#include "core/shard.h"
 
 namespace rbpsim::app {
 
@@ -15,12 +19,22 @@ struct GlobalOptions {
 };
 GlobalOptions& Globals();
 
+/// `--shard I/N` of render and eval: core/shard.h's parse, the flag named in the error.
+inline Shard ParseShardFlag(const std::string& text) {
+  try {
+    return ParseShard(text);
+  } catch (const InputError& e) {
+    ThrowInputError("--shard: {}", e.what());
+  }
+}
+
 void AddInfoCommand(CLI::App& app);
 void AddShapesCommand(CLI::App& app);  // cmd_shapes.cc (RBPSIM_HAVE_SHAPES)
 void AddPriorsCommand(CLI::App& app);  // cmd_priors.cc (RBPSIM_HAVE_SHAPES)
 void AddRenderCommand(CLI::App& app);  // cmd_render.cc (RBPSIM_HAVE_SCENE)
 void AddPoseNetCommand(CLI::App& app);  // cmd_pose_net.cc (RBPSIM_HAVE_POSE)
 void AddEvalCommand(CLI::App& app);    // cmd_eval.cc (RBPSIM_HAVE_EVAL)
+void AddMergeCommand(CLI::App& app);   // cmd_merge.cc (RBPSIM_HAVE_EVAL)
 void AddReportCommand(CLI::App& app);  // cmd_report.cc (RBPSIM_HAVE_REPORT)
 void AddRegressCommand(CLI::App& app);  // cmd_regress.cc (RBPSIM_HAVE_REGRESS)
 void AddCoverageCommand(CLI::App& app);  // cmd_coverage.cc (RBPSIM_HAVE_COVERAGE)

@@ -45,6 +45,7 @@ int main(int argc, char** argv) {
 #endif
 #ifdef RBPSIM_HAVE_EVAL
   app::AddEvalCommand(app);
+  app::AddMergeCommand(app);
 #endif
 #ifdef RBPSIM_HAVE_REGRESS
   app::AddRegressCommand(app);

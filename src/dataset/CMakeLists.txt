@@ -8,7 +8,7 @@ find_package(OpenEXR REQUIRED)
 set(DATASET_SRCS image_io.cc preview.cc)
 set(DATASET_LIBS rbpsim_core)
 if(TARGET rbpsim_scene AND TARGET rbpsim_renderer AND TARGET rbpsim_shapes)
-  list(APPEND DATASET_SRCS bop_models.cc bop_png.cc bop_reader.cc bop_render_job.cc bop_writer.cc
+  list(APPEND DATASET_SRCS bop_models.cc bop_png.cc bop_reader.cc render_job.cc bop_writer.cc
        nocs_reader.cc nocs_writer.cc reader_checks.cc)
   list(APPEND DATASET_LIBS rbpsim_scene)
   find_package(ZLIB REQUIRED)

@@ -15,7 +15,7 @@ set(BUILD_INFO_CMD ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUT=${B
 execute_process(COMMAND ${BUILD_INFO_CMD})
 add_custom_target(rbpsim_build_info COMMAND ${BUILD_INFO_CMD} BYPRODUCTS ${BUILD_INFO_CC})
 
-set(HARNESS_SRCS estimators.cc eval_folder.cc eval_loop.cc frame_loop.cc ${BUILD_INFO_CC})
+set(HARNESS_SRCS estimators.cc eval_folder.cc eval_loop.cc eval_shard.cc frame_loop.cc ${BUILD_INFO_CC})
 set(HARNESS_LIBS rbpsim_scene rbpsim_shapes rbpsim_baselines rbpsim_report rbpsim_eval)
 if(TARGET rbpsim_dataset AND TARGET rbpsim_scene)
   list(APPEND HARNESS_SRCS eval_data.cc)

@@ -78,12 +78,15 @@ EvalRun EvaluateDataset(const DatasetLayout& layout, PoseEstimator& estimator,
       options.frames > 0 ? std::min<size_t>(options.frames, images.size()) : images.size());
   const std::string name = "data:" + fs::path(layout.name).lexically_normal().filename().string();
 
+  const std::vector<int> frames = options.shard.Frames(count);
+
   std::atomic<int64_t> read_ns{0};
   double estimate_s = 0.0;
   EvalRun run;
   run.records = internal::RunFrames(
-      count, options.threads, estimator, estimate_s,
-      [&](int i, const internal::EstimateFn& estimate) {
+      static_cast<int>(frames.size()), options.threads, estimator, estimate_s,
+      [&](int j, const internal::EstimateFn& estimate) {
+        const int i = frames[j];  // the image's index in the whole dataset, whatever the shard
         const auto t0 = Clock::now();
         const dataset::DatasetFrame frame = read(i);
         std::vector<ObjectSample> samples = dataset::ToObjectSamples(frame, !options.gt_masks);
@@ -117,7 +120,9 @@ EvalRun EvaluateDataset(const DatasetLayout& layout, PoseEstimator& estimator,
   const double run_s = Seconds(t_start);
   run.info.suite = name;
   run.info.estimator = estimator.Name();
-  run.info.num_frames = count;
+  run.info.num_frames = static_cast<int>(frames.size());
+  run.shard = options.shard;
+  run.frames_total = count;
   run.info.timing = {{"read_s", read_ns * 1e-9},
                      {"estimate_s", estimate_s},
                      {"run_wall_s", run_s},

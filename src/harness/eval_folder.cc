@@ -10,9 +10,11 @@ namespace rbpsim::harness {
 
 void CheckEvalOutput(const fs::path& out) { CheckReplaceableOutput(out, "metrics.json"); }
 
-eval::Summary WriteEvalFolder(const fs::path& out, EvalRun run) {
+eval::Summary WriteEvalFolder(const fs::path& out, EvalRun run,
+                              const std::map<std::string, std::string>& extra_files) {
   const auto t_report = internal::Clock::now();
-  run.info.commit = BuildCommit();
+  // A merge keeps the commit of the build that evaluated the shards.
+  if (run.info.commit.empty()) run.info.commit = BuildCommit();
   StagingDir staging(out);
   report::WriteRecordsJsonl(staging.staging() / "records.jsonl", run.records);
   report::WriteRecordsCsv(staging.staging() / "records.csv", run.records);
@@ -21,6 +23,7 @@ eval::Summary WriteEvalFolder(const fs::path& out, EvalRun run) {
   report::WriteMetricsJson(staging.staging() / "metrics.json", run.records, run.info);
   // The page reads the files just written, so it shows exactly what they hold.
   report::WriteHtmlReport(staging.staging(), staging.staging() / "index.html");
+  for (const auto& [name, bytes] : extra_files) WriteFileAtomic(staging.staging() / name, bytes);
   staging.Commit();
   return summary;
 }

@@ -36,6 +36,7 @@ std::vector<eval::Record> FrameRecords(const scene::Observation& obs,
 void LoopOptions::Check() const {
   if (frames < 0) ThrowInputError("--frames must be >= 0 (got {})", frames);
   if (threads < 0) ThrowInputError("--threads must be >= 0 (got {})", threads);
+  shard.Check();
 }
 
 EvalRun EvaluateSuite(const scene::Suite& suite, PoseEstimator& estimator,
@@ -48,12 +49,15 @@ EvalRun EvaluateSuite(const scene::Suite& suite, PoseEstimator& estimator,
   scene::SampleOptions sample_options;
   sample_options.use_detected_masks = !options.gt_masks;
 
+  const std::vector<int> frames = options.shard.Frames(num_frames);
+
   std::atomic<int64_t> synth_ns{0};
   double estimate_s = 0.0;
   EvalRun run;
   run.records = internal::RunFrames(
-      num_frames, options.threads, estimator, estimate_s,
-      [&](int frame, const internal::EstimateFn& estimate) {
+      static_cast<int>(frames.size()), options.threads, estimator, estimate_s,
+      [&](int i, const internal::EstimateFn& estimate) {
+        const int frame = frames[i];
         const auto t0 = Clock::now();
         const scene::Observation obs = synthesizer.Synthesize(frame);
         const std::vector<ObjectSample> samples = scene::ExtractSamples(obs, sample_options);
@@ -64,7 +68,9 @@ EvalRun EvaluateSuite(const scene::Suite& suite, PoseEstimator& estimator,
   run.info.suite = suite.name;
   run.info.seed = suite.seed;
   run.info.estimator = estimator.Name();
-  run.info.num_frames = num_frames;
+  run.info.num_frames = static_cast<int>(frames.size());
+  run.shard = options.shard;
+  run.frames_total = num_frames;
   run.info.timing = {{"synthesize_s", synth_ns * 1e-9},
                      {"estimate_s", estimate_s},
                      {"run_wall_s", run_s},

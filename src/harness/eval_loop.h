@@ -23,6 +23,7 @@
 
 #include "core/fs.h"
 #include "core/object_sample.h"
+#include "core/shard.h"
 #include "eval/record.h"
 #include "report/metrics_json.h"
 #include "scene/suite.h"
@@ -33,14 +34,17 @@ namespace rbpsim::harness {
 /// estimator, frames, timing; the commit is filled in by WriteEvalFolder).
 struct EvalRun {
   std::vector<eval::Record> records;
-  report::RunInfo info;
+  report::RunInfo info;  ///< info.num_frames: the frames evaluated (this shard's)
+  Shard shard;           ///< which frames of the frame set were evaluated
+  int frames_total = 0;  ///< frames in the frame set (all shards)
 };
 
 struct LoopOptions {
   int frames = 0;         ///< evaluate the first N frames (0 = all)
   bool gt_masks = false;  ///< exact visible masks instead of the detector's
   int threads = 2;        ///< frame workers (0 = all cores)
-  /// Throws InputError when frames < 0 or threads < 0.
+  Shard shard;            ///< evaluate only this shard's frames (eval_shard.h)
+  /// Throws InputError when frames < 0, threads < 0 or the shard is invalid.
   void Check() const;
 };
 

@@ -3,3 +3,8 @@ rbpsim_add_test(NAME harness/regress_command_test SRCS regress_command_test.cc
                 LINK_LIBS rbpsim_core nlohmann_json::nlohmann_json)
 target_compile_definitions(harness_regress_command_test PRIVATE RBPSIM_BINARY="$<TARGET_FILE:rbpsim>")
 add_dependencies(harness_regress_command_test rbpsim)
+# `rbpsim eval --shard I/N` + `rbpsim merge` end to end.
+rbpsim_add_test(NAME harness/eval_shard_test SRCS eval_shard_test.cc
+                LINK_LIBS rbpsim_core nlohmann_json::nlohmann_json)
+target_compile_definitions(harness_eval_shard_test PRIVATE RBPSIM_BINARY="$<TARGET_FILE:rbpsim>")
+add_dependencies(harness_eval_shard_test rbpsim)

@@ -19,6 +19,13 @@ target_link_libraries(pose_bench PRIVATE rbpsim_pose rbpsim_warnings)
 if(TARGET rbpsim_pose_train)
   rbpsim_add_test(NAME pose/train_test SRCS train_test.cc LINK_LIBS rbpsim_pose_train)
 endif()
+# `rbpsim train` requeued after SIGTERM with the same command line resumes bit-exactly.
+if(TARGET rbpsim_pose_train AND TARGET rbpsim)
+  rbpsim_add_test(NAME pose/train_requeue_test SRCS train_requeue_test.cc LINK_LIBS rbpsim_core)
+  target_compile_definitions(pose_train_requeue_test PRIVATE RBPSIM_BINARY="$<TARGET_FILE:rbpsim>")
+  add_dependencies(pose_train_requeue_test rbpsim)
+  set_tests_properties(pose/train_requeue_test PROPERTIES ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
+endif()
 
 # The paper-size check of pose/official_fixture_test runs as its own CTest test on
 # a fixture that the setup test builds with tools/make_official_fixture.py (skipped,

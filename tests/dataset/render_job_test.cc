@@ -1,8 +1,9 @@
-#include "dataset/bop_render_job.h"
+#include "dataset/render_job.h"
 
 #include <gtest/gtest.h>
 
 #include <map>
+#include <nlohmann/json.hpp>
 
 #include "core/fs.h"
 #include "core/log.h"
@@ -27,12 +28,26 @@ sweep: {axes: {noise_level: [0.5, 1.5]}}
   return s;
 }
 
-// Relative path -> bytes of every file under root.
+// Relative path -> bytes of every dataset file under root (the manifest, which
+// says when each shard finished, and its lock file are the render's own).
 std::map<std::string, std::string> Tree(const fs::path& root) {
   std::map<std::string, std::string> out;
-  for (const auto& e : fs::recursive_directory_iterator(root))
-    if (e.is_regular_file()) out[fs::relative(e.path(), root).string()] = ReadFile(e.path());
+  for (const auto& e : fs::recursive_directory_iterator(root)) {
+    const std::string name = fs::relative(e.path(), root).string();
+    if (e.is_regular_file() && name != "rbpsim_render.json" && name != "rbpsim_render.lock")
+      out[name] = ReadFile(e.path());
+  }
   return out;
+}
+
+nlohmann::json Manifest(const fs::path& root) {
+  return nlohmann::json::parse(ReadFile(root / "rbpsim_render.json"));
+}
+
+std::vector<std::string> Names(const std::vector<Shard>& shards) {
+  std::vector<std::string> names;
+  for (const Shard& s : shards) names.push_back(s.ToString());
+  return names;
 }
 
 class RenderJob : public ::testing::Test {
@@ -62,9 +77,8 @@ TEST_F(RenderJob, ShardsAndThreadsGiveTheUnshardedFiles) {
   EXPECT_EQ(whole.rendered, 6);
   EXPECT_EQ(whole.scenes_finalized, 2);
   RenderJobOptions a = Options("sharded"), b = Options("sharded");
-  a.shard_count = b.shard_count = 2;
-  a.shard_index = 0;
-  b.shard_index = 1;
+  a.shard = {0, 2};
+  b.shard = {1, 2};
   {
     ThreadLimit two(2);
     const RenderJobResult ra = RunRenderJob(suite, a);
@@ -82,6 +96,16 @@ TEST_F(RenderJob, ShardsAndThreadsGiveTheUnshardedFiles) {
     ASSERT_TRUE(t_sharded.count(path)) << path;
     EXPECT_TRUE(t_sharded.at(path) == bytes) << path;
   }
+  // The manifests describe the same render and say which shards finished.
+  nlohmann::json m_whole = Manifest(base_ / "whole"), m_sharded = Manifest(base_ / "sharded");
+  EXPECT_EQ(m_whole["shards_done"].size(), 1u);
+  EXPECT_EQ(m_whole["shards_done"]["1/1"]["frames"], 6);
+  EXPECT_EQ(m_sharded["shards_done"].size(), 2u);
+  EXPECT_EQ(m_sharded["shards_done"]["1/2"]["rendered"], 3);
+  EXPECT_EQ(m_sharded["shards_done"]["2/2"]["frames"], 3);
+  m_whole.erase("shards_done");
+  m_sharded.erase("shards_done");
+  EXPECT_EQ(m_whole, m_sharded);
   // The datasets read back.
   EXPECT_EQ(BopReader(base_ / "whole/bop").Images().size(), 6u);
   EXPECT_EQ(NocsReader(base_ / "whole/nocs").Images().size(), 6u);
@@ -114,8 +138,7 @@ TEST_F(RenderJob, SameSeedSameFilesAndResumeSkipsFinishedFrames) {
 
 TEST_F(RenderJob, BadOptionsAreInputErrors) {
   RenderJobOptions o = Options("x");
-  o.shard_index = 2;
-  o.shard_count = 2;
+  o.shard = {2, 2};
   EXPECT_THROW(RunRenderJob(Suite(), o), InputError);
   o = Options("x");
   o.bop = o.nocs = false;
@@ -124,6 +147,29 @@ TEST_F(RenderJob, BadOptionsAreInputErrors) {
   o.nocs = false;
   o.exr = true;
   EXPECT_THROW(RunRenderJob(Suite(), o), InputError);
+}
+
+// The manifest lists finished shards; MissingShards answers for any split,
+// counting a shard done when a finished shard of a coarser split covers it.
+TEST_F(RenderJob, ManifestSaysWhichShardsAreDone) {
+  const scene::Suite suite = Suite();
+  RenderJobOptions o = Options("status");
+  EXPECT_THROW(MissingShards(suite, o, 4), InputError);  // nothing rendered yet
+  o.shard = {1, 4};                                      // "2/4": frames 1, 5
+  RunRenderJob(suite, o);
+  EXPECT_EQ(Names(MissingShards(suite, o, 4)), (std::vector<std::string>{"1/4", "2/4", "4/4"}));
+  EXPECT_EQ(Names(MissingShards(suite, o, 2)), (std::vector<std::string>{"1/2", "2/2"}));
+  o.shard = {1, 2};  // frames 1, 3, 5: covers 2/4 and 4/4
+  RunRenderJob(suite, o);
+  EXPECT_EQ(Names(MissingShards(suite, o, 4)), (std::vector<std::string>{"1/4", "3/4"}));
+  EXPECT_EQ(Names(MissingShards(suite, o, 8)),
+            (std::vector<std::string>{"1/8", "3/8", "5/8", "7/8"}));
+  o.shard = {0, 1};  // a whole rerun: renders nothing new, completes every split
+  EXPECT_EQ(RunRenderJob(suite, o).rendered, 3);
+  EXPECT_TRUE(MissingShards(suite, o, 4).empty());
+  EXPECT_TRUE(MissingShards(suite, o, 3).empty());
+  // Another suite in the folder is refused.
+  EXPECT_THROW(MissingShards(Suite(9), o, 4), InputError);
 }
 
 }  // namespace

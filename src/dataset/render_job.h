@@ -9,11 +9,22 @@
 // scene-level BOP files are merged once every frame of a scene exists, by
 // whichever shard completes it. ROOT/rbpsim_render.json records what the
 // folder holds; a different suite or seed in the same folder is refused.
+//
+// The manifest's "shards_done" says which shards have finished, so that a
+// merge or a rerun of failed array tasks can check it:
+//   "shards_done": {"I/N": {"frames", "rendered", "seconds", "finished_utc", "host"}}
+// A shard adds itself once all its frames are on disk; shards finishing at the
+// same time serialize on a lock file (ROOT/rbpsim_render.lock, flock), and the
+// manifest is replaced atomically, so no entry is lost. Shard I/N counts as
+// done when a done shard J/M covers its frames (M divides N, I-1 = J-1 mod M):
+// a 1/1 rerun completes every split.
 
 #include <filesystem>
 #include <functional>
 #include <string>
+#include <vector>
 
+#include "core/shard.h"
 #include "scene/suite.h"
 
 namespace rbpsim::dataset {
@@ -22,10 +33,9 @@ struct RenderJobOptions {
   std::filesystem::path out;
   bool bop = true;
   bool nocs = false;
-  bool exr = false;     ///< float EXR depth + NOCS beside the NOCS layout (implies nothing for BOP)
-  int max_frames = 0;   ///< render frames [0, max_frames) of the suite; 0 = all
-  int shard_index = 0;  ///< 0-based
-  int shard_count = 1;
+  bool exr = false;    ///< float EXR depth + NOCS beside the NOCS layout (implies nothing for BOP)
+  int max_frames = 0;  ///< render frames [0, max_frames) of the suite; 0 = all
+  Shard shard;
   int png_level = 1;       ///< zlib level of every PNG
   bool bop_models = true;  ///< models/obj_*.ply per instance
   void Check() const;
@@ -51,5 +61,12 @@ struct RenderJobResult {
 /// Throws InputError for bad options or an output folder holding another render.
 RenderJobResult RunRenderJob(const scene::Suite& suite, const RenderJobOptions& options,
                              const std::function<void(const RenderJobProgress&)>& progress = {});
+
+/// The shards of a split into `count` that the manifest in `out` does not list
+/// as done (directly or through a coarser split), ascending. Throws InputError
+/// when `out` holds no readable manifest of a render of `suite` with `options`'
+/// formats (the shard in `options` is ignored).
+std::vector<Shard> MissingShards(const scene::Suite& suite, const RenderJobOptions& options,
+                                 int count);
 
 }  // namespace rbpsim::dataset
