@@ -157,7 +157,7 @@ TEST_F(RenderJob, ManifestSaysWhichShardsAreDone) {
   EXPECT_THROW(MissingShards(suite, o, 4), InputError);  // nothing rendered yet
   o.shard = {1, 4};                                      // "2/4": frames 1, 5
   RunRenderJob(suite, o);
-  EXPECT_EQ(Names(MissingShards(suite, o, 4)), (std::vector<std::string>{"1/4", "2/4", "4/4"}));
+  EXPECT_EQ(Names(MissingShards(suite, o, 4)), (std::vector<std::string>{"1/4", "3/4", "4/4"}));
   EXPECT_EQ(Names(MissingShards(suite, o, 2)), (std::vector<std::string>{"1/2", "2/2"}));
   o.shard = {1, 2};  // frames 1, 3, 5: covers 2/4 and 4/4
   RunRenderJob(suite, o);

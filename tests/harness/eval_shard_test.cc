@@ -10,6 +10,7 @@
 
 #include "core/fs.h"
 #include "testing/run_rbpsim.h"
+#include "testing/temp_dir.h"
 
 namespace rbpsim {
 namespace {
@@ -18,15 +19,7 @@ using ::rbpsim::testing::RunRbpsim;
 using ::rbpsim::testing::RunResult;
 using json = nlohmann::json;
 
-const fs::path& Dir() {
-  static const fs::path dir = [] {
-    const fs::path d = fs::temp_directory_path() / "rbpsim_eval_shard_test";
-    fs::remove_all(d);
-    fs::create_directories(d);
-    return d;
-  }();
-  return dir;
-}
+const fs::path& Dir() { return ::rbpsim::testing::ScratchDir("rbpsim_eval_shard_test"); }
 
 // The oracle with noise and failures, so that records differ per object and the
 // APs are not trivially 100.

@@ -11,6 +11,7 @@
 
 #include "core/fs.h"
 #include "testing/run_rbpsim.h"
+#include "testing/temp_dir.h"
 
 namespace rbpsim {
 namespace {
@@ -18,15 +19,7 @@ namespace {
 using ::rbpsim::testing::RunRbpsim;
 using ::rbpsim::testing::RunResult;
 
-const fs::path& Dir() {
-  static const fs::path dir = [] {
-    const fs::path d = fs::temp_directory_path() / "rbpsim_train_requeue_test";
-    fs::remove_all(d);
-    fs::create_directories(d);
-    return d;
-  }();
-  return dir;
-}
+const fs::path& Dir() { return ::rbpsim::testing::ScratchDir("rbpsim_train_requeue_test"); }
 
 constexpr int kIters = 8;
 
