@@ -17,7 +17,7 @@
 #include "app/bench.h"
 #include "core/cpu_time.h"
 #include "core/log.h"
-#include "dataset/bop_render_job.h"
+#include "dataset/render_job.h"
 #include "dataset/bop_writer.h"
 #include "dataset/nocs_writer.h"
 #include "renderer/raycaster.h"
@@ -157,8 +157,8 @@ void SuiteRows(const std::string& name, const scene::Suite& suite, const BenchCo
   job.out = scratch.path() / "job";
   job.bop = true;
   job.nocs = true;
-  job.shard_count = std::max(1, suite.NumFrames() / std::max(4, context.repeats));
-  if (job.shard_count > 1) job.max_frames = job.shard_count * std::max(4, context.repeats);
+  job.shard.count = std::max(1, suite.NumFrames() / std::max(4, context.repeats));
+  if (job.shard.count > 1) job.max_frames = job.shard.count * std::max(4, context.repeats);
   const double cpu = ProcessCpuMs();
   const dataset::RenderJobResult r = dataset::RunRenderJob(suite, job);
   const double cpu_per_frame = (ProcessCpuMs() - cpu) / std::max(1, r.rendered);
