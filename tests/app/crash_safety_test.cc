@@ -13,6 +13,7 @@
 #include <fcntl.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 #include <signal.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -139,6 +140,19 @@ size_t CountFiles(const fs::path& root) {
 
 bool IsTemporary(const std::string& name) { return name.find(".tmp-") != std::string::npos; }
 
+// The render manifest records when and where each shard finished
+// (`shards_done`: seconds, UTC time, host), which no two runs share; every
+// other byte of it must match.
+bool SameFile(const std::string& name, const std::string& a, const std::string& b) {
+  if (a == b) return true;
+  if (fs::path(name).filename() != "rbpsim_render.json") return false;
+  auto ja = nlohmann::json::parse(a, nullptr, false), jb = nlohmann::json::parse(b, nullptr, false);
+  if (ja.is_discarded() || jb.is_discarded() || !ja.is_object() || !jb.is_object()) return false;
+  ja.erase("shards_done");
+  jb.erase("shards_done");
+  return ja == jb;
+}
+
 // Names of files that differ, are missing or extra in `got` against `want`. A
 // process killed inside WriteFileAtomic leaves its "<file>.tmp-<pid>" behind:
 // never read (readers and resume look at final names only), so not a
@@ -150,7 +164,7 @@ std::vector<std::string> Differences(const std::map<std::string, std::string>& w
   for (const auto& [name, bytes] : want) {
     auto it = got.find(name);
     if (it == got.end()) diff.push_back("missing " + name);
-    else if (it->second != bytes) diff.push_back("differs " + name);
+    else if (!SameFile(name, bytes, it->second)) diff.push_back("differs " + name);
   }
   for (const auto& [name, bytes] : got) {
     if (want.count(name)) continue;
