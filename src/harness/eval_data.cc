@@ -118,16 +118,8 @@ EvalRun EvaluateDataset(const DatasetLayout& layout, PoseEstimator& estimator,
         return records;
       });
   const double run_s = Seconds(t_start);
-  run.info.suite = name;
-  run.info.estimator = estimator.Name();
-  run.info.num_frames = static_cast<int>(frames.size());
-  run.shard = options.shard;
-  run.frames_total = count;
-  run.info.timing = {{"read_s", read_ns * 1e-9},
-                     {"estimate_s", estimate_s},
-                     {"run_wall_s", run_s},
-                     {"objects_per_s", run.records.size() / std::max(run_s, 1e-9)},
-                     {"threads", static_cast<double>(internal::WorkerCount(options.threads))}};
+  internal::FinishRun(name, estimator, static_cast<int>(frames.size()), count, options, "read_s",
+                      read_ns * 1e-9, estimate_s, run_s, run);
   return run;
 }
 

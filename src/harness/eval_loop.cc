@@ -65,17 +65,9 @@ EvalRun EvaluateSuite(const scene::Suite& suite, PoseEstimator& estimator,
         return FrameRecords(obs, samples, estimate(samples), suite.name);
       });
   const double run_s = Seconds(t_start);
-  run.info.suite = suite.name;
   run.info.seed = suite.seed;
-  run.info.estimator = estimator.Name();
-  run.info.num_frames = static_cast<int>(frames.size());
-  run.shard = options.shard;
-  run.frames_total = num_frames;
-  run.info.timing = {{"synthesize_s", synth_ns * 1e-9},
-                     {"estimate_s", estimate_s},
-                     {"run_wall_s", run_s},
-                     {"objects_per_s", run.records.size() / std::max(run_s, 1e-9)},
-                     {"threads", static_cast<double>(internal::WorkerCount(options.threads))}};
+  internal::FinishRun(suite.name, estimator, static_cast<int>(frames.size()), num_frames, options,
+                      "synthesize_s", synth_ns * 1e-9, estimate_s, run_s, run);
   return run;
 }
 

@@ -1,10 +1,26 @@
 #include "harness/frame_loop.h"
 
+#include <algorithm>
 #include <atomic>
 
 namespace rbpsim::harness::internal {
 
 int WorkerCount(int threads) { return threads > 0 ? threads : tbb::info::default_concurrency(); }
+
+void FinishRun(const std::string& suite, const PoseEstimator& estimator, int frames_evaluated,
+               int frames_total, const LoopOptions& options, const char* source_key,
+               double source_s, double estimate_s, double run_s, EvalRun& run) {
+  run.info.suite = suite;
+  run.info.estimator = estimator.Name();
+  run.info.num_frames = frames_evaluated;
+  run.shard = options.shard;
+  run.frames_total = frames_total;
+  run.info.timing = {{source_key, source_s},
+                     {"estimate_s", estimate_s},
+                     {"run_wall_s", run_s},
+                     {"objects_per_s", run.records.size() / std::max(run_s, 1e-9)},
+                     {"threads", static_cast<double>(WorkerCount(options.threads))}};
+}
 
 std::vector<eval::Record> RunFrames(
     int count, int threads, PoseEstimator& estimator, double& estimate_s,

@@ -12,6 +12,7 @@
 
 #include "core/object_sample.h"
 #include "eval/record.h"
+#include "harness/eval_loop.h"
 
 namespace rbpsim::harness::internal {
 
@@ -32,6 +33,13 @@ using EstimateFn = std::function<std::vector<PoseEstimate>(const std::vector<Obj
 std::vector<eval::Record> RunFrames(
     int count, int threads, PoseEstimator& estimator, double& estimate_s,
     const std::function<std::vector<eval::Record>(int, const EstimateFn&)>& frame_records);
+
+/// What both sources record of a finished run: names, frame counts, shard and
+/// timing. `source_key`/`source_s`: the time spent producing the frames
+/// ("synthesize_s" or "read_s").
+void FinishRun(const std::string& suite, const PoseEstimator& estimator, int frames_evaluated,
+               int frames_total, const LoopOptions& options, const char* source_key,
+               double source_s, double estimate_s, double run_s, EvalRun& run);
 
 /// The record of a ground-truth object that got no sample.
 eval::Record NotDetected(const std::string& suite, ObjectSample missing);
