@@ -39,13 +39,13 @@ const ZigguratTables& Tables() {
 }
 
 // Uniform in (0, 1): never 0, so log() is finite.
-double OpenUniform(Rng& rng) {
+template <typename Generator>
+double OpenUniform(Generator& rng) {
   return (static_cast<double>(rng.NextU64() >> 11) + 0.5) * 0x1.0p-53;
 }
 
-}  // namespace
-
-double FastNormal(Rng& rng) {
+template <typename Generator>
+double Ziggurat(Generator& rng) {
   const ZigguratTables& t = Tables();
   while (true) {
     const uint64_t bits = rng.NextU64();
@@ -68,5 +68,10 @@ double FastNormal(Rng& rng) {
     if (t.f[i] + OpenUniform(rng) * (t.f[i - 1] - t.f[i]) < std::exp(-0.5 * x * x)) return x;
   }
 }
+
+}  // namespace
+
+double FastNormal(Rng& rng) { return Ziggurat(rng); }
+double FastNormal(CounterRng& rng) { return Ziggurat(rng); }
 
 }  // namespace rbpsim::scene

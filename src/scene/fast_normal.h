@@ -11,7 +11,8 @@
 
 namespace rbpsim::scene {
 
-/// One N(0, 1) draw; deterministic given the Rng state.
+/// One N(0, 1) draw; deterministic given the generator's state.
 double FastNormal(Rng& rng);
+double FastNormal(CounterRng& rng);
 
 }  // namespace rbpsim::scene

@@ -6,6 +6,7 @@
 #include "core/error.h"
 #include "core/rng.h"
 #include "scene/distance_transform.h"
+#include "scene/fast_normal.h"
 
 namespace rbpsim::scene {
 namespace {
@@ -14,29 +15,45 @@ struct Box {
   int u0, v0, u1, v1;  // inclusive
 };
 
-// Smooth unit-variance noise: N(0,1) on a grid of spacing `scale` anchored at
-// (u0, v0), bilinearly interpolated (the variance dips between nodes; the
-// field's job is a plausible wobble, not exact statistics).
+// Smooth unit-variance noise: N(0,1) at the nodes of a grid of spacing
+// `scale` anchored at the image origin, bilinearly interpolated (the variance
+// dips between nodes; the field's job is a plausible wobble, not exact
+// statistics). Node (a, b) draws from CounterRng(key, its index in the
+// image's grid), so the wobble at a pixel does not depend on the box it is
+// evaluated over: a box one pixel larger (another silhouette) leaves the
+// rest of the mask's wobble as it was (issue 19). Only the nodes around
+// `crop` are drawn.
 class NoiseField {
  public:
-  NoiseField(Rng& rng, int width, int height, double scale) : scale_(scale) {
-    nu_ = static_cast<int>(std::ceil(width / scale)) + 2;
-    nv_ = static_cast<int>(std::ceil(height / scale)) + 2;
+  NoiseField(uint64_t key, int image_width, double scale, const Box& crop) : scale_(scale) {
+    const int64_t stride = static_cast<int64_t>(image_width / scale) + 2;
+    a0_ = static_cast<int>(crop.u0 / scale);
+    b0_ = static_cast<int>(crop.v0 / scale);
+    nu_ = static_cast<int>(crop.u1 / scale) + 2 - a0_;
+    nv_ = static_cast<int>(crop.v1 / scale) + 2 - b0_;
     values_.resize(static_cast<size_t>(nu_) * nv_);
-    for (double& x : values_) x = rng.Normal();
+    for (int b = 0; b < nv_; ++b) {
+      for (int a = 0; a < nu_; ++a) {
+        CounterRng node(key, static_cast<uint64_t>((b0_ + b) * stride + a0_ + a));
+        values_[static_cast<size_t>(b) * nu_ + a] = FastNormal(node);
+      }
+    }
   }
+  /// The field at image pixel (u, v), inside the crop it was built for.
   double At(int u, int v) const {
     const double gu = u / scale_, gv = v / scale_;
     const int iu = static_cast<int>(gu), iv = static_cast<int>(gv);
     const double fu = gu - iu, fv = gv - iv;
-    auto node = [&](int a, int b) { return values_[static_cast<size_t>(b) * nu_ + a]; };
+    auto node = [&](int a, int b) {
+      return values_[static_cast<size_t>(b - b0_) * nu_ + (a - a0_)];
+    };
     return (1 - fv) * ((1 - fu) * node(iu, iv) + fu * node(iu + 1, iv)) +
            fv * ((1 - fu) * node(iu, iv + 1) + fu * node(iu + 1, iv + 1));
   }
 
  private:
   double scale_;
-  int nu_, nv_;
+  int a0_, b0_, nu_, nv_;
   std::vector<double> values_;
 };
 
@@ -155,12 +172,12 @@ std::vector<DetectedMask> SegmentationModel::Apply(const LabelImage& instances,
     }
     const std::vector<float> d2_out = SquaredDistanceTransform(inside, cw, ch);
     const std::vector<float> d2_in = SquaredDistanceTransform(outside, cw, ch);
-    NoiseField noise(rng, cw, ch, o.jitter_scale_px);
+    const NoiseField noise(rng.NextU64(), w, o.jitter_scale_px, crop);
     for (int v = 0; v < ch; ++v) {
       for (int u = 0; u < cw; ++u) {
         const size_t i = static_cast<size_t>(v) * cw + u;
         const int gu = crop.u0 + u, gv = crop.v0 + v;
-        const double offset = k + (jitter > 0 ? jitter * noise.At(u, v) : 0.0);
+        const double offset = k + (jitter > 0 ? jitter * noise.At(gu, gv) : 0.0);
         bool keep;
         if (inside[i]) {
           keep = offset >= 0 || d2_in[i] > offset * offset;

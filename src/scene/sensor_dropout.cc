@@ -28,6 +28,7 @@ class IncidenceDropout : public DepthStage {
   void Apply(const SensorContext& context, Rng& rng, DepthImage* depth) const override {
     if (context.level <= 0 || !context.incidence) return;
     const double to_bin = kBins / (0.5 * M_PI);
+    const uint64_t key = rng.NextU64();
     for (int v = 0; v < depth->height; ++v) {
       for (int u = 0; u < depth->width; ++u) {
         float& z = depth->at(u, v);
@@ -36,7 +37,8 @@ class IncidenceDropout : public DepthStage {
             std::clamp(static_cast<double>(context.Incidence(u, v)), 0.0, 0.5 * M_PI) * to_bin;
         const int i = static_cast<int>(x);
         const double p = context.level * (table_[i] + (x - i) * (table_[i + 1] - table_[i]));
-        if (p > 0 && rng.Uniform() < p) z = 0.0f;
+        if (p > 0 && CounterRng(key, static_cast<uint64_t>(v) * depth->width + u).Uniform() < p)
+          z = 0.0f;
       }
     }
   }
@@ -73,6 +75,7 @@ class EdgeDropout : public DepthStage {
       }
     }
     const int r = options_.width_px - 1;
+    const uint64_t key = rng.NextU64();
     for (int v = 0; v < h; ++v) {
       float* row = &depth->at(0, v);
       const uint8_t* on_edge = &edge.at(0, v);
@@ -85,7 +88,7 @@ class EdgeDropout : public DepthStage {
             near_edge = edge.Contains(u + du, v + dv) && edge.at(u + du, v + dv);
           }
         }
-        if (near_edge && rng.Bernoulli(p)) z = 0.0f;
+        if (near_edge && CounterRng(key, static_cast<uint64_t>(v) * w + u).Bernoulli(p)) z = 0.0f;
       }
     }
   }
@@ -169,6 +172,7 @@ class RandomHoles : public DepthStage {
   std::string Name() const override { return "holes"; }
   void Apply(const SensorContext& context, Rng& rng, DepthImage* depth) const override {
     if (context.level <= 0) return;
+    const uint64_t pixel_key = rng.NextU64();
     const int count = SamplePoisson(rng, context.level * options_.mean_count);
     for (int i = 0; i < count; ++i) {
       const double cu = rng.Uniform(0, depth->width), cv = rng.Uniform(0, depth->height);
@@ -183,8 +187,9 @@ class RandomHoles : public DepthStage {
     }
     const double p = std::min(1.0, context.level * options_.pixel_prob);
     if (p <= 0) return;
-    for (float& z : depth->data) {
-      if (z > 0 && rng.Bernoulli(p)) z = 0.0f;
+    for (size_t i = 0; i < depth->data.size(); ++i) {
+      float& z = depth->data[i];
+      if (z > 0 && CounterRng(pixel_key, i).Bernoulli(p)) z = 0.0f;
     }
   }
 

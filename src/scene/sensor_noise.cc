@@ -61,8 +61,12 @@ class GaussianNoise : public DepthStage {
   void Apply(const SensorContext& context, Rng& rng, DepthImage* depth) const override {
     const double sigma = context.level * options_.sigma_m;
     if (sigma <= 0) return;
-    for (float& z : depth->data) {
-      if (z > 0) z = static_cast<float>(std::max(0.0, z + sigma * FastNormal(rng)));
+    const uint64_t key = rng.NextU64();
+    for (size_t i = 0; i < depth->data.size(); ++i) {
+      float& z = depth->data[i];
+      if (z <= 0) continue;
+      CounterRng pixel(key, i);
+      z = static_cast<float>(std::max(0.0, z + sigma * FastNormal(pixel)));
     }
   }
 
@@ -79,9 +83,9 @@ class KinectNoise : public DepthStage {
     const double level = context.level;
     if (level <= 0) return;
     const int w = depth->width, h = depth->height;
+    const uint64_t lateral_key = rng.NextU64(), axial_key = rng.NextU64();
     // Per row, the clamped incidence angles first (no draws, so the compiler
-    // vectorises it), then the draws in pixel order: the same values as a
-    // pixel-by-pixel loop, the same stream.
+    // vectorises it), then each pixel's own draws.
     std::vector<double> theta(w);
     auto row_angles = [&](int v) {
       const float* inc = context.incidence ? &context.incidence->at(0, v) : nullptr;
@@ -100,14 +104,15 @@ class KinectNoise : public DepthStage {
         float* out = &depth->at(0, v);
         for (int u = 0; u < w; ++u) {
           const double sigma_px = sigma[u];
+          CounterRng pixel(lateral_key, static_cast<uint64_t>(v) * w + u);
           int su, sv;
           if (RoundedNormalTable::Covers(sigma_px)) {
-            const uint64_t bits = rng.NextU64();
+            const uint64_t bits = pixel.NextU64();
             su = u + table.Sample(sigma_px, static_cast<uint32_t>(bits));
             sv = v + table.Sample(sigma_px, static_cast<uint32_t>(bits >> 32));
           } else {
-            su = u + static_cast<int>(std::lround(sigma_px * FastNormal(rng)));
-            sv = v + static_cast<int>(std::lround(sigma_px * FastNormal(rng)));
+            su = u + static_cast<int>(std::lround(sigma_px * FastNormal(pixel)));
+            sv = v + static_cast<int>(std::lround(sigma_px * FastNormal(pixel)));
           }
           if (su == u && sv == v) continue;  // the pixel keeps its own value
           if (source.Contains(su, sv)) out[u] = source.at(su, sv);
@@ -122,7 +127,8 @@ class KinectNoise : public DepthStage {
           float& z = row[u];
           if (z <= 0) continue;
           const double sigma = level * NguyenAxialSigma(z, theta[u]);
-          z = static_cast<float>(std::max(0.0, z + sigma * FastNormal(rng)));
+          CounterRng pixel(axial_key, static_cast<uint64_t>(v) * w + u);
+          z = static_cast<float>(std::max(0.0, z + sigma * FastNormal(pixel)));
         }
       }
     }
@@ -143,10 +149,15 @@ class DisparityQuantization : public DepthStage {
     const double fb = f * options_.baseline_m;
     const double steps = options_.subpixel_steps;
     const double sigma = context.level * options_.sigma_px;
-    for (float& z : depth->data) {
+    const uint64_t key = rng.NextU64();
+    for (size_t i = 0; i < depth->data.size(); ++i) {
+      float& z = depth->data[i];
       if (z <= 0) continue;
       double d = fb / z;
-      if (sigma > 0) d += sigma * FastNormal(rng);
+      if (sigma > 0) {
+        CounterRng pixel(key, i);
+        d += sigma * FastNormal(pixel);
+      }
       // d > 0 in practice; truncation of x + 0.5 rounds like std::round without a libm call.
       d = d > 0 ? static_cast<double>(static_cast<int64_t>(d * steps + 0.5)) / steps : 0.0;
       z = d > 0 ? static_cast<float>(fb / d) : 0.0f;

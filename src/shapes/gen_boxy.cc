@@ -9,6 +9,14 @@
 #include "shapes/generators_internal.h"
 
 namespace rbpsim::shapes::internal {
+namespace {
+
+// How far a part's face stays from a coplanar face of another part it
+// touches (width units, before normalization): far above float rounding
+// (~3e-8 here) and Embree's hit-distance error, far below a pixel.
+constexpr double kInset = 1e-3;
+
+}  // namespace
 
 BuiltMesh BuildCamera(const CameraParams& p, double res) {
   const double depth = p.body_depth, height = p.body_height;
@@ -37,8 +45,12 @@ BuiltMesh BuildCamera(const CameraParams& p, double res) {
     return Vec3d(v.y(), lens_y - v.x(), lens_z + v.z());  // rotation taking +y to +x
   });
 
-  // Grip on the front face at +z.
-  AddBox({depth / 2 - bury, -height / 2, 0.5 - grip_w}, {depth / 2 + grip_d, 0.35 * height, 0.5},
+  // Grip on the front face at +z. Its +z and bottom faces stop kInset short
+  // of the body's (z = 1/2, y = -height/2): where the grip is buried in the
+  // body, coincident faces of two parts would let the ray caster's traversal
+  // pick the part label (issue 19).
+  AddBox({depth / 2 - bury, -height / 2 + kInset, 0.5 - grip_w},
+         {depth / 2 + grip_d, 0.35 * height, 0.5 - kInset},
          {Scaled(2, res, 1), Scaled(6, res, 2), Scaled(3, res, 1)}, kPartGrip, &m);
 
   // Viewfinder hump above the lens, tapering toward the top.
@@ -64,7 +76,7 @@ BuiltMesh BuildCamera(const CameraParams& p, double res) {
 
 namespace {
 
-// Hinge filler: a prism along z (|z| <= 1/2) around the hinge axis whose
+// Hinge filler: a prism along z (|z| <= 1/2 - kInset) around the hinge axis whose
 // section is the arc of radius `radius` from polar angle `beta` to
 // 270 deg - `beta`, closed by the chord across the quadrant {x > 0, y < 0}.
 // No vertex lies in that open quadrant, so the part-free rule of deform.cc
@@ -75,7 +87,11 @@ void AddHingeFiller(double radius, double beta, int arc_segments, uint8_t part, 
   const double t0 = beta, t1 = 1.5 * M_PI - beta;
   const int m = arc_segments + 1;  // section vertices, convex, counter-clockwise
   std::vector<Vec3d> v;
-  for (double z : {-0.5, 0.5}) {
+  // The caps stop kInset short of the boxes' end faces (z = +-1/2), which
+  // they would otherwise overlap in the base's plane: coincident faces of
+  // two parts (issue 19). The uncovered kInset of slit at each end is
+  // narrower than any pixel.
+  for (double z : {-0.5 + kInset, 0.5 - kInset}) {
     for (int i = 0; i < m; ++i) {
       const double t = t0 + (t1 - t0) * i / arc_segments;
       v.emplace_back(radius * std::cos(t), radius * std::sin(t), z);
@@ -88,8 +104,8 @@ void AddHingeFiller(double radius, double beta, int arc_segments, uint8_t part, 
     f.emplace_back(i, m + j, m + i);
   }
   for (int k = 1; k + 1 < m; ++k) {
-    f.emplace_back(m, m + k, m + k + 1);  // z = +1/2, normal +z
-    f.emplace_back(0, k + 1, k);          // z = -1/2, normal -z
+    f.emplace_back(m, m + k, m + k + 1);  // z = 1/2 - kInset, normal +z
+    f.emplace_back(0, k + 1, k);          // z = kInset - 1/2, normal -z
   }
   out->AppendShell(std::move(v), std::move(f), part);
 }

@@ -1,7 +1,9 @@
 #include "shapes/mesh_topology.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <map>
 #include <numeric>
 #include <unordered_map>
 
@@ -17,6 +19,30 @@ uint64_t EdgeKey(int a, int b) {
 int Find(std::vector<int>& parent, int x) {
   while (parent[x] != x) x = parent[x] = parent[parent[x]];
   return x;
+}
+
+// Whether two triangles of one plane, projected to 2D, overlap with
+// positive area: no edge of either separates them (separating axis test;
+// touching along an edge or at a point, within `eps`, does not count).
+bool TrianglesOverlap2D(const std::array<Eigen::Vector2d, 3>& p,
+                        const std::array<Eigen::Vector2d, 3>& q, double eps) {
+  auto separated_by_edges_of = [eps](const std::array<Eigen::Vector2d, 3>& a,
+                                     const std::array<Eigen::Vector2d, 3>& b) {
+    const double orient = (a[1] - a[0]).x() * (a[2] - a[0]).y() -
+                          (a[1] - a[0]).y() * (a[2] - a[0]).x();
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector2d e = a[(k + 1) % 3] - a[k];
+      const Eigen::Vector2d inward = orient > 0 ? Eigen::Vector2d(-e.y(), e.x())
+                                                : Eigen::Vector2d(e.y(), -e.x());
+      const double len = inward.norm();
+      if (len == 0) return true;  // degenerate: no area to overlap
+      bool all_outside = true;
+      for (const Eigen::Vector2d& v : b) all_outside &= inward.dot(v - a[k]) / len <= eps;
+      if (all_outside) return true;
+    }
+    return false;
+  };
+  return !separated_by_edges_of(p, q) && !separated_by_edges_of(q, p);
 }
 
 }  // namespace
@@ -113,6 +139,56 @@ TopologyReport AnalyzeTopology(const TriangleMesh& mesh) {
     report.shell_volumes[shells[i]] += a.dot(b.cross(c)) / 6.0;
   }
   return report;
+}
+
+int CountCoincidentFacePairs(const TriangleMesh& mesh, double tolerance) {
+  int num_shells = 0;
+  const std::vector<int> shells = FaceShells(mesh, &num_shells);
+  // Group faces by plane: the unit normal with its sign fixed (largest
+  // component positive, so both orientations meet) rounded to a grid coarser
+  // than `tolerance`, then sweep each group in order of plane offset.
+  struct PlaneFace {
+    double offset;
+    int face;
+    int axis;  // the normal's dominant axis: the projection drops it
+  };
+  std::map<std::array<int64_t, 3>, std::vector<PlaneFace>> groups;
+  const double grid = 100 * tolerance;
+  for (size_t i = 0; i < mesh.faces.size(); ++i) {
+    const Vec3i& f = mesh.faces[i];
+    const Vec3d a = mesh.vertices[f[0]].cast<double>();
+    const Vec3d n = (mesh.vertices[f[1]].cast<double>() - a)
+                        .cross(mesh.vertices[f[2]].cast<double>() - a);
+    if (n.norm() == 0) continue;
+    int axis = 0;
+    n.cwiseAbs().maxCoeff(&axis);
+    const Vec3d u = (n[axis] > 0 ? 1.0 : -1.0) * n.normalized();
+    const std::array<int64_t, 3> key = {std::llround(u.x() / grid), std::llround(u.y() / grid),
+                                        std::llround(u.z() / grid)};
+    groups[key].push_back({u.dot(a), static_cast<int>(i), axis});
+  }
+  auto projected = [&mesh](int face, int axis) {
+    std::array<Eigen::Vector2d, 3> p;
+    for (int k = 0; k < 3; ++k) {
+      const Vec3f& v = mesh.vertices[mesh.faces[face][k]];
+      p[k] = Eigen::Vector2d(v[(axis + 1) % 3], v[(axis + 2) % 3]);
+    }
+    return p;
+  };
+  int pairs = 0;
+  for (auto& [key, faces] : groups) {
+    std::sort(faces.begin(), faces.end(),
+              [](const PlaneFace& x, const PlaneFace& y) { return x.offset < y.offset; });
+    for (size_t i = 0; i < faces.size(); ++i) {
+      for (size_t j = i + 1; j < faces.size() && faces[j].offset - faces[i].offset <= tolerance;
+           ++j) {
+        if (shells[faces[i].face] == shells[faces[j].face]) continue;
+        pairs += TrianglesOverlap2D(projected(faces[i].face, faces[i].axis),
+                                    projected(faces[j].face, faces[i].axis), tolerance);
+      }
+    }
+  }
+  return pairs;
 }
 
 void BoundsD(const std::vector<Vec3f>& vertices, Vec3d* lo, Vec3d* hi) {

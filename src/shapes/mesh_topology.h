@@ -31,6 +31,14 @@ TopologyReport AnalyzeTopology(const TriangleMesh& mesh);
 /// Shell id (0-based, by connected faces through shared vertices) of each face.
 std::vector<int> FaceShells(const TriangleMesh& mesh, int* num_shells);
 
+/// Pairs of faces of different shells that lie in one plane (normals
+/// parallel within `tolerance`, plane offsets within `tolerance` in mesh
+/// units, either orientation) and overlap with positive area. A ray caster
+/// may report either face of such a pair where both are nearest, and which
+/// one depends on its traversal order (packet width, ISA), so labels there
+/// are not reproducible; generators must produce none.
+int CountCoincidentFacePairs(const TriangleMesh& mesh, double tolerance = 1e-6);
+
 /// Moves and scales `mesh` so that its bounding box is centred at the origin
 /// with diagonal 1. Returns the old centre and diagonal (p_nocs = (p - centre) / diag).
 /// Throws InputError (prefixed with `what`) for a mesh with zero extent.

@@ -4,7 +4,7 @@
 // AVX-512 and portable shading, Embree's kernels capped at AVX2 and SSE4.2
 // (RBPSIM_RAYCASTER, see RaycasterOptions) -- must give the same bits: exact
 // depth, ids, NOCS, normals, per-object stats, sensor depth and detector
-// masks (part labels up to coincident faces, see below).
+// masks and part labels.
 // RBPSIM_CROSS_PATH_FRAMES=N (and RBPSIM_CROSS_PATH_FIRST=K) checks frames
 // K .. K + N - 1 instead of the default two, and prints per-output counts
 // of the pixels that differ.
@@ -87,13 +87,6 @@ class ScopedEnv {
   bool had_ = false;
 };
 
-// The frame with its part labels taken out (map and per-object part counts).
-Frame WithoutParts(Frame f) {
-  f.part_ids = {};
-  for (ObjectStats& s : f.objects) s.part_px_all = s.part_px_visib = {};
-  return f;
-}
-
 TEST(CrossPath, CiSuiteFramesAreBitIdenticalOnEveryPath) {
   const char* frames_env = std::getenv("RBPSIM_CROSS_PATH_FRAMES");
   const char* first_env = std::getenv("RBPSIM_CROSS_PATH_FIRST");
@@ -107,8 +100,6 @@ TEST(CrossPath, CiSuiteFramesAreBitIdenticalOnEveryPath) {
     ScopedEnv env("RBPSIM_RAYCASTER", paths[c].env);
     for (int k = 0; k < frames; ++k) runs[c].push_back(synth.Synthesize(first + k));
   }
-  int64_t pixels = 0;
-  for (const scene::Observation& o : runs[0]) pixels += o.render.depth.data.size();
   for (size_t c = 1; c < paths.size(); ++c) {
     SCOPED_TRACE(paths[c].name);
     int64_t depth = 0, ids = 0, nocs = 0, normals = 0, incidence = 0, parts = 0, amodal = 0;
@@ -126,7 +117,7 @@ TEST(CrossPath, CiSuiteFramesAreBitIdenticalOnEveryPath) {
         amodal += DifferingPixels(a.render.objects[o].amodal_mask, b.render.objects[o].amodal_mask);
       }
       sensor += DifferingPixels(a.depth, b.depth);
-      digests += FrameDigest(WithoutParts(a.render)) != FrameDigest(WithoutParts(b.render));
+      digests += FrameDigest(a.render) != FrameDigest(b.render);
       for (size_t m = 0; m < a.masks.size() && m < b.masks.size(); ++m) {
         masks += DifferingPixels(a.masks[m].mask, b.masks[m].mask);
       }
@@ -139,7 +130,7 @@ TEST(CrossPath, CiSuiteFramesAreBitIdenticalOnEveryPath) {
       std::printf(
           "%-32s vs %s, %d frames from %d: pixels differing: depth %lld, ids %lld, nocs %lld, "
           "normals %lld, incidence %lld, part labels %lld, amodal masks %lld, sensor depth "
-          "%lld, detector masks %lld; object counts %lld; frames differing (but parts) %lld\n",
+          "%lld, detector masks %lld; object counts %lld; frames differing %lld\n",
           paths[c].name, paths[0].name, frames, first, static_cast<long long>(depth),
           static_cast<long long>(ids), static_cast<long long>(nocs),
           static_cast<long long>(normals), static_cast<long long>(incidence),
@@ -151,10 +142,9 @@ TEST(CrossPath, CiSuiteFramesAreBitIdenticalOnEveryPath) {
     EXPECT_EQ(digests, 0);
     EXPECT_EQ(sensor, 0);
     EXPECT_EQ(masks, 0);
-    // Part labels: the camera generator's grip box shares the body's +z
-    // face (both at z = 0.5, coincident faces of parts 1 and 3), where
-    // which face Embree reports depends on the traversal (src/shapes, open).
-    EXPECT_LE(parts, pixels / 2000);
+    // Part labels too: no generator makes coincident faces of two parts
+    // (shapes' CountCoincidentFacePairs), where the traversal would choose.
+    EXPECT_EQ(parts, 0);
   }
 }
 

@@ -154,6 +154,34 @@ TEST(Segmentation, JitterWobblesTheBoundaryDeterministically) {
   EXPECT_NEAR(a.pixel_count, 1200, 180);
 }
 
+// The boundary wobble at a pixel does not depend on the box it is drawn
+// over: one more pixel of the object at its box's corner (the box grows by
+// one) leaves the detected mask as it was away from that pixel (issue 19:
+// the noise field's nodes are anchored to the image and drawn per node).
+TEST(Segmentation, OneMorePixelChangesTheMaskOnlyNearIt) {
+  MaskErrorOptions o;
+  o.dilate_min_px = -1;
+  o.dilate_max_px = 1;
+  o.jitter_px = 2;
+  o.jitter_scale_px = 6;
+  o.bleed_background_px = 1;
+  Frame f, g;
+  g.labels.at(49, 39) = 1;  // outside the 50..89 x 40..69 square: the box grows
+  g.depth.at(49, 39) = 1.0f;
+  for (uint64_t seed = 1; seed <= 8; ++seed) {
+    const DetectedMask a = Detect(f, o, 1.0, seed), b = Detect(g, o, 1.0, seed);
+    ASSERT_TRUE(a.detected && b.detected);
+    int far_differing = 0;
+    for (int v = 0; v < 120; ++v) {
+      for (int u = 0; u < 160; ++u) {
+        if (std::abs(u - 49) <= 10 && std::abs(v - 39) <= 10) continue;
+        far_differing += a.mask.at(u, v) != b.mask.at(u, v);
+      }
+    }
+    EXPECT_EQ(far_differing, 0) << "seed " << seed;
+  }
+}
+
 TEST(Segmentation, BadOptionsAreInputErrors) {
   MaskErrorOptions o;
   o.miss_prob = 1.5;

@@ -226,5 +226,43 @@ TEST(KinectNoise, LateralOffsetsFollowTheRoundedNormal) {
   }
 }
 
+// A change at one pixel (a hole appears, as where a silhouette moves by a
+// pixel on another ray-casting path) changes the sensor's output only near
+// that pixel: every stage draws per pixel (CounterRng), so the draws of the
+// other pixels do not shift (issue 19). Lateral resampling reaches 16 px,
+// edge dropout its width, the projector shadow its own row.
+TEST(SensorModel, AChangeAtOnePixelStaysNearIt) {
+  Camera camera;
+  SensorModel model = MakeKinectV1Model();
+  model.Add(MakeGaussianNoise({}));
+  RandomHolesOptions holes;
+  holes.pixel_prob = 0.05;
+  model.Add(MakeRandomHoles(holes));
+  DepthImage base(camera.width, camera.height, 1, 1.0f);
+  for (int v = 100; v < 300; ++v)
+    for (int u = 200; u < 400; ++u) base.at(u, v) = 0.7f;
+  Image<float> incidence(camera.width, camera.height, 1, 0.5f);
+  DepthImage changed = base;
+  const int cu = 60, cv = 40;  // early in raster order: most pixels come after it
+  changed.at(cu, cv) = 0.0f;
+  auto run = [&](const DepthImage& clean) {
+    DepthImage d = clean;
+    model.Apply({camera, &incidence, 1.0, &clean}, 7, 3, &d);
+    return d;
+  };
+  const DepthImage a = run(base), b = run(changed);
+  int differing_far = 0, differing_near = 0, compared = 0;
+  for (int v = 0; v < camera.height; ++v) {
+    for (int u = 0; u < camera.width; ++u) {
+      const bool near = (std::abs(v - cv) <= 20 && std::abs(u - cu) <= 20) || v == cv;
+      const bool differs = a.at(u, v) != b.at(u, v);
+      (near ? differing_near : differing_far) += differs;
+      compared += !near;
+    }
+  }
+  EXPECT_GT(differing_near, 0);  // the hole itself
+  EXPECT_EQ(differing_far, 0) << "of " << compared << " pixels away from the change";
+}
+
 }  // namespace
 }  // namespace rbpsim::scene

@@ -36,6 +36,10 @@ TEST_P(GenerateAll, ClosedOutwardNormalizedAndInFamily) {
     EXPECT_TRUE(((hi - lo) * inst.scale - inst.size).cwiseAbs().maxCoeff() < 1e-9);
     EXPECT_NEAR(inst.scale / MeanSizeReal(category).norm(), 1.0, 0.15 + 1e-9);
 
+    // No two parts share a face's plane where both are visible: a ray
+    // caster could report either, depending on its traversal (issue 19).
+    EXPECT_EQ(CountCoincidentFacePairs(inst.mesh), 0);
+
     EXPECT_TRUE(InFamily(category, family, inst.params));
     EXPECT_EQ(inst.face_part.size(), inst.mesh.NumFaces());
     EXPECT_GT(inst.mesh.NumFaces(), 7500u);

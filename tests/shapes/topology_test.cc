@@ -2,6 +2,7 @@
 
 #include "core/error.h"
 #include "shapes/generate.h"
+#include "shapes/mesh_builder.h"
 #include "shapes/mesh_topology.h"
 
 namespace rbpsim::shapes {
@@ -75,6 +76,37 @@ TEST(Topology, MultiPartInstancesHaveOneShellPerPart) {
   EXPECT_EQ(shells, 5);  // body, lens, grip, viewfinder, button
   FaceShells(Generate(Category::kBottle, Family::kTrain, rng).mesh, &shells);
   EXPECT_EQ(shells, 1);
+}
+
+// Two unit cubes (12 triangles each) built by the generators' box builder;
+// `offset` moves the second one.
+TriangleMesh TwoCubes(const Vec3d& offset) {
+  internal::BuiltMesh b;
+  internal::AddBox(Vec3d::Zero(), Vec3d::Ones(), Vec3i::Ones(), 0, &b);
+  internal::AddBox(offset, offset + Vec3d::Ones(), Vec3i::Ones(), 1, &b);
+  TriangleMesh m;
+  for (const Vec3d& v : b.vertices) m.vertices.push_back(v.cast<float>());
+  m.faces = b.faces;
+  return m;
+}
+
+TEST(Topology, CoincidentFacesOfDifferentShells) {
+  // Cubes sharing the face x = 1 (opposite orientations): at least the
+  // triangles with the same diagonal coincide.
+  EXPECT_GE(CountCoincidentFacePairs(TwoCubes(Vec3d(1, 0, 0))), 2);
+  // Shifted half a side along y as well: the shared faces still overlap.
+  EXPECT_GT(CountCoincidentFacePairs(TwoCubes(Vec3d(1, 0.5, 0))), 0);
+  // Same orientation: the second cube's x = 0 face on the first's, sunk
+  // half into it (the grip-on-body case).
+  EXPECT_GT(CountCoincidentFacePairs(TwoCubes(Vec3d(0, 0.5, 0.5))), 0);
+  // Apart by 1e-3, touching along an edge only, or at a corner: none.
+  EXPECT_EQ(CountCoincidentFacePairs(TwoCubes(Vec3d(1.001, 0, 0))), 0);
+  EXPECT_EQ(CountCoincidentFacePairs(TwoCubes(Vec3d(1, 1, 0))), 0);
+  EXPECT_EQ(CountCoincidentFacePairs(TwoCubes(Vec3d(1, 1, 1))), 0);
+  // Faces of one closed shell never count (a single cube's coplanar halves).
+  TriangleMesh one = TwoCubes(Vec3d(5, 5, 5));
+  one.faces.resize(12);
+  EXPECT_EQ(CountCoincidentFacePairs(one), 0);
 }
 
 TEST(Topology, NormalizeToNocs) {
