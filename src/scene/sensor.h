@@ -11,7 +11,10 @@
 //
 // Randomness: stage i of a model draws from Rng::Derive(seed, {frame,
 // kSensorStream, i}), so a frame's noise depends on nothing but the suite seed
-// and the frame index.
+// and the frame index. Per-pixel draws come from CounterRng(key, pixel index)
+// with the key drawn from that stream: a pixel's noise depends on its own
+// index, not on how many draws the pixels before it made, so a change at one
+// pixel (a silhouette moved by one pixel) changes the output only near it.
 
 #include <memory>
 #include <string>
