@@ -148,5 +148,53 @@ TEST(CrossPath, CiSuiteFramesAreBitIdenticalOnEveryPath) {
   }
 }
 
+// FNV-1a over raw bytes, continuing from `h`.
+uint64_t Fnv(uint64_t h, const void* data, size_t n) {
+  const auto* p = static_cast<const unsigned char*>(data);
+  for (size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 0x100000001b3ULL;
+  return h;
+}
+
+// Everything the frame synthesis hands a consumer: the exact render
+// (FrameDigest), sensor depth, detector masks and each object's ground truth
+// (pose, size, scale, counts).
+uint64_t ObservationDigest(const scene::Observation& o) {
+  uint64_t h = FrameDigest(o.render);
+  h = Fnv(h, o.depth.data.data(), o.depth.data.size() * sizeof(float));
+  for (const scene::DetectedMask& m : o.masks) {
+    h = Fnv(h, &m.detected, sizeof(m.detected));
+    h = Fnv(h, m.mask.data.data(), m.mask.data.size());
+  }
+  for (const scene::ObjectTruth& t : o.objects) {
+    h = Fnv(h, t.box.camera_from_object.R.data(), 9 * sizeof(double));
+    h = Fnv(h, t.box.camera_from_object.t.data(), 3 * sizeof(double));
+    h = Fnv(h, t.box.size.data(), 3 * sizeof(double));
+    h = Fnv(h, &t.scale, sizeof(t.scale));
+    h = Fnv(h, &t.px_count_valid, sizeof(t.px_count_valid));
+  }
+  return h;
+}
+
+// Golden frames of the whole synthesis: frames 0-2 of scenes/ci.yaml
+// (shapes, sampler, occluder search, render, sensor and detector models),
+// which every host must reproduce with this Embree (3.13).
+// Measured 2026-12-17 on an AMD EPYC with AVX-512 and checked there on every
+// path above; a host whose libm, compiler or ISA changed a shape, a pose or
+// a noise draw fails here. If a change alters the frames on purpose, print
+// the new values with RBPSIM_PRINT_GOLDEN=1 and say so in the commit.
+TEST(CrossPath, CiSuiteFramesMatchTheirGoldenDigests) {
+  const uint64_t kGolden[] = {0x18bc23fc888c5d2eULL, 0x2d10288cc4ab0324ULL, 0x9021cd2a293500cbULL};
+  const bool print = std::getenv("RBPSIM_PRINT_GOLDEN") != nullptr;
+  const scene::FrameSynthesizer synth(scene::LoadSuite(RBPSIM_SOURCE_DIR "/scenes/ci.yaml"));
+  for (int k = 0; k < 3; ++k) {
+    const uint64_t digest = ObservationDigest(synth.Synthesize(k));
+    if (print) {
+      std::printf("frame %d: 0x%016llxULL\n", k, static_cast<unsigned long long>(digest));
+    } else {
+      EXPECT_EQ(digest, kGolden[k]) << "frame " << k;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace rbpsim::renderer
