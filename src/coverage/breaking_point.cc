@@ -169,13 +169,20 @@ BreakingPoint FindBreakingPoint(const BreakingAxis& axis, const BreakingOptions&
     bp.drop_at_end_hi = RankQuantile(boot_drop_end, 1 - tail);
     bp.rounds.push_back({bp.frames, bp.estimate, bp.lo, bp.hi, bp.found});
 
-    // Stopping rules (header comment), then where to add frames.
+    // The bracket of the estimate: t[bi - 1] (or the baseline) < c <= t[bi].
+    size_t bi = 0;
+    while (bi < t.size() && t[bi] < c) ++bi;
+    bi = std::min(bi, t.size() - 1);
+    const double t_lo = bi == 0 ? 0.0 : t[bi - 1];
+    // Stopping rules (header comment), then where to add frames. The bracket must
+    // be within tolerance too: across a wide one the bootstrap only sees the
+    // spread of a straight line between two far values, not the curve between.
     if (axis.categorical) {
       if (bp.drop_at_end_lo > options.drop || bp.drop_at_end_hi < options.drop) {
         bp.stop = "interval of the drop excludes the threshold";
         break;
       }
-    } else if (bp.found && std::isfinite(c_hi) && c_hi - c_lo <= axis.tolerance) {
+    } else if (bp.found && std::isfinite(c_hi) && c_hi - c_lo <= axis.tolerance && t[bi] - t_lo <= axis.tolerance) {
       bp.stop = "interval within tolerance";
       break;
     }
@@ -193,10 +200,7 @@ BreakingPoint FindBreakingPoint(const BreakingAxis& axis, const BreakingOptions&
       }
       grow = {values.back().get()};
     } else {
-      size_t i = 0;
-      while (i < t.size() && t[i] < c) ++i;  // t[i] >= c: the bracket's harsh end
-      i = std::min(i, t.size() - 1);
-      const double t_lo = i == 0 ? 0.0 : t[i - 1];
+      const size_t i = bi;  // t[i] >= c: the bracket's harsh end
       grow.push_back(values[i].get());
       if (i > 0) grow.push_back(values[i - 1].get());
       if (t[i] - t_lo > 0.5 * axis.tolerance) {

@@ -22,8 +22,8 @@
 // is conservative.
 //
 // Stopping rule (each round, after refitting):
-//  * stop when the crossing is found and its interval is at most `tolerance`
-//    wide ("interval within tolerance");
+//  * stop when the crossing is found, its interval is at most `tolerance` wide
+//    and so are the two values that bracket it ("interval within tolerance");
 //  * stop when the frames evaluated reach `max_frames` ("frame budget");
 //  * no crossing: stop when the metric's lower bound at `end` is above T
 //    ("no crossing up to end"), else add a batch at `end`;

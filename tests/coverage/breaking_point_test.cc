@@ -159,6 +159,41 @@ TEST(FindBreakingPoint, CategoricalAxisReportsTheDrop) {
   EXPECT_EQ(bp.stop, "interval of the drop excludes the threshold");
 }
 
+TEST(FindBreakingPoint, DoesNotStopOnAStraightLineAcrossAWideBracket) {
+  // A cliff: 80 % up to x = 3.5, 5 % beyond, and no grid value inside. After the
+  // first round the only bracket is the baseline (0) and the end (5): the
+  // straight line between them crosses the target at ~0.67 with a narrow
+  // bootstrap interval (< tolerance), far from the cliff. The search must not
+  // stop there ("interval within tolerance" needs the bracket within tolerance
+  // too) but sample inside until the bracket holds the cliff. (Its interval then
+  // stays wider than the tolerance, held by the interior values of 16 frames
+  // that dip below the target in some resamples, so the budget ends it.)
+  const auto p = [](double x) { return x < 3.5 ? 0.8 : 0.05; };
+  BreakingAxis axis;
+  axis.name = axis.label = "noise_level";
+  axis.inside = 0;
+  axis.end = 5;
+  axis.tolerance = 1.5;
+  BreakingOptions o = Options();
+  o.max_frames = 960;
+  const BreakingPoint bp = FindBreakingPoint(axis, o, [&](double x, int b) { return Frames(x, b, o.batch, p); });
+  ASSERT_TRUE(bp.found);
+  // The first round's answer was the straight line's, with an interval inside the tolerance.
+  ASSERT_FALSE(bp.rounds.empty());
+  EXPECT_LT(bp.rounds.front().estimate, 1.5);
+  EXPECT_LE(bp.rounds.front().hi - bp.rounds.front().lo, axis.tolerance);
+  EXPECT_GT(bp.rounds.size(), 1u);
+  EXPECT_GT(bp.frames, bp.rounds.front().frames);
+  EXPECT_NEAR(bp.estimate, 3.5, axis.tolerance);
+  // A value evaluated on each side of the cliff, within the tolerance of each other.
+  double below = 0, above = axis.end;
+  for (const auto& q : bp.points) {
+    if (q.value < 3.5) below = std::max(below, q.value);
+    else above = std::min(above, q.value);
+  }
+  EXPECT_LE(above - below, axis.tolerance);
+}
+
 TEST(FindBreakingPoint, RejectsBadOptions) {
   BreakingAxis axis;
   axis.name = axis.label = "noise_level";
