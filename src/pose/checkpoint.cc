@@ -198,7 +198,10 @@ bool IsRbpsimCheckpoint(const c10::IValue& root) {
   return root.isGenericDict() && root.toGenericDict().contains("header");
 }
 
-Checkpoint FromPickle(const c10::IValue& root, const std::string& path);
+// With `expected`, a checkpoint holding another network is refused before that
+// network is built (its widths come from the file).
+Checkpoint FromPickle(const c10::IValue& root, const std::string& path,
+                      const NetConfig* expected = nullptr);
 
 }  // namespace
 
@@ -206,7 +209,24 @@ Checkpoint LoadCheckpoint(const std::string& path) { return FromPickle(ReadPickl
 
 namespace {
 
-Checkpoint FromPickle(const c10::IValue& root, const std::string& path) {
+Checkpoint FromPickleUnchecked(const c10::IValue& root, const std::string& path,
+                               const NetConfig* expected);
+
+// The pickle is outside input: a header that is not a string, "tensors" that is
+// not a dict or an entry that is not a tensor makes LibTorch's IValue accessors
+// throw c10::Error, which must be an InputError naming the file (issue 16).
+Checkpoint FromPickle(const c10::IValue& root, const std::string& path,
+                      const NetConfig* expected) {
+  try {
+    return FromPickleUnchecked(root, path, expected);
+  } catch (const c10::Error& e) {
+    ThrowInputError("{}: not an rbpsim checkpoint (an entry has the wrong type): {}", path,
+                    e.what_without_backtrace());
+  }
+}
+
+Checkpoint FromPickleUnchecked(const c10::IValue& root, const std::string& path,
+                               const NetConfig* expected) {
   if (!root.isGenericDict()) ThrowInputError("{}: not an rbpsim checkpoint", path);
   const auto dict = root.toGenericDict();
   if (!dict.contains("header") || !dict.contains("tensors")) {
@@ -217,15 +237,23 @@ Checkpoint FromPickle(const c10::IValue& root, const std::string& path) {
   try {
     const auto header = nlohmann::json::parse(dict.at("header").toStringRef());
     if (header.at("format") != kFormat) ThrowInputError("{}: format is not {}", path, kFormat);
-    if (header.at("version").get<int>() > kFormatVersion) {
+    // get<int> of 1e300 would be undefined behaviour: compare as a double.
+    const auto& version = header.at("version");
+    if (!version.is_number_integer())
+      ThrowInputError("{}: checkpoint version must be an integer, got {}", path, version.dump());
+    if (version.get<double>() > kFormatVersion) {
       ThrowInputError("{}: checkpoint version {} is newer than this build ({})", path,
-                      header.at("version").get<int>(), kFormatVersion);
+                      version.dump(), kFormatVersion);
     }
     config = NetConfig::FromJson(header.at("config").dump(), path);
     for (const auto& [k, v] : header.at("metadata").items())
       ckpt.metadata[k] = v.get<std::string>();
   } catch (const nlohmann::json::exception& e) {
     ThrowInputError("{}: bad checkpoint header: {}", path, e.what());
+  }
+  if (expected && !(config == *expected)) {
+    ThrowInputError("{}: checkpoint holds a {} network ({}), expected {}", path, config.preset,
+                    config.ToJson(), expected->ToJson());
   }
   ckpt.net = PoseNet9D(config);
   auto state = NamedState(ckpt.net);
@@ -267,12 +295,7 @@ PoseNet9D LoadWeights(const std::string& path, const NetConfig& config) {
     net->eval();
     return net;
   }
-  Checkpoint ckpt = FromPickle(root, path);
-  if (!(ckpt.net->config == config)) {
-    ThrowInputError("{}: checkpoint holds a {} network ({}), expected {}", path,
-                    ckpt.net->config.preset, ckpt.net->config.ToJson(), config.ToJson());
-  }
-  return ckpt.net;
+  return FromPickle(root, path, &config).net;
 }
 
 }  // namespace rbpsim::pose

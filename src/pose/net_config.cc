@@ -1,6 +1,8 @@
 #include "pose/net_config.h"
 
 #include <algorithm>
+#include <climits>
+#include <cstdint>
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
@@ -37,21 +39,30 @@ NetConfig NetConfig::FromPreset(const std::string& name) {
 }
 
 void NetConfig::Check() const {
-  auto positive = [](const char* field, int v) {
+  // Upper bounds too: a config comes from checkpoints and --config files, and a
+  // network is allocated from it before any tensor is read, so a few bytes
+  // declaring a width of 10^6 must be refused, not allocated. The bounds are
+  // 2-8x the paper preset's largest values; the largest layer they allow (the
+  // prior MLP's last, 2048 x 6 x 8192) is 400 MB.
+  constexpr int kMaxPoints = 8192, kMaxWidth = 2048, kMaxNeighbors = 128, kMaxPoolRate = 64;
+  auto in_range = [](const char* field, int v, int max) {
     if (v <= 0) ThrowInputError("network config: {} must be positive, got {}", field, v);
+    if (v > max) ThrowInputError("network config: {} must be at most {}, got {}", field, max, v);
   };
-  positive("num_points", num_points);
-  positive("prior_points", prior_points);
-  positive("support_num", support_num);
-  positive("neighbor_num", neighbor_num);
-  positive("pool_rate", pool_rate);
-  positive("pool_neighbors", pool_neighbors);
-  for (int w : encoder) positive("encoder width", w);
-  for (int w : head) positive("head width", w);
-  for (int w : face_block) positive("face_block width", w);
-  for (int w : face_decoder) positive("face_decoder width", w);
-  for (int w : prior_hidden) positive("prior_hidden width", w);
-  positive("face_hidden", face_hidden);
+  in_range("num_points", num_points, kMaxPoints);
+  in_range("prior_points", prior_points, kMaxPoints);
+  in_range("support_num", support_num, kMaxNeighbors);
+  in_range("neighbor_num", neighbor_num, kMaxNeighbors);
+  in_range("pool_rate", pool_rate, kMaxPoolRate);
+  in_range("pool_neighbors", pool_neighbors, kMaxNeighbors);
+  for (int w : encoder) in_range("encoder width", w, kMaxWidth);
+  for (int w : head) in_range("head width", w, kMaxWidth);
+  for (int w : face_block) in_range("face_block width", w, kMaxWidth);
+  for (int w : face_decoder) in_range("face_decoder width", w, kMaxWidth);
+  for (int w : prior_hidden) in_range("prior_hidden width", w, kMaxWidth);
+  in_range("face_hidden", face_hidden, kMaxWidth);
+  if (seman_channels > kMaxWidth)
+    ThrowInputError("network config: seman_channels must be at most {}", kMaxWidth);
   if (seman_channels < 0) ThrowInputError("network config: seman_channels must be >= 0");
   if (NeighborsAt(2) < 1 || num_points <= neighbor_num || prior_points <= neighbor_num) {
     ThrowInputError(
@@ -89,13 +100,36 @@ std::string NetConfig::ToJson() const {
   return j.dump();
 }
 
+namespace {
+
+// nlohmann's get<int> converts 1e10 or 2.5 silently (and a double beyond int is
+// undefined behaviour): widths must be integers that fit an int.
+void Read(const nlohmann::json& v, const char* key, int& out) {
+  const bool fits = (v.is_number_unsigned() && v.get<uint64_t>() <= INT_MAX) ||
+                    (v.is_number_integer() && !v.is_number_unsigned() &&
+                     v.get<int64_t>() >= INT_MIN && v.get<int64_t>() <= INT_MAX);
+  if (!fits) ThrowInputError("network config: \"{}\" must be an integer, got {}", key, v.dump());
+  out = static_cast<int>(v.get<int64_t>());
+}
+
+template <size_t N>
+void Read(const nlohmann::json& v, const char* key, std::array<int, N>& out) {
+  if (!v.is_array() || v.size() != N)
+    ThrowInputError("network config: \"{}\" must be a list of {} integers, got {}", key, N, v.dump());
+  for (size_t i = 0; i < N; ++i) Read(v[i], key, out[i]);
+}
+
+void Read(const nlohmann::json& v, const char*, std::string& out) { v.get_to(out); }
+
+}  // namespace
+
 NetConfig NetConfig::FromJson(const std::string& text, const std::string& where) {
   NetConfig c;
   try {
     const auto j = nlohmann::json::parse(text);
     auto get = [&](const char* key, auto& field) {
-      if (!j.contains(key)) ThrowInputError("{}: network config lacks \"{}\"", where, key);
-      j.at(key).get_to(field);
+      if (!j.contains(key)) ThrowInputError("network config lacks \"{}\"", key);
+      Read(j.at(key), key, field);
     };
     get("preset", c.preset);
     get("num_points", c.num_points);
@@ -113,6 +147,8 @@ NetConfig NetConfig::FromJson(const std::string& text, const std::string& where)
     get("prior_hidden", c.prior_hidden);
   } catch (const nlohmann::json::exception& e) {
     ThrowInputError("{}: bad network config JSON: {}", where, e.what());
+  } catch (const InputError& e) {
+    ThrowInputError("{}: {}", where, e.what());
   }
   try {
     c.Check();

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <torch/csrc/jit/serialization/pickle.h>
 
 #include "core/error.h"
@@ -120,6 +121,40 @@ void ExpectInputError(const std::function<void()>& load, const std::string& path
     EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
   }
+}
+
+// A checkpoint is outside input: entries of the wrong type must be InputErrors
+// naming the file. Before, LibTorch's IValue accessors threw c10::Error out of
+// LoadCheckpoint (the CLI's "internal error", exit 1) (issue 16).
+TEST(Checkpoint, EntriesOfTheWrongTypeAreInputErrors) {
+  PoseNet9D net(Small());
+  SaveCheckpoint(net, {}, Tmp("g.ckpt"));
+  const std::string saved = ReadFile(Tmp("g.ckpt"));
+  int n = 0;
+  auto expect_refused = [&](const std::function<void(c10::impl::GenericDict&)>& edit,
+                            const std::string& what = "not an rbpsim checkpoint") {
+    const c10::IValue root = torch::pickle_load(std::vector<char>(saved.begin(), saved.end()));
+    auto dict = root.toGenericDict();
+    edit(dict);
+    const auto bytes = torch::pickle_save(root);
+    const std::string path = Tmp("wrong_type_" + std::to_string(n++) + ".ckpt").string();
+    WriteFileAtomic(path, std::string_view(bytes.data(), bytes.size()));
+    ExpectInputError([&] { LoadCheckpoint(path); }, path, what);
+    ExpectInputError([&] { LoadWeights(path, Small()); }, path, what);
+  };
+  expect_refused([](c10::impl::GenericDict& d) { d.insert_or_assign("header", int64_t{7}); });
+  expect_refused([](c10::impl::GenericDict& d) { d.insert_or_assign("tensors", "x"); });
+  expect_refused([](c10::impl::GenericDict& d) {
+    d.at("tensors").toGenericDict().insert_or_assign("ts.conv4.bias", "not a tensor");
+  });
+  // get<int> of 1e300 was undefined behaviour (UBSan: float-cast-overflow).
+  expect_refused(
+      [](c10::impl::GenericDict& d) {
+        auto header = nlohmann::json::parse(d.at("header").toStringRef());
+        header["version"] = 1e300;
+        d.insert_or_assign("header", header.dump());
+      },
+      "version must be an integer");
 }
 
 TEST(OfficialLoader, SelfReferencingDictIsAnInputError) {

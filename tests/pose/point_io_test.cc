@@ -1,6 +1,9 @@
 #include "pose/point_io.h"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
 
 #include "core/error.h"
 #include "core/fs.h"
@@ -124,6 +127,37 @@ TEST(NetConfig, PresetsAndJsonRoundTrip) {
   NetConfig bad = paper;
   bad.num_points = 40;
   EXPECT_THROW(bad.Check(), InputError);
+}
+
+// A config is outside input (checkpoints, --config): a network is allocated
+// from it before any tensor is read, so huge widths, non-integers and numbers
+// beyond int must be refused by name (issue 16). On the old reader a width of
+// 10^6 passed and 1e10 or 2.5 were converted silently (1e10 is undefined
+// behaviour, reported by UBSan).
+TEST(NetConfig, HugeOrNonIntegerValuesAreRefused) {
+  const nlohmann::json cpu = nlohmann::json::parse(NetConfig::Cpu().ToJson());
+  auto error = [&](const char* key, const nlohmann::json& value) {
+    nlohmann::json j = cpu;
+    j[key] = value;
+    try {
+      NetConfig::FromJson(j.dump(), "ckpt.pt");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_THAT(error("face_hidden", 1000000), ::testing::HasSubstr("ckpt.pt: network config: "
+                                                                  "face_hidden must be at most"));
+  EXPECT_THAT(error("encoder", {24, 24, 48, 48, 1 << 20}),
+              ::testing::HasSubstr("encoder width must be at most"));
+  EXPECT_THAT(error("prior_points", 1 << 24), ::testing::HasSubstr("prior_points must be at most"));
+  EXPECT_THAT(error("num_points", 1e10), ::testing::HasSubstr("\"num_points\" must be an integer"));
+  EXPECT_THAT(error("num_points", 256.5), ::testing::HasSubstr("must be an integer"));
+  EXPECT_THAT(error("num_points", 4294967552u), ::testing::HasSubstr("must be an integer"));
+  EXPECT_THAT(error("head", {96, 48}), ::testing::HasSubstr("\"head\" must be a list of 3"));
+  EXPECT_THAT(error("seman_channels", 5000), ::testing::HasSubstr("seman_channels must be at most"));
+  EXPECT_EQ(error("face_hidden", 2048), "accepted");
+  EXPECT_NO_THROW(NetConfig::Paper().Check());
 }
 
 }  // namespace
