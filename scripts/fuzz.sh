@@ -8,11 +8,13 @@
 # leaving the input in build-san/fuzz-out/<target>/.
 #
 # Usage: scripts/fuzz.sh [SECONDS=30] [target...]   (targets: pickle npy ... eval_folder)
+# env FUZZ_SEED: libFuzzer's -seed (default 0: a random one, printed in the log).
+# env FUZZ_BUILD: the build folder (default build-san).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${1:-30}
 shift || true
-build=build-san
+build=${FUZZ_BUILD:-build-san}
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
   for f in "$build"/fuzz/fuzz_*; do [ -x "$f" ] && targets+=("${f##*/fuzz_}"); done
@@ -28,8 +30,13 @@ run_one() {
   [ -d fuzz/regression/"$t" ] && cp fuzz/regression/"$t"/* "$out/corpus/"
   local dict=()
   [ -f fuzz/dict/"$t".dict ] && dict=(-dict=fuzz/dict/"$t".dict)
+  # Inputs may grow to 64 KiB, or to the largest seed (checkpoints are larger).
+  local max_len
+  max_len=$(find "$out/corpus" -type f -printf '%s\n' | sort -n | tail -n 1)
+  [ "${max_len:-0}" -lt 65536 ] && max_len=65536
   if "$build/fuzz/fuzz_$t" "$out/corpus" "${dict[@]}" -max_total_time="$seconds" \
-       -timeout=10 -rss_limit_mb=2048 -malloc_limit_mb=512 -max_len=65536 \
+       -seed="${FUZZ_SEED:-0}" -timeout=10 -rss_limit_mb=2048 -malloc_limit_mb=512 \
+       -max_len="$max_len" \
        -print_final_stats=1 -artifact_prefix="$out/" >"$out/log.txt" 2>&1; then
     echo "fuzz $t: ok $(grep -E '^stat::number_of_executed_units|^#.*DONE' "$out/log.txt" | tr '\n' ' ')"
   else

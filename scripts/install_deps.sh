@@ -14,6 +14,7 @@ PACKAGES=(
   nlohmann-json3-dev libyaml-cpp-dev libcli11-dev libspdlog-dev libfmt-dev libtbb-dev
   libnanoflann-dev         # k-d trees for src/coverage
   slurm-wlm munge          # tests/slurm starts a single-node Slurm on 127.0.0.1 (skips without)
+  clang-14 libclang-rt-14-dev llvm-14  # scripts/sanitize_tests.sh: ASan, UBSan, libFuzzer, symbolizer
 )
 # Optional helpers: python3-torch builds the official-layout checkpoint fixture,
 # python3-numpy runs tools/official_agreement.py, npm (below) runs the Khronos

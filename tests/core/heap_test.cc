@@ -9,6 +9,12 @@
 #include <cstdlib>
 #include <cstring>
 
+#if defined(__has_feature)
+#define RBPSIM_HAS_FEATURE(x) __has_feature(x)
+#else
+#define RBPSIM_HAS_FEATURE(x) 0
+#endif
+
 namespace rbpsim {
 namespace {
 
@@ -39,7 +45,11 @@ long FaultsOfRounds(int rounds) {
 }
 
 TEST(Heap, FreedBlocksAreReusedWithoutNewPageFaults) {
-#if !defined(__GLIBC__)
+#if defined(__SANITIZE_ADDRESS__) || RBPSIM_HAS_FEATURE(address_sanitizer)
+  // ASan replaces malloc (its own allocator, freed blocks held in quarantine),
+  // so glibc's mallopt policy is not what runs.
+  GTEST_SKIP() << "glibc's malloc policy, not ASan's allocator";
+#elif !defined(__GLIBC__)
   GTEST_SKIP() << "the policy is glibc's mallopt";
 #else
   constexpr int kRounds = 6;
