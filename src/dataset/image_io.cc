@@ -101,6 +101,37 @@ void WriteExr(const fs::path& path, const Image<float>& image,
 
 namespace {
 
+// OpenEXR reads a channel list and a preview image by their content, not by the
+// attribute's declared size, so the walk below would lose step with it (and
+// take later bytes for attributes OpenEXR never sees: fuzz_exr found a 798-byte
+// file whose short channel list hid a 1.75 GB opaque attribute,
+// fuzz/regression/exr/channel_list_shorter_than_its_size). Both must end exactly
+// at the declared size.
+void CheckChannelList(const std::string& bytes, size_t pos, size_t end, const fs::path& path) {
+  for (;;) {
+    const size_t name_end = bytes.find('\0', pos);
+    if (name_end == std::string::npos || name_end >= end)
+      ThrowInputError("{}: EXR channel list runs past its declared size", path.string());
+    if (name_end == pos) {  // the empty name ends the list
+      if (name_end + 1 != end)
+        ThrowInputError("{}: EXR channel list is shorter than its declared size", path.string());
+      return;
+    }
+    pos = name_end + 1 + 16;  // pixel type, pLinear + reserved, x and y sampling
+    if (pos > end) ThrowInputError("{}: EXR channel list runs past its declared size", path.string());
+  }
+}
+
+void CheckPreview(const std::string& bytes, size_t pos, size_t end, const fs::path& path) {
+  uint32_t w = 0, h = 0;
+  if (end - pos < 8) ThrowInputError("{}: EXR preview attribute is truncated", path.string());
+  std::memcpy(&w, bytes.data() + pos, 4);
+  std::memcpy(&h, bytes.data() + pos + 4, 4);
+  if (uint64_t{w} * h * 4 != end - pos - 8)
+    ThrowInputError("{}: EXR preview of {} x {} pixels does not match its declared size",
+                    path.string(), w, h);
+}
+
 // Walks the header attributes of a single-part EXR (name, type, int32 size,
 // value; an empty name ends it) and refuses a size past the end of the file:
 // OpenEXR allocates an unknown attribute's declared size before reading it, so
@@ -123,7 +154,8 @@ void CheckExrHeader(const std::string& bytes, const fs::path& path) {
     if (pos >= bytes.size()) ThrowInputError("{}: truncated EXR header", path.string());
     if (bytes[pos] == '\0') return;  // end of the header
     cstring("attribute name");
-    cstring("attribute type");
+    const size_t type_begin = pos;
+    const std::string type = bytes.substr(type_begin, cstring("attribute type") - type_begin);
     if (bytes.size() - pos < 4) ThrowInputError("{}: truncated EXR header", path.string());
     int32_t size = 0;
     std::memcpy(&size, bytes.data() + pos, 4);  // little-endian, like the file
@@ -131,7 +163,10 @@ void CheckExrHeader(const std::string& bytes, const fs::path& path) {
     if (size < 0 || static_cast<size_t>(size) > bytes.size() - pos)
       ThrowInputError("{}: EXR header attribute of {} bytes past the end of the file",
                       path.string(), size);
-    pos += static_cast<size_t>(size);
+    const size_t value_end = pos + static_cast<size_t>(size);
+    if (type == "chlist") CheckChannelList(bytes, pos, value_end, path);
+    if (type == "preview") CheckPreview(bytes, pos, value_end, path);
+    pos = value_end;
   }
 }
 

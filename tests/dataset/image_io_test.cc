@@ -145,6 +145,21 @@ TEST_F(ImageIo, HugeDeclaredExrDataWindowIsRefused) {
   }
 }
 
+// OpenEXR reads a channel list by its content, not its declared size: in this
+// 798-byte file (found by fuzz_exr) the list runs on past its size, so OpenEXR
+// took later bytes for an opaque attribute of 1.75 GB and allocated it, while
+// the walk by sizes saw nothing wrong. The list must end at its declared size.
+TEST_F(ImageIo, ExrChannelListMustEndAtItsDeclaredSize) {
+  WriteFileAtomic(dir_ / "chlist.exr", Regression("exr/channel_list_shorter_than_its_size"));
+  try {
+    ReadDepthExr(dir_ / "chlist.exr");
+    FAIL() << "read";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("chlist.exr: EXR channel list"), std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(Preview, DepthColormapMapsNearAndFarToTheEndsAndMissesToBlack) {
   DepthImage depth(3, 1, 1, 0.0f);
   depth.at(0, 0) = 0.5f;
