@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <cstring>
+#include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <set>
 
@@ -132,6 +133,35 @@ void CheckPreview(const std::string& bytes, size_t pos, size_t end, const fs::pa
                     path.string(), w, h);
 }
 
+// OpenEXR reads these types by their content too (found by fuzz_exr: a box2i
+// declaring 272 bytes; OpenEXR read 16 and went on inside its value), so their
+// declared size must be the size of their value.
+int FixedAttributeSize(const std::string& type) {
+  static const std::map<std::string, int> kSizes = {
+      {"box2i", 16}, {"box2f", 16}, {"v2i", 8},         {"v2f", 8},     {"v2d", 16},
+      {"v3i", 12},   {"v3f", 12},   {"v3d", 24},        {"m33f", 36},   {"m33d", 72},
+      {"m44f", 64},  {"m44d", 128}, {"float", 4},       {"double", 8},  {"int", 4},
+      {"compression", 1}, {"lineOrder", 1}, {"envmap", 1}, {"deepImageState", 1},
+      {"chromaticities", 32}, {"keycode", 28}, {"timecode", 8}, {"rational", 8},
+      {"tiledesc", 9}};
+  const auto it = kSizes.find(type);
+  return it == kSizes.end() ? 0 : it->second;
+}
+
+// A string vector is (int32 length, chars)... up to its size; OpenEXR sizes
+// each string from its length before reading it.
+void CheckStringVector(const std::string& bytes, size_t pos, size_t end, const fs::path& path) {
+  while (pos < end) {
+    int32_t n = 0;
+    if (end - pos < 4) ThrowInputError("{}: EXR string vector is truncated", path.string());
+    std::memcpy(&n, bytes.data() + pos, 4);
+    pos += 4;
+    if (n < 0 || static_cast<size_t>(n) > end - pos)
+      ThrowInputError("{}: EXR string vector entry runs past its attribute", path.string());
+    pos += static_cast<size_t>(n);
+  }
+}
+
 // Walks the header attributes of a single-part EXR (name, type, int32 size,
 // value; an empty name ends it) and refuses a size past the end of the file:
 // OpenEXR allocates an unknown attribute's declared size before reading it, so
@@ -166,6 +196,11 @@ void CheckExrHeader(const std::string& bytes, const fs::path& path) {
     const size_t value_end = pos + static_cast<size_t>(size);
     if (type == "chlist") CheckChannelList(bytes, pos, value_end, path);
     if (type == "preview") CheckPreview(bytes, pos, value_end, path);
+    if (type == "stringvector") CheckStringVector(bytes, pos, value_end, path);
+    const int fixed = FixedAttributeSize(type);
+    if (fixed > 0 && size != fixed)
+      ThrowInputError("{}: EXR {} attribute of {} bytes (a {} is {})", path.string(), type, size,
+                      type, fixed);
     pos = value_end;
   }
 }

@@ -145,18 +145,25 @@ TEST_F(ImageIo, HugeDeclaredExrDataWindowIsRefused) {
   }
 }
 
-// OpenEXR reads a channel list by its content, not its declared size: in this
+// OpenEXR reads a channel list by its content, not its declared size: in a
 // 798-byte file (found by fuzz_exr) the list runs on past its size, so OpenEXR
 // took later bytes for an opaque attribute of 1.75 GB and allocated it, while
 // the walk by sizes saw nothing wrong. The list must end at its declared size.
-TEST_F(ImageIo, ExrChannelListMustEndAtItsDeclaredSize) {
-  WriteFileAtomic(dir_ / "chlist.exr", Regression("exr/channel_list_shorter_than_its_size"));
-  try {
-    ReadDepthExr(dir_ / "chlist.exr");
-    FAIL() << "read";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("chlist.exr: EXR channel list"), std::string::npos)
-        << e.what();
+// Likewise a box2i declaring 272 bytes (OpenEXR read 16 and took the rest for
+// the next attributes: 1.68 GB allocated; fuzz_exr's second finding).
+TEST_F(ImageIo, ExrAttributesMustEndAtTheirDeclaredSize) {
+  for (const auto& [name, what] :
+       {std::pair<const char*, const char*>{"exr/channel_list_shorter_than_its_size",
+                                            "EXR channel list"},
+        {"exr/box2i_longer_than_its_value", "EXR box2i attribute of 272 bytes"}}) {
+    WriteFileAtomic(dir_ / "attr.exr", Regression(name));
+    try {
+      ReadDepthExr(dir_ / "attr.exr");
+      ADD_FAILURE() << name << " read";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(std::string("attr.exr: ") + what), std::string::npos)
+          << e.what();
+    }
   }
 }
 
