@@ -248,9 +248,15 @@ Image<float> ReadExr(const fs::path& path, const std::vector<std::string>& chann
     const size_t ys = xs * w;
     for (size_t c = 0; c < channels.size(); ++c) {
       // Slices address absolute pixel coordinates: offset by the window origin.
-      char* base = reinterpret_cast<char*>(image.data.data() + c) -
-                   static_cast<ptrdiff_t>(window.min.x) * xs -
-                   static_cast<ptrdiff_t>(window.min.y) * ys;
+      // In integers: the offset pointer lies outside the image (before it for a
+      // positive origin), and forming it by pointer arithmetic is undefined
+      // behaviour (UBSan pointer-overflow, found by fuzz_exr with min.x < 0:
+      // fuzz/regression/exr/negative_window_origin).
+      const uintptr_t origin = static_cast<uintptr_t>(
+          static_cast<int64_t>(window.min.x) * static_cast<int64_t>(xs) +
+          static_cast<int64_t>(window.min.y) * static_cast<int64_t>(ys));
+      char* base = reinterpret_cast<char*>(
+          reinterpret_cast<uintptr_t>(image.data.data() + c) - origin);
       buffer.insert(channels[c], Imf::Slice(Imf::FLOAT, base, xs, ys));
     }
     file.setFrameBuffer(buffer);
