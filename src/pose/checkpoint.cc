@@ -1,5 +1,7 @@
 #include "pose/checkpoint.h"
 
+#include <new>
+
 #include <caffe2/serialize/inline_container.h>
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -92,6 +94,10 @@ LoadReport LoadOfficialStateDict(PoseNet9D& net, const std::string& path, bool s
         "{}: cannot read as a torch.save zip archive (truncated, or the legacy pre-1.6 format?): "
         "{}",
         path, e.what_without_backtrace());
+  } catch (const std::bad_alloc&) {  // a record size beyond memory in the zip directory
+    ThrowInputError("{}: cannot read as a torch.save zip archive: it declares more data than "
+                    "fits in memory (corrupt file?)",
+                    path);
   }
 
   auto state = NamedState(net);
@@ -191,6 +197,12 @@ c10::IValue ReadPickle(const std::string& path) {
   } catch (const c10::Error& e) {
     ThrowInputError("{}: not a readable rbpsim checkpoint (truncated?): {}", path,
                     e.what_without_backtrace());
+  } catch (const std::bad_alloc&) {
+    // LibTorch's unpickler allocates a string's declared length before reading
+    // it (found by fuzz_checkpoint: a length of 2^31 - 1 in a 120 kB file).
+    ThrowInputError("{}: not a readable rbpsim checkpoint: it declares more data than fits in "
+                    "memory (corrupt file?)",
+                    path);
   }
 }
 

@@ -157,6 +157,20 @@ TEST(Checkpoint, EntriesOfTheWrongTypeAreInputErrors) {
       "version must be an integer");
 }
 
+// LibTorch's unpickler allocates a string's declared length before reading it.
+// fuzz_checkpoint found this official-layout file with a BINUNICODE length of
+// 2^31 - 1: std::bad_alloc escaped LoadWeights (the CLI's "internal error",
+// exit 1) where the allocation fails, as on the 2-core CI host. Where it
+// succeeds, LibTorch then finds the file short: an InputError either way.
+TEST(Checkpoint, HugeDeclaredStringIsAnInputError) {
+  const std::string path = Tmp("unicode_length_2g.pth").string();
+  WriteFileAtomic(path, ReadFile(fs::path(RBPSIM_SOURCE_DIR) /
+                                 "fuzz/regression/checkpoint/unicode_length_2g.pth"));
+  ExpectInputError([&] { LoadCheckpoint(path); }, path, "not a readable rbpsim checkpoint");
+  // LoadWeights then tries the official layout, whose own pickle reader refuses it.
+  ExpectInputError([&] { LoadWeights(path, Small()); }, path, "");
+}
+
 TEST(OfficialLoader, SelfReferencingDictIsAnInputError) {
   // d = {}; d["a"] = d (the pickle reader's Flatten used to recurse on it forever).
   const std::string path = Tmp("cycle.pth").string();
