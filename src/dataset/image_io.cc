@@ -44,7 +44,11 @@ class StringIStream : public Imf::IStream {
   StringIStream(const std::string& bytes, const std::string& name)
       : Imf::IStream(name.c_str()), bytes_(bytes) {}
   bool read(char c[], int n) override {
-    if (pos_ + n > bytes_.size()) throw Iex::InputExc("unexpected end of file");
+    // OpenEXR passes sizes read from the file: a negative n wrapped pos_ + n
+    // below the size and memcpy'd ~2^64 bytes (UBSan pointer overflow, found by
+    // fuzz_exr: fuzz/regression/exr/negative_read_size).
+    if (n < 0 || pos_ > bytes_.size() || static_cast<uint64_t>(n) > bytes_.size() - pos_)
+      throw Iex::InputExc("unexpected end of file");
     std::memcpy(c, bytes_.data() + pos_, n);
     pos_ += n;
     return pos_ < bytes_.size();
