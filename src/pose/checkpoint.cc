@@ -5,6 +5,7 @@
 #include <caffe2/serialize/inline_container.h>
 #include <fmt/format.h>
 #include <fmt/ranges.h>
+#include <torch/csrc/jit/serialization/import_read.h>
 #include <torch/csrc/jit/serialization/pickle.h>
 
 #include <nlohmann/json.hpp>
@@ -191,9 +192,16 @@ namespace {
 // torch::pickle_save output (a zip archive, like torch.save's); an official
 // state_dict reads back as None here (LibTorch's unpickler drops OrderedDicts).
 c10::IValue ReadPickle(const std::string& path) {
-  const std::string bytes = ReadFile(path);
+  if (!fs::exists(path)) ThrowInputError("{}: checkpoint not found", path);
   try {
-    return torch::pickle_load(std::vector<char>(bytes.begin(), bytes.end()));
+    // What torch::pickle_load does, but reading the file through LibTorch's
+    // FileAdapter: pickle_load's VectorReader copies whatever range the zip
+    // directory names without a bounds check, and a mutated checkpoint crashed
+    // it (SIGSEGV in mz_zip_reader_init; found by fuzz_checkpoint,
+    // fuzz/regression/checkpoint/zip_directory_past_end).
+    caffe2::serialize::PyTorchStreamReader reader(path);
+    return torch::jit::readArchiveAndTensors("data", /*pickle_prefix=*/"", /*tensor_prefix=*/"",
+                                             c10::nullopt, c10::nullopt, c10::nullopt, reader);
   } catch (const c10::Error& e) {
     ThrowInputError("{}: not a readable rbpsim checkpoint (truncated?): {}", path,
                     e.what_without_backtrace());
