@@ -1,7 +1,7 @@
 # The rbpsim binary. Each module contributes its commands (cmd_<name>.cc); they
 # are compiled in when the module's library is part of the build, and main.cc
 # registers them under the matching RBPSIM_HAVE_<MODULE> definition.
-set(APP_SRCS main.cc cmd_info.cc)
+set(APP_SRCS main.cc cmd_info.cc progress.cc)
 set(APP_LIBS rbpsim_core CLI11::CLI11 TBB::tbb nlohmann_json::nlohmann_json)
 set(APP_DEFS "")
 

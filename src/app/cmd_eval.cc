@@ -8,6 +8,7 @@
 #include <memory>
 
 #include "app/commands.h"
+#include "app/progress.h"
 #include "core/error.h"
 #include "harness/estimators.h"
 #include "harness/eval_folder.h"
@@ -52,6 +53,8 @@ void RunEval(EvalOptions o) {
   o.estimator.threads = Globals().threads;
   o.loop.Check();
   o.estimator.Check();
+  app::Progress progress("eval", "frames");
+  o.loop.progress = [&progress](int done, int total) { progress.Update(done, total); };
   harness::EvalRun run;
   nlohmann::json identity;  // what every shard of this run shares (eval_shard.h)
   if (!o.data.empty()) {
@@ -84,7 +87,9 @@ void AddEvalCommand(CLI::App& app) {
   cmd->add_option("--split", o->split, "--data split folder")->capture_default_str();
   cmd->add_option(
          "--estimator", o->estimator.name,
-         "oracle | icp | rbp:PATH (RBP-Pose checkpoint: rbpsim's own or the official .pth)")
+         "oracle | icp | rbp:PATH (RBP-Pose checkpoint: rbpsim's own or the official .pth) | "
+         "torchscript:PATH (torch.jit.save model) | exec:COMMAND (JSON-lines child process); "
+         "README \"Your own estimator\"")
       ->capture_default_str();
   cmd->add_option("--rbp-preset", o->estimator.rbp_preset,
                   "rbp: network preset of the checkpoint (paper | cpu)")
@@ -95,7 +100,15 @@ void AddEvalCommand(CLI::App& app) {
   cmd->add_option("--seed", o->seed, "Override the suite's seed");
   cmd->add_option("--shard", o->shard,
                   "Evaluate shard I/N (frames k with k mod N = I-1) into a folder for merge");
-  cmd->add_option("--priors", o->estimator.priors, "Shape priors folder (icp)")
+  cmd->add_option_function<int>(
+         "--examples",
+         [o](int n) { o->loop.examples.fixed = o->loop.examples.worst = n; },
+         "Example frames in the report: the first N frames and the N worst objects by rotation "
+         "and by translation error (suites only; 0 = none; default 3)");
+  cmd->add_option("--exec-timeout", o->estimator.exec_timeout_s,
+                  "exec: seconds to wait for each answer")
+      ->capture_default_str();
+  cmd->add_option("--priors", o->estimator.priors, "Shape priors folder (icp, torchscript)")
       ->capture_default_str();
   cmd->add_flag("--gt-masks", o->loop.gt_masks,
                 "Use exact visible masks instead of detector masks");

@@ -23,6 +23,7 @@ struct RegressOptions {
   std::string run;
   std::string out;  ///< empty: print only
   eval::RegressionOptions stats;
+  double max_latency_ratio = 0;  ///< 0 = latency informational
 };
 
 void RunRegress(const RegressOptions& o) {
@@ -32,11 +33,14 @@ void RunRegress(const RegressOptions& o) {
   const report::EvalFolder run = report::ReadEvalFolder(o.run);
   report::CheckComparable(baseline, run);
   const eval::RegressionResult result = eval::CompareRuns(baseline.records, run.records, o.stats);
-  if (!o.out.empty()) report::WriteRegression(o.out, result, baseline, run);
-  fmt::print("{}", report::RegressionText(result, baseline, run));
-  if (!o.out.empty()) fmt::print("wrote {}/regress.json and regress.md\n", o.out);
+  const report::LatencyCheck latency = report::CheckLatency(baseline, run, o.max_latency_ratio);
+  if (!o.out.empty()) report::WriteRegression(o.out, result, baseline, run, latency);
+  fmt::print("{}{}\n", report::RegressionText(result, baseline, run), latency.Text());
+  if (!o.out.empty())
+    fmt::print("wrote {0}/regress.json and regress.md; side by side: {0}/compare/index.html\n",
+               o.out);
   std::fflush(stdout);
-  if (result.failed()) Globals().exit_code = 1;
+  if (result.failed() || latency.failed()) Globals().exit_code = 1;
 }
 
 }  // namespace
@@ -61,6 +65,11 @@ void AddRegressCommand(CLI::App& app) {
   cmd->add_option("--bootstrap", o->stats.bootstrap, "Bootstrap draws over images (intervals)")
       ->capture_default_str();
   cmd->add_option("--seed", o->stats.seed, "Bootstrap seed")->capture_default_str();
+  cmd->add_option("--max-latency-ratio", o->max_latency_ratio,
+                  "Fail when the run's median latency per object exceeds this multiple of the "
+                  "baseline's (0 = report only; meaningful when both ran on the same machine)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--out", o->out, "Write regress.json and regress.md here (replaced atomically)");
   cmd->callback([o] { RunRegress(*o); });
 }

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "app/commands.h"
+#include "app/progress.h"
 #include "core/error.h"
 #include "core/log.h"
 #include "dataset/render_job.h"
@@ -50,39 +51,6 @@ void ParseFormats(const std::string& text, dataset::RenderJobOptions* job) {
   if (job->exr && !job->nocs) job->nocs = true;  // EXR files sit beside the NOCS layout
 }
 
-// A one-line bar on a terminal, plain log lines (every 10 % or 10 s) otherwise.
-class Progress {
- public:
-  Progress() : tty_(::isatty(::fileno(stderr))), start_(Clock::now()), last_(start_) {}
-  void Update(const dataset::RenderJobProgress& p) {
-    const auto now = Clock::now();
-    const double elapsed = std::chrono::duration<double>(now - start_).count();
-    const int rendered = p.done - p.skipped;
-    const double fps = elapsed > 0 ? rendered / elapsed : 0.0;
-    const double eta = fps > 0 ? (p.total - p.done) / fps : 0.0;
-    if (tty_) {
-      if (std::chrono::duration<double>(now - last_).count() < 0.1 && p.done != p.total) return;
-      const int width = 30, fill = p.total ? width * p.done / p.total : width;
-      std::fprintf(stderr, "\r[%s%s] %d/%d frames  %.1f frames/s  ETA %.0fs ",
-                   std::string(fill, '=').c_str(), std::string(width - fill, ' ').c_str(), p.done,
-                   p.total, fps, eta);
-      if (p.done == p.total) std::fprintf(stderr, "\n");
-    } else {
-      const bool step = p.total >= 10 && p.done % (p.total / 10) == 0;
-      if (!step && p.done != p.total && std::chrono::duration<double>(now - last_).count() < 10)
-        return;
-      spdlog::info("render: {}/{} frames ({} skipped), {:.1f} frames/s, ETA {:.0f} s", p.done,
-                   p.total, p.skipped, fps, eta);
-    }
-    last_ = now;
-  }
-
- private:
-  using Clock = std::chrono::steady_clock;
-  bool tty_;
-  Clock::time_point start_, last_;
-};
-
 void RunRender(const RenderOptions& o) {
   ThreadLimit limit(Globals().threads);
   scene::Suite suite = scene::LoadSuite(o.scene);
@@ -105,9 +73,10 @@ void RunRender(const RenderOptions& o) {
   spdlog::info("render: suite {} ({} cells x {} frames, seed {}), shard {}, {} threads -> {}",
                suite.name, suite.NumCells(), suite.frames, suite.seed, o.shard, limit.threads(),
                o.out);
-  Progress progress;
+  Progress progress("render", "frames");
   const dataset::RenderJobResult r = dataset::RunRenderJob(
-      suite, job, [&](const dataset::RenderJobProgress& p) { progress.Update(p); });
+      suite, job,
+      [&](const dataset::RenderJobProgress& p) { progress.Update(p.done, p.total, p.skipped); });
   const double fps = r.seconds > 0 ? r.rendered / r.seconds : 0.0;
   fmt::print("rendered {} frames ({} already done) of {} in {:.2f} s: {:.1f} frames/s", r.rendered,
              r.skipped, r.shard_frames, r.seconds, fps);

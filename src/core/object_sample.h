@@ -4,6 +4,7 @@
 // scores the estimates. Plain data, so the network can be tested without
 // Embree and the renderer without torch.
 
+#include <limits>
 #include <map>
 #include <optional>
 #include <string>
@@ -35,6 +36,10 @@ struct PoseEstimate {
   std::string failure;  ///< e.g. "too few points (12 < 32)"
   Box9D box;            ///< predicted pose and metric size
   double score = 0.0;   ///< detection/confidence score used to rank predictions for AP
+  /// Wall time the estimator spent on this object (ms). Estimators that time
+  /// each object (exec:) set it; otherwise the harness divides the batch's time
+  /// evenly. NaN = not measured.
+  double latency_ms = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// Estimators share this interface (RBP-Pose, icp, oracle). Implementations may

@@ -34,6 +34,7 @@ Record MakeRecord(const std::string& suite, const ObjectSample& sample,
   r.handle_visible = sample.handle_visible;
   r.factors = sample.factors;
   r.score = estimate.score;
+  r.latency_ms = estimate.latency_ms;
   const bool finite = estimate.box.camera_from_object.IsFinite() && estimate.box.size.allFinite() &&
                       std::isfinite(estimate.score);
   if (estimate.ok && finite) {

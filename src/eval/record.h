@@ -3,6 +3,7 @@
 // estimator ran on it. Records are what summaries, reports and regression gates
 // consume; they are plain data (written to records.jsonl / records.csv by report).
 
+#include <limits>
 #include <map>
 #include <string>
 
@@ -38,6 +39,10 @@ struct Record {
   bool handle_visible = true;  ///< mugs: is the handle visible in this view
   std::map<std::string, std::string> factors;  ///< sweep-cell factor values
   ObjectErrors errors;                         ///< valid when has_prediction
+  /// Estimator wall time for this object (ms); NaN when the object never reached
+  /// the estimator (not detected) or the file predates the field. The one field
+  /// that differs between two runs of the same suite.
+  double latency_ms = std::numeric_limits<double>::quiet_NaN();
 
   bool y_symmetric() const;
 };

@@ -9,6 +9,7 @@
 
 #include "core/error.h"
 #include "core/rng.h"
+#include "eval/bootstrap_ci.h"
 #include "eval/paired_tests.h"
 
 namespace rbpsim::eval {
@@ -41,14 +42,6 @@ bool Passes(const Record& r, int k) {
   if (k < 6) return static_cast<float>(e.iou_true) > kIou[k - 3];
   return static_cast<float>(e.iou_legacy) > 0.1f && e.rotation_deg <= kDeg[k - 6] &&
          e.translation_cm <= kCm[k - 6];
-}
-
-// numpy-style linear-interpolation quantile of sorted values.
-double Quantile(const std::vector<double>& sorted, double q) {
-  const double pos = q * (sorted.size() - 1);
-  const size_t lo = static_cast<size_t>(std::floor(pos));
-  const size_t hi = std::min(lo + 1, sorted.size() - 1);
-  return sorted[lo] + (pos - lo) * (sorted[hi] - sorted[lo]);
 }
 
 }  // namespace
@@ -181,7 +174,7 @@ RegressionResult CompareRuns(const std::vector<Record>& baseline, const std::vec
     m.run = run_values[k];
     m.difference = observed[k];
     std::sort(draws[k].begin(), draws[k].end());
-    m.ci = {Quantile(draws[k], tail), Quantile(draws[k], 1.0 - tail)};
+    m.ci = {SortedQuantile(draws[k], tail), SortedQuantile(draws[k], 1.0 - tail)};
     m.p_worse = (1.0 + as_low[k]) / denominator;
     m.p_better = (1.0 + as_high[k]) / denominator;
     for (const auto& [key, r] : base_by_key) {

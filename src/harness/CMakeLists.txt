@@ -15,11 +15,12 @@ set(BUILD_INFO_CMD ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUT=${B
 execute_process(COMMAND ${BUILD_INFO_CMD})
 add_custom_target(rbpsim_build_info COMMAND ${BUILD_INFO_CMD} BYPRODUCTS ${BUILD_INFO_CC})
 
-set(HARNESS_SRCS estimators.cc eval_folder.cc eval_loop.cc eval_shard.cc frame_loop.cc ${BUILD_INFO_CC})
+set(HARNESS_SRCS estimators.cc example_frames.cc exec_estimator.cc eval_folder.cc eval_loop.cc eval_shard.cc frame_loop.cc ${BUILD_INFO_CC})
 set(HARNESS_LIBS rbpsim_scene rbpsim_shapes rbpsim_baselines rbpsim_report rbpsim_eval)
 if(TARGET rbpsim_dataset AND TARGET rbpsim_scene)
   list(APPEND HARNESS_SRCS eval_data.cc)
   list(APPEND HARNESS_LIBS rbpsim_dataset)
+  set(HARNESS_HAVE_PNG ON)
 else()
   list(APPEND HARNESS_SRCS eval_data_stub.cc)
 endif()
@@ -27,8 +28,11 @@ rbpsim_add_library(
   NAME rbpsim_harness
   SRCS ${HARNESS_SRCS}
   PUBLIC_LINK_LIBS ${HARNESS_LIBS}
-  PRIVATE_LINK_LIBS TBB::tbb)
+  PRIVATE_LINK_LIBS TBB::tbb nlohmann_json::nlohmann_json)
 add_dependencies(rbpsim_harness rbpsim_build_info)
+if(HARNESS_HAVE_PNG)
+  target_compile_definitions(rbpsim_harness PRIVATE RBPSIM_HARNESS_HAVE_PNG)
+endif()
 if(TARGET rbpsim_pose)
   target_link_libraries(rbpsim_harness PRIVATE rbpsim_pose)
   target_compile_definitions(rbpsim_harness PRIVATE RBPSIM_HARNESS_HAVE_POSE)

@@ -5,6 +5,9 @@
 //   oracle        ground truth + configured noise            nothing
 //   icp           shape prior + Umeyama ICP                  priors folder
 //   rbp:PATH      RBP-Pose from a checkpoint                 a LibTorch build
+//   torchscript:PATH  a user's torch.jit.save model          a LibTorch build, priors folder
+//                     (contract: pose/torchscript_estimator.h)
+//   exec:COMMAND  a child process speaking JSON lines        /bin/sh (harness/exec_estimator.h)
 //
 // The rbp estimator is built by src/pose (rbp_pose.h has no torch headers);
 // a build without LibTorch (RBPSIM_WITH_TORCH=OFF) rejects it with exit 2.
@@ -19,8 +22,9 @@
 namespace rbpsim::harness {
 
 struct EstimatorOptions {
-  std::string name = "oracle";           ///< oracle | icp | rbp:PATH
-  std::string priors = "assets/priors";  ///< shape priors folder (icp)
+  std::string name = "oracle";  ///< oracle | icp | rbp:PATH | torchscript:PATH | exec:COMMAND
+  std::string priors = "assets/priors";  ///< shape priors folder (icp, torchscript)
+  double exec_timeout_s = 60;            ///< exec: seconds per request
   std::string rbp_preset = "cpu";        ///< network preset of an rbp:PATH checkpoint
   int threads = 2;                       ///< LibTorch threads of rbp (0 = all cores)
   baselines::OracleOptions oracle;

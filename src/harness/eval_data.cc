@@ -84,7 +84,7 @@ EvalRun EvaluateDataset(const DatasetLayout& layout, PoseEstimator& estimator,
   double estimate_s = 0.0;
   EvalRun run;
   run.records = internal::RunFrames(
-      static_cast<int>(frames.size()), options.threads, estimator, estimate_s,
+      static_cast<int>(frames.size()), options.threads, estimator, estimate_s, options.progress,
       [&](int j, const internal::EstimateFn& estimate) {
         const int i = frames[j];  // the image's index in the whole dataset, whatever the shard
         const auto t0 = Clock::now();

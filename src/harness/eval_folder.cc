@@ -21,6 +21,7 @@ eval::Summary WriteEvalFolder(const fs::path& out, EvalRun run,
   eval::Summary summary = eval::Summarize(run.records);
   run.info.timing["summary_s"] = internal::Seconds(t_report);
   report::WriteMetricsJson(staging.staging() / "metrics.json", run.records, run.info);
+  WriteExampleFrames(staging.staging(), run.examples, run.records);
   // The page reads the files just written, so it shows exactly what they hold.
   report::WriteHtmlReport(staging.staging(), staging.staging() / "index.html");
   for (const auto& [name, bytes] : extra_files) WriteFileAtomic(staging.staging() / name, bytes);

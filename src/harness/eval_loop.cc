@@ -37,6 +37,8 @@ void LoopOptions::Check() const {
   if (frames < 0) ThrowInputError("--frames must be >= 0 (got {})", frames);
   if (threads < 0) ThrowInputError("--threads must be >= 0 (got {})", threads);
   shard.Check();
+  if (examples.fixed < 0 || examples.worst < 0)
+    ThrowInputError("--examples must be >= 0 (got {})", std::min(examples.fixed, examples.worst));
 }
 
 EvalRun EvaluateSuite(const scene::Suite& suite, PoseEstimator& estimator,
@@ -55,7 +57,7 @@ EvalRun EvaluateSuite(const scene::Suite& suite, PoseEstimator& estimator,
   double estimate_s = 0.0;
   EvalRun run;
   run.records = internal::RunFrames(
-      static_cast<int>(frames.size()), options.threads, estimator, estimate_s,
+      static_cast<int>(frames.size()), options.threads, estimator, estimate_s, options.progress,
       [&](int i, const internal::EstimateFn& estimate) {
         const int frame = frames[i];
         const auto t0 = Clock::now();
@@ -68,6 +70,13 @@ EvalRun EvaluateSuite(const scene::Suite& suite, PoseEstimator& estimator,
   run.info.seed = suite.seed;
   internal::FinishRun(suite.name, estimator, static_cast<int>(frames.size()), num_frames, options,
                       "synthesize_s", synth_ns * 1e-9, estimate_s, run_s, run);
+  if (options.examples.fixed > 0 || options.examples.worst > 0) {
+    const auto t_examples = Clock::now();
+    ExampleOptions examples = options.examples;
+    examples.threads = internal::WorkerCount(options.threads);
+    run.examples = RenderExampleFrames(synthesizer, run.records, examples);
+    run.info.timing["examples_s"] = Seconds(t_examples);
+  }
   return run;
 }
 

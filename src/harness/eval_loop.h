@@ -18,6 +18,7 @@
 //                                                 *estimator, {});
 //   harness::WriteEvalFolder("reports/ci", run);
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -25,6 +26,7 @@
 #include "core/object_sample.h"
 #include "core/shard.h"
 #include "eval/record.h"
+#include "harness/example_frames.h"
 #include "report/metrics_json.h"
 #include "scene/suite.h"
 
@@ -37,6 +39,7 @@ struct EvalRun {
   report::RunInfo info;  ///< info.num_frames: the frames evaluated (this shard's)
   Shard shard;           ///< which frames of the frame set were evaluated
   int frames_total = 0;  ///< frames in the frame set (all shards)
+  std::vector<ExampleFrame> examples;  ///< suite runs: the report's example frames
 };
 
 struct LoopOptions {
@@ -44,7 +47,13 @@ struct LoopOptions {
   bool gt_masks = false;  ///< exact visible masks instead of the detector's
   int threads = 2;        ///< frame workers (0 = all cores)
   Shard shard;            ///< evaluate only this shard's frames (eval_shard.h)
-  /// Throws InputError when frames < 0, threads < 0 or the shard is invalid.
+  /// Called after each frame with (frames done, frames in the run), one call at
+  /// a time (for a progress bar); may be empty.
+  std::function<void(int, int)> progress;
+  /// Example frames of suite runs (example_frames.h); fixed = worst = 0: none.
+  ExampleOptions examples;
+  /// Throws InputError when frames, threads or the example counts are < 0 or the
+  /// shard is invalid.
   void Check() const;
 };
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cmath>
 
 namespace rbpsim::harness::internal {
 
@@ -24,16 +25,24 @@ void FinishRun(const std::string& suite, const PoseEstimator& estimator, int fra
 
 std::vector<eval::Record> RunFrames(
     int count, int threads, PoseEstimator& estimator, double& estimate_s,
+    const std::function<void(int, int)>& progress,
     const std::function<std::vector<eval::Record>(int, const EstimateFn&)>& frame_records) {
   std::vector<std::vector<eval::Record>> per_frame(count);
   std::vector<std::exception_ptr> errors(count);
   std::atomic<int64_t> estimate_ns{0};
   std::mutex estimator_mutex;  // estimators need not be thread-safe
+  std::mutex progress_mutex;
+  int done = 0;
   const EstimateFn estimate = [&](const std::vector<ObjectSample>& samples) {
     std::lock_guard<std::mutex> lock(estimator_mutex);
     const auto t0 = Clock::now();
     std::vector<PoseEstimate> estimates = estimator.Estimate(samples);
-    estimate_ns += std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t0).count();
+    const int64_t ns =
+        std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t0).count();
+    estimate_ns += ns;
+    // Batched estimators share the batch's time evenly among its objects.
+    for (PoseEstimate& e : estimates)
+      if (std::isnan(e.latency_ms)) e.latency_ms = ns * 1e-6 / estimates.size();
     return estimates;
   };
   tbb::task_arena arena(WorkerCount(threads));
@@ -43,6 +52,10 @@ std::vector<eval::Record> RunFrames(
         per_frame[frame] = frame_records(frame, estimate);
       } catch (...) {
         errors[frame] = std::current_exception();
+      }
+      if (progress) {
+        std::lock_guard<std::mutex> lock(progress_mutex);
+        progress(++done, count);
       }
     });
   });

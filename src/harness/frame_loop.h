@@ -30,8 +30,10 @@ int WorkerCount(int threads);
 /// a lock and adds its time to `estimate_s`. The first failing frame's exception
 /// (lowest k) is rethrown after the loop, so errors do not depend on scheduling.
 using EstimateFn = std::function<std::vector<PoseEstimate>(const std::vector<ObjectSample>&)>;
+/// `progress(done, count)` is called after each frame, serialized (may be empty).
 std::vector<eval::Record> RunFrames(
     int count, int threads, PoseEstimator& estimator, double& estimate_s,
+    const std::function<void(int, int)>& progress,
     const std::function<std::vector<eval::Record>(int, const EstimateFn&)>& frame_records);
 
 /// What both sources record of a finished run: names, frame counts, shard and

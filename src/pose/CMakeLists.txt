@@ -20,7 +20,7 @@ find_package(Torch REQUIRED GLOBAL)
 # The torch translation units (~20 s each).
 rbpsim_add_library(
   NAME rbpsim_pose
-  SRCS gcn3d.cc posenet.cc fast_inference.cc checkpoint.cc rbp_pose.cc
+  SRCS gcn3d.cc posenet.cc fast_inference.cc checkpoint.cc rbp_pose.cc torchscript_estimator.cc
   PUBLIC_LINK_LIBS rbpsim_pose_base ${TORCH_LIBRARIES}
   PRIVATE_LINK_LIBS nlohmann_json::nlohmann_json TBB::tbb)
 

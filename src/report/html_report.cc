@@ -13,6 +13,8 @@
 
 #include "core/category.h"
 #include "core/error.h"
+#include "eval/bootstrap_ci.h"
+#include "eval/paired_tests.h"
 #include "report/metrics_doc.h"
 #include "report/metrics_json.h"
 #include "report/records_io.h"
@@ -48,6 +50,69 @@ constexpr const char* kMeanColor = "#111827";
 std::string ClassColor(const std::string& name) {
   const int i = ClassOrder(name);
   return i < kNumCategories ? kClassColors[i] : "#9ca3af";
+}
+
+// ---------------------------------------------------------------------------
+// 95 % intervals of the figures, from the records (bootstrap_ci.h): none when
+// the page has no records.
+
+using ApIntervals = std::array<eval::Interval, eval::kNumReported>;
+
+int ReportedIndex(const std::string& key) {
+  for (int k = 0; k < eval::kNumReported; ++k)
+    if (key == eval::kReportedNames[k]) return k;
+  return -1;
+}
+
+class Intervals {
+ public:
+  Intervals(const std::vector<eval::Record>* records, const HtmlReportOptions& options) {
+    if (!records) return;
+    bootstrap_.draws = options.bootstrap_draws;
+    have_ = true;
+    std::map<std::string, std::vector<eval::Record>> by_class;
+    for (const eval::Record& r : *records) {
+      by_class[std::string(CategoryName(r.category))].push_back(r);
+      std::map<std::string, std::string> key = r.factors;
+      for (const std::string& f : kPerObjectFactors) key.erase(f);
+      by_cell_[key].push_back(r);
+    }
+    rows_["mean"] = eval::BootstrapApIntervals({*records}, bootstrap_);
+    for (const auto& [name, rs] : by_class) rows_[name] = eval::BootstrapApIntervals({rs}, bootstrap_);
+  }
+  bool have() const { return have_; }
+  /// A row of the accuracy table ("mean" or a class); null without records.
+  const ApIntervals* Row(const std::string& name) const {
+    const auto it = rows_.find(name);
+    return it == rows_.end() ? nullptr : &it->second;
+  }
+  /// A point of a sweep plot: the mean over its cells, of one class or ("") all.
+  ApIntervals Point(const SweepPoint& point, const std::string& class_name) const {
+    std::vector<std::vector<eval::Record>> groups;
+    for (const MetricsCell* cell : point.cells) {
+      const auto it = by_cell_.find(cell->factors);
+      if (it == by_cell_.end()) continue;
+      std::vector<eval::Record> group;
+      for (const eval::Record& r : it->second)
+        if (class_name.empty() || CategoryName(r.category) == class_name) group.push_back(r);
+      groups.push_back(std::move(group));
+    }
+    return eval::BootstrapApIntervals(groups, bootstrap_);
+  }
+  int draws() const { return bootstrap_.draws; }
+
+ private:
+  bool have_ = false;
+  eval::BootstrapOptions bootstrap_;
+  std::map<std::string, ApIntervals> rows_;
+  std::map<std::map<std::string, std::string>, std::vector<eval::Record>> by_cell_;
+};
+
+// "70.1–79.3" under a figure; nothing when the interval is unknown.
+std::string CiHtml(const eval::Interval& ci, double scale = 1.0) {
+  if (!std::isfinite(ci.low) || !std::isfinite(ci.high)) return "";
+  return fmt::format("<span class=\"ci\">{:.1f}–{:.1f}</span>", scale * ci.low,
+                     scale * ci.high);
 }
 
 // ---------------------------------------------------------------------------
@@ -97,10 +162,20 @@ std::string Num(double v, int decimals) { return fmt::format("{:.{}f}", v, decim
 std::string Count(double v) { return FormatValue(v, 0); }
 
 // A percentage cell shaded by its value (a light blue ramp reads as a heat map).
-std::string ApCell(double v) {
+// `ci` (may be null) is its 95 % interval, shown small under it.
+std::string ApCell(double v, const eval::Interval* ci = nullptr) {
   const double a = std::isfinite(v) ? std::clamp(v / 100.0, 0.0, 1.0) * 0.32 : 0.0;
-  return fmt::format("<td class=\"num\" style=\"background:rgba(37,99,235,{:.3f})\">{}</td>", a,
-                     Pct(v));
+  return fmt::format("<td class=\"num\" style=\"background:rgba(37,99,235,{:.3f})\">{}{}</td>", a,
+                     Pct(v), ci ? CiHtml(*ci) : std::string());
+}
+
+// "n (p%)" with the Wilson 95 % interval of the rate under it.
+std::string RateCell(double count, double total) {
+  const double rate = total > 0 ? count / total : 0.0;
+  const eval::Interval ci = eval::WilsonInterval(static_cast<int64_t>(count),
+                                                 static_cast<int64_t>(total), 0.95);
+  return fmt::format("<td class=\"num\">{} ({}%){}</td>", Count(count), Pct(100 * rate),
+                     CiHtml(ci, 100.0));
 }
 
 constexpr const char* kCss = R"css(
@@ -132,6 +207,7 @@ thead tr.group th { text-align: center; color: #6b7280; font-weight: 500; font-s
   border-bottom: 1px solid #e5e7eb; }
 th.left, td.left { text-align: left; }
 td.num { text-align: right; }
+td .ci { display: block; font-size: 10.5px; line-height: 1.2; color: #6b7280; font-weight: 400; }
 tr.mean td { font-weight: 650; border-bottom: 1px solid #d1d5db; }
 .swatch { display: inline-block; width: 10px; height: 10px; border-radius: 2px;
   margin-right: 6px; vertical-align: -1px; }
@@ -139,6 +215,12 @@ tr.mean td { font-weight: 650; border-bottom: 1px solid #d1d5db; }
 .plot svg { display: block; max-width: 100%; height: auto; }
 .axis-block { border-top: 1px solid #eef0f3; padding-top: 6px; margin-top: 12px; }
 .axis-block:first-of-type { border-top: none; margin-top: 0; }
+.gallery { display: grid; grid-template-columns: repeat(auto-fill, minmax(320px, 1fr));
+  gap: 14px; margin-top: 10px; }
+.gallery figure { margin: 0; }
+.gallery img { display: block; width: 100%; height: auto; border-radius: 6px;
+  border: 1px solid #e5e7eb; }
+.gallery figcaption { font-size: 12px; color: #4b5563; margin-top: 3px; }
 code { font-family: ui-monospace, SFMono-Regular, Menlo, Consolas, monospace; font-size: 12.5px; }
 footer { color: #9ca3af; font-size: 12px; text-align: center; margin-top: 10px; }
 )css";
@@ -201,7 +283,7 @@ std::string ClassCell(const MetricsRow& row) {
       ClassColor(row.name), Esc(row.name));
 }
 
-std::string AccuracyTable(const MetricsDoc& doc) {
+std::string AccuracyTable(const MetricsDoc& doc, const Intervals& intervals) {
   std::string o =
       "<table class=\"metrics\">\n<thead>\n<tr class=\"group\"><th></th><th colspan=\"2\">"
       "</th><th colspan=\"3\">3D IoU AP, legacy NOCS IoU</th><th colspan=\"3\">3D IoU AP, "
@@ -214,9 +296,11 @@ std::string AccuracyTable(const MetricsDoc& doc) {
   for (const MetricsRow* r : rows) {
     o += fmt::format("<tr{}>", r->name == "mean" ? " class=\"mean\"" : "");
     o += ClassCell(*r);
-    o += fmt::format("<td class=\"num\">{}</td><td class=\"num\">{} ({}%)</td>", Count(r->objects),
-                     Count(r->failures), Pct(100 * r->failure_rate));
-    for (const auto& [key, label] : kPercent) o += ApCell(r->percent.at(key));
+    o += fmt::format("<td class=\"num\">{}</td>", Count(r->objects));
+    o += RateCell(r->failures, r->objects);
+    const ApIntervals* ci = intervals.Row(r->name);
+    for (const auto& [key, label] : kPercent)
+      o += ApCell(r->percent.at(key), ci ? &(*ci)[ReportedIndex(key)] : nullptr);
     o += "</tr>\n";
   }
   o += "</tbody>\n</table>\n";
@@ -251,19 +335,31 @@ std::string ErrorTable(const MetricsDoc& doc) {
   return o;
 }
 
-std::string MetricsSection(const MetricsDoc& doc) {
-  std::string o = "<section class=\"card\">\n<h2>Accuracy</h2>\n";
-  o += AccuracyTable(doc);
+std::string MetricsSection(const MetricsDoc& doc, const Intervals& intervals, bool examples) {
+  std::string o = "<section class=\"card\" id=\"accuracy\">\n<h2>Accuracy</h2>\n";
+  o += AccuracyTable(doc, intervals);
   o += "<p class=\"note\">Average precision in percent, NOCS-style (VOC all-point AP over "
        "predictions ranked by score; the mean is over the classes present). Legacy IoU is the "
        "official NOCS <code>compute_3d_iou_new</code> number, kept for comparison with published "
        "tables; exact IoU is the oriented-box IoU. Pose APs count only pairs matched at legacy "
        "IoU 0.1, so failures lower the IoU APs but not the pose APs (as in the official "
        "evaluation). See <code>src/eval/README.md</code>.</p>\n";
+  o += intervals.have()
+           ? fmt::format("<p class=\"note\">Small numbers: 95 % intervals, percentile bootstrap over "
+                         "frames ({} draws, the whole AP recomputed on each) for the APs, Wilson "
+                         "score interval for the failure rate.</p>\n",
+                         intervals.draws())
+           : "<p class=\"note\">Small numbers: Wilson 95 % intervals of the failure rate; the "
+             "APs' intervals need records.jsonl.</p>\n";
   o += "<h3>Errors</h3>\n" + ErrorTable(doc);
   o += "<p class=\"note\">Over the objects with a prediction; rotation error about the "
        "symmetry axis only for y-symmetric objects (bottle, bowl, can, mug with hidden "
-       "handle).</p>\n</section>\n";
+       "handle).</p>\n";
+  if (examples)
+    o += "<p class=\"note\">The objects with the largest errors and a few fixed frames, drawn "
+         "on the depth image: <a href=\"#worst-objects\">worst objects</a>, "
+         "<a href=\"#examples\">example frames</a>.</p>\n";
+  o += "</section>\n";
   return o;
 }
 
@@ -279,7 +375,8 @@ std::vector<std::string> ClassesOnAxis(const SweepAxis& axis) {
   return out;
 }
 
-std::string AxisHtml(const SweepAxis& axis, const HtmlReportOptions& options) {
+std::string AxisHtml(const SweepAxis& axis, const HtmlReportOptions& options,
+                     const Intervals& intervals) {
   const AxisInfo info = DescribeAxis(axis.name);
   const std::string title = info.title ? info.title : axis.name;
   const std::string x_label = info.x_label ? info.x_label : axis.name;
@@ -301,6 +398,22 @@ std::string AxisHtml(const SweepAxis& axis, const HtmlReportOptions& options) {
     x_axis.min = xs[0] - 1, x_axis.max = xs[0] + 1;
   }
   const std::vector<std::string> classes = ClassesOnAxis(axis);
+  // Intervals per class ("" = the class mean) and point.
+  std::map<std::string, std::vector<ApIntervals>> point_ci;
+  if (intervals.have())
+    for (const std::string& c : [&] {
+           std::vector<std::string> all = classes;
+           all.push_back("");
+           return all;
+         }())
+      for (const SweepPoint& p : axis.points) point_ci[c].push_back(intervals.Point(p, c));
+  auto add_ci = [&](PlotSeries& s, const std::string& c, int k) {
+    if (!point_ci.count(c) || k < 0) return;
+    for (const ApIntervals& ci : point_ci[c]) {
+      s.y_low.push_back(ci[k].low);
+      s.y_high.push_back(ci[k].high);
+    }
+  };
   std::vector<PlotPanel> panels;
   for (const std::string& metric : options.sweep_metrics) {
     PlotPanel panel;
@@ -317,6 +430,7 @@ std::string AxisHtml(const SweepAxis& axis, const HtmlReportOptions& options) {
       s.opacity = 0.6;
       s.x = xs;
       for (const SweepPoint& p : axis.points) s.y.push_back(CellMean(p, c, get));
+      add_ci(s, c, ReportedIndex(metric));
       panel.series.push_back(std::move(s));
     }
     PlotSeries mean;
@@ -325,6 +439,8 @@ std::string AxisHtml(const SweepAxis& axis, const HtmlReportOptions& options) {
     mean.width = 2.8;
     mean.x = xs;
     for (const SweepPoint& p : axis.points) mean.y.push_back(CellMean(p, "", get));
+    add_ci(mean, "", ReportedIndex(metric));
+    mean.band = true;
     panel.series.push_back(std::move(mean));
     panels.push_back(std::move(panel));
   }
@@ -344,6 +460,9 @@ std::string AxisHtml(const SweepAxis& axis, const HtmlReportOptions& options) {
         "<p class=\"note\">Each point is the unweighted mean over the {} sweep cells "
         "that share this value (the other axes vary).</p>\n",
         max_cells);
+  if (intervals.have())
+    o += "<p class=\"note\">Shaded band (class mean) and bars (classes): 95 % intervals, "
+         "bootstrap over each cell's frames.</p>\n";
   // The numbers behind the mean line.
   o += "<table class=\"axis\">\n<thead>\n<tr><th class=\"left\">" + Esc(axis.name) +
        "</th><th>objects</th><th>failures</th>";
@@ -354,13 +473,13 @@ std::string AxisHtml(const SweepAxis& axis, const HtmlReportOptions& options) {
     double objects = 0, failures = 0;
     for (const MetricsCell* c : p.cells)
       objects += c->overall.objects, failures += c->overall.failures;
-    o += fmt::format(
-        "<tr><td class=\"left\">{}</td><td class=\"num\">{}</td>"
-        "<td class=\"num\">{} ({}%)</td>",
-        Esc(PrettyFactorLabel(p.value)), Count(objects), Count(failures),
-        Pct(objects > 0 ? 100 * failures / objects : 0.0));
+    o += fmt::format("<tr><td class=\"left\">{}</td><td class=\"num\">{}</td>",
+                     Esc(PrettyFactorLabel(p.value)), Count(objects));
+    o += RateCell(failures, objects);
+    const size_t index = static_cast<size_t>(&p - axis.points.data());
     for (const std::string& metric : options.sweep_metrics)
-      o += ApCell(CellMean(p, "", [&metric](const MetricsRow& r) { return r.percent.at(metric); }));
+      o += ApCell(CellMean(p, "", [&metric](const MetricsRow& r) { return r.percent.at(metric); }),
+                  point_ci.count("") ? &point_ci[""][index][ReportedIndex(metric)] : nullptr);
     o += fmt::format(
         "<td class=\"num\">{}</td><td class=\"num\">{}</td></tr>\n",
         Num(CellMean(p, "", [](const MetricsRow& r) { return r.rotation.median; }), 2),
@@ -371,7 +490,7 @@ std::string AxisHtml(const SweepAxis& axis, const HtmlReportOptions& options) {
 }
 
 std::string SweepSection(const MetricsDoc& doc, const std::vector<eval::Record>* records,
-                         const HtmlReportOptions& options) {
+                         const HtmlReportOptions& options, const Intervals& intervals) {
   std::string o = "<section class=\"card\" id=\"sweeps\">\n<h2>Robustness sweeps</h2>\n";
   const std::vector<SweepAxis> axes = FindSweepAxes(doc, records);
   if (axes.empty()) {
@@ -383,7 +502,7 @@ std::string SweepSection(const MetricsDoc& doc, const std::vector<eval::Record>*
       "<p class=\"note\">Accuracy against each swept factor, one line per class "
       "and the class mean (bold). {} axes, {} cells.</p>\n",
       axes.size(), doc.cells.size());
-  for (const SweepAxis& axis : axes) o += AxisHtml(axis, options);
+  for (const SweepAxis& axis : axes) o += AxisHtml(axis, options, intervals);
   o += "</section>\n";
   return o;
 }
@@ -576,6 +695,56 @@ std::string DistributionSection(const std::vector<eval::Record>& records,
   return o;
 }
 
+std::string ExampleId(const ExampleRef& e) {
+  return e.instance < 0 ? fmt::format("example-{}", e.frame)
+                        : fmt::format("example-{}-{}", e.frame, e.instance);
+}
+
+std::string ExampleCaption(const ExampleRef& e) {
+  std::string o = fmt::format("frame {}", e.frame);
+  if (e.instance >= 0) o += fmt::format(", {} (instance {})", e.category, e.instance);
+  if (e.rotation_deg)
+    o += fmt::format(": {}°, {} cm", FormatValue(*e.rotation_deg, 1),
+                     FormatValue(e.translation_cm ? *e.translation_cm : kNaN, 1));
+  return o;
+}
+
+// The worst objects (rows link to their frames) and the gallery.
+std::string ExamplesSection(const std::vector<ExampleRef>& examples) {
+  std::string o = "<section class=\"card\" id=\"examples\">\n<h2>Example frames</h2>\n";
+  o += "<p class=\"note\">Sensor depth (near = yellow, far = blue, no measurement = grey) with "
+       "the ground-truth boxes in <strong style=\"color:#16a34a\">green</strong> and the "
+       "predictions in <strong style=\"color:#dc2626\">red</strong>; the object of interest is "
+       "drawn thick. Click an image for full size.</p>\n";
+  bool any_worst = false;
+  for (const ExampleRef& e : examples) any_worst = any_worst || e.instance >= 0;
+  if (any_worst) {
+    o += "<h3 id=\"worst-objects\">Worst objects</h3>\n<table class=\"worst\">\n<thead>\n<tr>"
+         "<th class=\"left\">by</th><th>frame</th><th class=\"left\">class</th><th>instance</th>"
+         "<th>rotation error (°)</th><th>translation error (cm)</th><th class=\"left\">frame"
+         "</th></tr>\n</thead>\n<tbody>\n";
+    for (const ExampleRef& e : examples) {
+      if (e.instance < 0) continue;
+      o += fmt::format(
+          "<tr><td class=\"left\">{}</td><td class=\"num\">{}</td><td class=\"left\">{}</td>"
+          "<td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>"
+          "<td class=\"left\"><a href=\"#{}\">view</a></td></tr>\n",
+          Esc(e.why.substr(6)), e.frame, Esc(e.category), e.instance,
+          e.rotation_deg ? FormatValue(*e.rotation_deg, 2) : "-",
+          e.translation_cm ? FormatValue(*e.translation_cm, 2) : "-", ExampleId(e));
+    }
+    o += "</tbody>\n</table>\n";
+  }
+  o += "<div class=\"gallery\">\n";
+  for (const ExampleRef& e : examples)
+    o += fmt::format(
+        "<figure id=\"{0}\"><a href=\"{1}\"><img src=\"{1}\" alt=\"{2}\" width=\"320\" "
+        "height=\"240\"></a><figcaption><strong>{3}</strong> · {2}</figcaption></figure>\n",
+        ExampleId(e), Esc(e.file), Esc(ExampleCaption(e)), Esc(e.why));
+  o += "</div>\n</section>\n";
+  return o;
+}
+
 }  // namespace
 
 void HtmlReportOptions::Check() const {
@@ -589,6 +758,8 @@ void HtmlReportOptions::Check() const {
       ThrowInputError("report: unknown sweep metric \"{}\" (use one of {})", m, names);
     }
   }
+  if (bootstrap_draws < 100)
+    ThrowInputError("report: --bootstrap must be >= 100 (got {})", bootstrap_draws);
   if (!(rotation_cdf_max_deg >= 0) || !(translation_cdf_max_cm >= 0))
     ThrowInputError("report: CDF ranges must be >= 0 (got {}, {})", rotation_cdf_max_deg,
                     translation_cdf_max_cm);
@@ -596,8 +767,10 @@ void HtmlReportOptions::Check() const {
 
 std::string BuildHtmlReport(const json& metrics, const std::string& source,
                             const std::vector<eval::Record>* records,
-                            const HtmlReportOptions& options) {
+                            const HtmlReportOptions& options,
+                            const std::vector<ExampleRef>* examples) {
   options.Check();
+  if (examples && examples->empty()) examples = nullptr;
   const MetricsDoc doc = ParseMetricsDoc(metrics, source);
   if (records && records->empty()) records = nullptr;
   std::string o =
@@ -606,10 +779,12 @@ std::string BuildHtmlReport(const json& metrics, const std::string& source,
   o += fmt::format("<title>rbpsim report: {} ({})</title>\n", Esc(doc.suite), Esc(doc.estimator));
   o += fmt::format("<style>{}</style>\n</head>\n<body>\n<main>\n", kCss);
   o += HeaderHtml(doc, records);
-  o += MetricsSection(doc);
-  o += SweepSection(doc, records, options);
+  const Intervals intervals(records, options);
+  o += MetricsSection(doc, intervals, examples && !examples->empty());
+  o += SweepSection(doc, records, options, intervals);
   o += CurvesSection(doc);
   if (records) o += DistributionSection(*records, options);
+  if (examples) o += ExamplesSection(*examples);
   o += fmt::format(
       "<footer>Written by <code>rbpsim report</code> from metrics.json (schema "
       "rbpsim.metrics v{}){}.</footer>\n",
@@ -634,8 +809,9 @@ void WriteHtmlReport(const fs::path& run_dir, const fs::path& out,
   std::vector<eval::Record> records;
   const bool have_records = fs::exists(records_path, ec);
   if (have_records) records = ReadRecordsJsonl(records_path);
-  const std::string html =
-      BuildHtmlReport(metrics, metrics_path.string(), have_records ? &records : nullptr, options);
+  const std::vector<ExampleRef> examples = ReadExamples(run_dir);
+  const std::string html = BuildHtmlReport(
+      metrics, metrics_path.string(), have_records ? &records : nullptr, options, &examples);
   WriteFileAtomic(out, html);
 }
 

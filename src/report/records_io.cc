@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
 #include <set>
 #include <sstream>
 
@@ -77,6 +78,7 @@ json RecordToJson(const eval::Record& r) {
             {"instance", r.instance}, {"category", std::string(CategoryName(r.category))},
             {"score", r.score},       {"handle_visible", r.handle_visible},
             {"factors", r.factors},   {"gt", BoxToJson(r.gt)}};
+  j["latency_ms"] = std::isfinite(r.latency_ms) ? json(r.latency_ms) : json(nullptr);
   if (r.has_prediction) {
     const eval::ObjectErrors& e = r.errors;
     j["pred"] = BoxToJson(r.pred);
@@ -110,6 +112,12 @@ eval::Record RecordFromJson(const json& j, const std::string& where) {
   if (j.contains("factors"))
     r.factors = Get<std::map<std::string, std::string>>(j, "factors", where);
   r.gt = BoxFromJson(Field(j, "gt", where), where + ": gt");
+  // Optional (files before the field have none); null = not measured.
+  if (j.contains("latency_ms") && !j.at("latency_ms").is_null()) {
+    r.latency_ms = Get<double>(j, "latency_ms", where);
+    if (!std::isfinite(r.latency_ms) || r.latency_ms < 0)
+      ThrowInputError("{}: field \"latency_ms\" must be a non-negative number or null", where);
+  }
   const json& pred = Field(j, "pred", where);
   if (pred.is_null()) {
     const json& failure = Field(j, "failure", where);
@@ -157,7 +165,7 @@ std::string RecordsCsv(const std::vector<eval::Record>& records) {
   }
   out +=
       ",rotation_deg,translation_cm,size_rel_x,size_rel_y,size_rel_z,size_rel_mean,iou_legacy,"
-      "iou_true";
+      "iou_true,latency_ms";
   for (const std::string& name : factor_names) out += "," + CsvField("factor." + name);
   out += "\n";
   auto box_fields = [](const Box9D& b, bool present) {
@@ -181,6 +189,7 @@ std::string RecordsCsv(const std::vector<eval::Record>& records) {
     } else {
       out += ",,,,,,,,";
     }
+    out += "," + (std::isfinite(r.latency_ms) ? Num(r.latency_ms) : std::string());
     for (const std::string& name : factor_names) {
       const auto it = r.factors.find(name);
       out += "," + (it == r.factors.end() ? std::string() : CsvField(it->second));

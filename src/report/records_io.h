@@ -10,7 +10,8 @@
 //    "pred": {"R": [...], "t": [...], "s": [...]} | null,
 //    "failure": "too few points (12 < 32)" | null,
 //    "errors": {"rotation_deg": .., "translation_cm": .., "size_rel": [3],
-//               "iou_legacy": .., "iou_true": ..} | null}
+//               "iou_legacy": .., "iou_true": ..} | null,
+//    "latency_ms": estimator wall time for the object | null (not measured; optional)}
 
 #include <nlohmann/json.hpp>
 #include <string>

@@ -2,9 +2,13 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <cmath>
 #include <set>
 
 #include "core/error.h"
+#include "eval/bootstrap_ci.h"
+#include "report/compare_report.h"
 #include "report/metrics_json.h"
 #include "report/records_io.h"
 
@@ -173,13 +177,56 @@ json RegressionJson(const eval::RegressionResult& r, const EvalFolder& baseline,
           {"metrics", metrics}};
 }
 
+bool LatencyCheck::failed() const {
+  return max_ratio > 0 && std::isfinite(baseline_ms) && std::isfinite(run_ms) &&
+         run_ms > max_ratio * baseline_ms;
+}
+
+std::string LatencyCheck::Text() const {
+  auto ms = [](double v) { return std::isfinite(v) ? fmt::format("{:.2f} ms", v) : "not recorded"; };
+  std::string s = fmt::format("latency per object (median): baseline {}, run {}", ms(baseline_ms),
+                              ms(run_ms));
+  if (std::isfinite(baseline_ms) && std::isfinite(run_ms) && baseline_ms > 0)
+    s += fmt::format(" (x{:.2f})", run_ms / baseline_ms);
+  if (max_ratio <= 0) return s + "; not gated (--max-latency-ratio)";
+  return s + fmt::format("; {} at --max-latency-ratio {:g}", failed() ? "FAIL" : "ok", max_ratio);
+}
+
+LatencyCheck CheckLatency(const EvalFolder& baseline, const EvalFolder& run, double max_ratio) {
+  auto median = [](const EvalFolder& f) {
+    std::vector<double> v;
+    for (const eval::Record& r : f.records)
+      if (std::isfinite(r.latency_ms)) v.push_back(r.latency_ms);
+    if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
+    std::sort(v.begin(), v.end());
+    return eval::SortedQuantile(v, 0.5);
+  };
+  LatencyCheck c;
+  c.baseline_ms = median(baseline);
+  c.run_ms = median(run);
+  c.max_ratio = max_ratio;
+  return c;
+}
+
 void WriteRegression(const fs::path& out, const eval::RegressionResult& result,
-                     const EvalFolder& baseline, const EvalFolder& run) {
+                     const EvalFolder& baseline, const EvalFolder& run,
+                     const LatencyCheck& latency) {
   CheckReplaceableOutput(out, "regress.json");
   StagingDir staging(out);
-  WriteFileAtomic(staging.staging() / "regress.json",
-                  RegressionJson(result, baseline, run).dump(2) + "\n");
-  WriteFileAtomic(staging.staging() / "regress.md", RegressionMarkdown(result, baseline, run));
+  auto number = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
+  json doc = RegressionJson(result, baseline, run);
+  doc["latency"] = {{"baseline_ms_median", number(latency.baseline_ms)},
+                    {"run_ms_median", number(latency.run_ms)},
+                    {"max_ratio", latency.max_ratio},
+                    {"failed", latency.failed()}};
+  doc["compare"] = "compare/index.html";
+  WriteFileAtomic(staging.staging() / "regress.json", doc.dump(2) + "\n");
+  WriteFileAtomic(staging.staging() / "regress.md",
+                  RegressionMarkdown(result, baseline, run) + "\n" + latency.Text() +
+                      ".\n\nSide by side with 95 % intervals: [compare/index.html]"
+                      "(compare/index.html).\n");
+  // The comparison at the report's 95 %, so its intervals match the eval pages'.
+  WriteCompareReport(std::vector<EvalFolder>{baseline, run}, staging.staging() / "compare");
   staging.Commit();
 }
 

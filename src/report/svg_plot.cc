@@ -125,6 +125,45 @@ void AppendPanel(const PlotPanel& panel, double x0, const PlotLayout& layout, st
 
   // Series, clipped to the plot rectangle by clamping (no clipPath ids to collide).
   auto clamp_y = [&](double y) { return std::clamp(y, top, bottom); };
+  // Intervals first, so that every line is drawn over every band.
+  for (const PlotSeries& s : panel.series) {
+    const size_t n = std::min({s.x.size(), s.y_low.size(), s.y_high.size()});
+    auto ok = [&](size_t i) {
+      return std::isfinite(s.x[i]) && std::isfinite(s.y_low[i]) && std::isfinite(s.y_high[i]) &&
+             inside_x(s.x[i]);
+    };
+    if (s.band) {
+      // One polygon per run of finite intervals: along the upper edge, back along the lower.
+      for (size_t i = 0; i < n;) {
+        if (!ok(i)) {
+          ++i;
+          continue;
+        }
+        size_t j = i;
+        while (j < n && ok(j)) ++j;
+        std::string points;
+        for (size_t k = i; k < j; ++k)
+          points += fmt::format("{}{},{}", k == i ? "" : " ", Px(sx(s.x[k])),
+                                Px(clamp_y(sy(s.y_high[k]))));
+        for (size_t k = j; k-- > i;)
+          points += fmt::format(" {},{}", Px(sx(s.x[k])), Px(clamp_y(sy(s.y_low[k]))));
+        o += fmt::format(
+            "<polygon class=\"ci-band\" fill=\"{}\" fill-opacity=\"{}\" stroke=\"none\" "
+            "points=\"{}\"/>\n",
+            EscapeXml(s.color), Px(0.16 * s.opacity), points);
+        i = j;
+      }
+      continue;
+    }
+    for (size_t i = 0; i < n; ++i) {
+      if (!ok(i)) continue;
+      const double px = sx(s.x[i]), lo = clamp_y(sy(s.y_low[i])), hi = clamp_y(sy(s.y_high[i]));
+      o += fmt::format(
+          "<path class=\"ci-bar\" d=\"M{0},{1}V{2}M{3},{1}H{4}M{3},{2}H{4}\" stroke=\"{5}\" "
+          "stroke-width=\"1\" fill=\"none\"{6}/>\n",
+          Px(px), Px(lo), Px(hi), Px(px - 3), Px(px + 3), EscapeXml(s.color), Opacity(s));
+    }
+  }
   for (const PlotSeries& s : panel.series) {
     const size_t n = std::min(s.x.size(), s.y.size());
     std::string points;

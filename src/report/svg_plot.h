@@ -30,6 +30,11 @@ struct PlotSeries {
   bool dashed = false;
   bool markers = true;  ///< a dot at every point
   bool step = false;    ///< step line (x_i, y_i) -> (x_{i+1}, y_i), e.g. for CDFs
+  /// Interval of each point (same length as y, or empty = none); non-finite
+  /// entries are skipped. Drawn as a translucent band under the line when `band`,
+  /// else as an error bar with caps at each point.
+  std::vector<double> y_low, y_high;
+  bool band = false;
 };
 
 struct PlotAxis {

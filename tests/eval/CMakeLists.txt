@@ -27,4 +27,6 @@ rbpsim_add_test(NAME eval/paired_tests_test SRCS paired_tests_test.cc LINK_LIBS 
 if(TARGET rbpsim_baselines)
   rbpsim_add_test(NAME eval/regression_test SRCS regression_test.cc
                   LINK_LIBS rbpsim_eval rbpsim_baselines)
+  rbpsim_add_test(NAME eval/bootstrap_ci_test SRCS bootstrap_ci_test.cc
+                  LINK_LIBS rbpsim_eval rbpsim_baselines)
 endif()

@@ -8,3 +8,9 @@ rbpsim_add_test(NAME harness/eval_shard_test SRCS eval_shard_test.cc
                 LINK_LIBS rbpsim_core nlohmann_json::nlohmann_json)
 target_compile_definitions(harness_eval_shard_test PRIVATE RBPSIM_BINARY="$<TARGET_FILE:rbpsim>")
 add_dependencies(harness_eval_shard_test rbpsim)
+# exec:COMMAND and torchscript:PATH through `rbpsim eval` (Python children; the
+# torchscript case skips without Debian's python3-torch).
+rbpsim_add_test(NAME harness/exec_estimator_test SRCS exec_estimator_test.cc
+                LINK_LIBS rbpsim_core nlohmann_json::nlohmann_json)
+target_compile_definitions(harness_exec_estimator_test PRIVATE RBPSIM_BINARY="$<TARGET_FILE:rbpsim>")
+add_dependencies(harness_exec_estimator_test rbpsim)

@@ -52,6 +52,21 @@ TEST(RegressCommand, UnchangedRunPasses) {
   EXPECT_NE(r.output.find("PASS"), std::string::npos) << r.output;
 }
 
+TEST(RegressCommand, LatencyIsReportedAndGatedOnlyWhenAsked) {
+  const fs::path a = Eval("rot2", "--oracle-rot-deg 2");
+  const fs::path b = Eval("rot2_again", "--oracle-rot-deg 2");
+  RunResult r = RunRbpsim(Regress(a, b));
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("latency per object (median): baseline "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("not gated"), std::string::npos) << r.output;
+  // A ratio no real run can meet fails the gate on latency alone.
+  r = RunRbpsim(Regress(a, b, "--max-latency-ratio 0.000001"));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("FAIL at --max-latency-ratio"), std::string::npos) << r.output;
+  r = RunRbpsim(Regress(a, b, "--max-latency-ratio 1000000"));
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+}
+
 TEST(RegressCommand, MoreRotationNoiseFailsOnRotationMetrics) {
   const fs::path a = Eval("rot2", "--oracle-rot-deg 2");
   const fs::path b = Eval("rot5", "--oracle-rot-deg 5");
@@ -69,6 +84,17 @@ TEST(RegressCommand, MoreRotationNoiseFailsOnRotationMetrics) {
   for (const char* other : {"IoU25", "IoU50", "IoU75", "IoU25_true", "IoU50_true", "IoU75_true"})
     EXPECT_FALSE(failed.count(other)) << other << "\n" << r.output;
   EXPECT_NE(ReadFile(out / "regress.md").find("| 5deg2cm |"), std::string::npos);
+  // The verdict links the side-by-side page, written with it.
+  EXPECT_EQ(doc["compare"], "compare/index.html");
+  EXPECT_NE(ReadFile(out / "regress.md").find("(compare/index.html)"), std::string::npos);
+  const auto compare = nlohmann::json::parse(ReadFile(out / "compare" / "compare.json"));
+  EXPECT_EQ(compare["runs"].size(), 2u);
+  EXPECT_TRUE(compare["metrics"][6]["differences"][1]["paired"].get<bool>());
+  EXPECT_LT(compare["metrics"][6]["differences"][1]["difference"].get<double>(), 0);
+  EXPECT_NE(ReadFile(out / "compare" / "index.html").find("5deg2cm"), std::string::npos);
+  // Latency is reported (both runs recorded it), not gated.
+  EXPECT_TRUE(doc["latency"]["run_ms_median"].is_number());
+  EXPECT_FALSE(doc["latency"]["failed"].get<bool>());
   // The reverse is an improvement: reported, never failed.
   const RunResult back = RunRbpsim(Regress(b, a));
   EXPECT_EQ(back.exit_code, 0) << back.output;

@@ -7,7 +7,8 @@ if(NOT TARGET rbpsim_pose)
 endif()
 rbpsim_add_test(NAME pose/estimator_test SRCS estimator_test.cc LINK_LIBS rbpsim_pose)
 # Tests that use the LibTorch modules directly.
-foreach(name gcn3d_test network_test official_fixture_test checkpoint_test blas_test)
+foreach(name gcn3d_test network_test official_fixture_test checkpoint_test blas_test
+             torchscript_estimator_test)
   rbpsim_add_test(NAME pose/${name} SRCS ${name}.cc LINK_LIBS rbpsim_pose nlohmann_json::nlohmann_json)
 endforeach()
 

@@ -1,4 +1,5 @@
-foreach(name records_io_test metrics_json_test html_report_test train_report_test)
+foreach(name records_io_test metrics_json_test html_report_test train_report_test
+             compare_report_test)
   rbpsim_add_test(NAME report/${name} SRCS ${name}.cc LINK_LIBS rbpsim_report)
 endforeach()
 # `rbpsim report` end to end (the binary has the command whenever rbpsim_report is built).

@@ -117,7 +117,8 @@ std::string Table(const std::string& html, const std::string& cls, int n = 0) {
   return html.substr(pos, html.find("</table>", pos) - pos);
 }
 
-std::string Cell(double value) { return fmt::format(">{:.1f}</td>", value); }
+// A table figure: the value, then its interval (a <span>) or the cell's end.
+std::string Cell(double value) { return fmt::format(">{:.1f}<", value); }
 
 TEST(HtmlReport, TableHoldsTheMetricsValues) {
   const auto records = SweepRecords();
@@ -136,13 +137,107 @@ TEST(HtmlReport, TableHoldsTheMetricsValues) {
   // Not all equal (else the checks above would prove little).
   EXPECT_NE(metrics["overall"]["percent"]["5deg5cm"], metrics["overall"]["percent"]["10deg10cm"]);
   // 24 objects, one failure (a mug).
-  EXPECT_THAT(table, HasSubstr(">24</td><td class=\"num\">1 (4.2%)</td>"));
-  EXPECT_THAT(table, HasSubstr(">12</td><td class=\"num\">1 (8.3%)</td>"));
+  // Wilson 95 % of 1/24: [0.74 %, 20.2 %]; of 1/12: [1.5 %, 35.4 %].
+  EXPECT_THAT(table, HasSubstr(">24</td><td class=\"num\">1 (4.2%)<span class=\"ci\">0.7–20.2</span></td>"));
+  EXPECT_THAT(table, HasSubstr(">12</td><td class=\"num\">1 (8.3%)<span class=\"ci\">1.5–35.4</span></td>"));
   const std::string errors = Table(html, "errors");
   const double median = metrics["overall"]["errors"]["rotation_deg"]["median"].get<double>();
   EXPECT_THAT(errors, HasSubstr(fmt::format(">{:.2f}</td>", median)));
   EXPECT_THAT(html, HasSubstr("abc123"));
   EXPECT_THAT(html, HasSubstr("oracle"));
+}
+
+// Every AP of the accuracy table carries an interval that contains it.
+TEST(HtmlReport, EveryApCarriesABootstrapIntervalAroundIt) {
+  const auto records = SweepRecords();
+  const json metrics = SweepMetrics(records);
+  const std::string table = Table(BuildHtmlReport(metrics, "metrics.json", &records), "metrics");
+  int cells = 0;
+  for (size_t pos = table.find("rgba(37,99,235"); pos != std::string::npos;
+       pos = table.find("rgba(37,99,235", pos + 1)) {
+    const size_t open = table.find('>', pos) + 1, close = table.find("</td>", open);
+    const std::string cell = table.substr(open, close - open);
+    double value = 0, low = 0, high = 0;
+    ASSERT_EQ(std::sscanf(cell.c_str(), "%lf<span class=\"ci\">%lf–%lf</span>", &value, &low, &high), 3)
+        << cell;
+    EXPECT_LE(low, value + 0.05) << cell;
+    EXPECT_GE(high, value - 0.05) << cell;
+    ++cells;
+  }
+  EXPECT_EQ(cells, 3 * 11);  // mean, camera, mug x 11 APs
+  // Without records: no AP intervals, the failure rate keeps its Wilson interval.
+  const std::string bare = Table(BuildHtmlReport(metrics, "metrics.json", nullptr), "metrics");
+  EXPECT_THAT(bare, HasSubstr("1 (4.2%)<span class=\"ci\">0.7–20.2</span>"));
+  EXPECT_EQ(Count(bare, "class=\"ci\""), 3);
+}
+
+TEST(HtmlReport, SweepPlotsDrawIntervalBandsAndBars) {
+  const auto records = SweepRecords();
+  const std::string html = BuildHtmlReport(SweepMetrics(records), "metrics.json", &records);
+  const size_t axis = html.find("id=\"axis-noise_level\"");
+  const size_t svg = html.find("<svg ", axis);
+  const std::string figure = html.substr(svg, html.find("</svg>", svg) - svg);
+  // Per panel one band (the mean's 3 points) and bars for camera and mug (3 each).
+  EXPECT_EQ(Count(figure, "class=\"ci-band\""), 3);
+  EXPECT_EQ(Count(figure, "class=\"ci-bar\""), 3 * 2 * 3);
+  // The rows of the sweep table carry intervals too.
+  EXPECT_GE(Count(Table(html, "axis", 0), "class=\"ci\""), 3 * 4);
+}
+
+TEST(HtmlReport, ExampleFramesAreShownAndLinkedFromTheWorstObjectsTable) {
+  const auto records = SweepRecords();
+  const std::vector<ExampleRef> examples = ParseExamplesJson(R"({"schema": "rbpsim.examples",
+    "schema_version": 1, "examples": [
+    {"file": "examples/frame_0000.png", "frame": 0, "instance": -1, "why": "fixed",
+     "category": null, "rotation_deg": null, "translation_cm": null},
+    {"file": "examples/frame_0011_obj_1.png", "frame": 11, "instance": 1, "why": "worst rotation",
+     "category": "camera", "rotation_deg": 31.0, "translation_cm": 8.0}]})",
+                                                             "examples.json");
+  const std::string html =
+      BuildHtmlReport(SweepMetrics(records), "metrics.json", &records, {}, &examples);
+  EXPECT_THAT(html, HasSubstr("<figure id=\"example-0\"><a href=\"examples/frame_0000.png\">"));
+  EXPECT_THAT(html, HasSubstr("<figure id=\"example-11-1\">"));
+  const std::string worst = Table(html, "worst");
+  EXPECT_THAT(worst, HasSubstr("<a href=\"#example-11-1\">view</a>"));
+  EXPECT_THAT(worst, HasSubstr(">31</td>"));
+  EXPECT_THAT(html, HasSubstr("<a href=\"#worst-objects\">"));
+  EXPECT_EQ(CheckBalanced(html), "");
+}
+
+TEST(ExamplesDoc, RejectsAnythingButTheSchema) {
+  auto doc = [](const std::string& example) {
+    return R"({"schema": "rbpsim.examples", "schema_version": 1, "examples": [)" + example + "]}";
+  };
+  const std::string ok = R"({"file": "examples/a_1.png", "frame": 2, "instance": 3, "why": "fixed",
+    "category": "mug", "rotation_deg": 1.5, "translation_cm": null})";
+  const auto parsed = ParseExamplesJson(doc(ok), "x.json");
+  ASSERT_EQ(parsed.size(), 1u);
+  EXPECT_EQ(parsed[0].frame, 2);
+  EXPECT_EQ(*parsed[0].rotation_deg, 1.5);
+  EXPECT_FALSE(parsed[0].translation_cm.has_value());
+  auto error = [&](const std::string& text) {
+    try {
+      ParseExamplesJson(text, "x.json");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  auto with = [&](const std::string& from, const std::string& to) {
+    std::string t = ok;
+    t.replace(t.find(from), from.size(), to);
+    return doc(t);
+  };
+  EXPECT_THAT(error("{"), HasSubstr("x.json: malformed JSON"));
+  EXPECT_THAT(error(R"({"schema": "other"})"), HasSubstr("not an rbpsim.examples"));
+  EXPECT_THAT(error(with("examples/a_1.png", "../../etc/passwd.png")), HasSubstr("examples[0]: \"file\""));
+  EXPECT_THAT(error(with("examples/a_1.png", "examples/a b.png")), HasSubstr("\"file\""));
+  EXPECT_THAT(error(with("examples/a_1.png", "examples/x.svg")), HasSubstr("\"file\""));
+  EXPECT_THAT(error(with("\"frame\": 2", "\"frame\": -1")), HasSubstr("\"frame\" must be >= 0"));
+  EXPECT_THAT(error(with("\"frame\": 2", "\"frame\": 2.5")), HasSubstr("\"frame\" must be an integer"));
+  EXPECT_THAT(error(with("\"fixed\"", "\"best\"")), HasSubstr("\"why\""));
+  EXPECT_THAT(error(with("1.5", "\"big\"")), HasSubstr("\"rotation_deg\""));
+  EXPECT_THAT(error(with(", \"translation_cm\": null", "")), HasSubstr("missing \"translation_cm\""));
 }
 
 TEST(HtmlReport, OneSvgPerSweepAxisInSuiteOrder) {

@@ -72,6 +72,36 @@ TEST(ReportCommand, WritesIndexHtmlIntoTheRunFolderOrOut) {
   fs::remove_all(dir);
 }
 
+TEST(ReportCommand, CompareWritesTheSideBySidePage) {
+  const fs::path a = TempDir("cmp_a"), b = TempDir("cmp_b"), out = TempDir("cmp_out");
+  WriteRun(a);
+  WriteRun(b);
+  fs::remove_all(out);
+  RunResult r = RunRbpsim("report --compare " + a.string() + " " + b.string() + " --out " +
+                          out.string() + " --bootstrap 200");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(ReadFile(out / "index.html"), HasSubstr("rbpsim comparison"));
+  // Runs with a page are linked relative to the comparison's folder.
+  WriteFileAtomic(a / "index.html", "<!DOCTYPE html>");
+  r = RunRbpsim("report --compare " + a.string() + " " + b.string() + " --out " + out.string() +
+                " --bootstrap 200");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(ReadFile(out / "index.html"),
+              HasSubstr("<a href=\"../" + a.filename().string() + "/index.html\">"));
+  EXPECT_THAT(ReadFile(out / "compare.json"), HasSubstr("\"rbpsim.compare\""));
+  // A missing run: exit 2 naming it, the old page left as it was.
+  const std::string before = ReadFile(out / "index.html");
+  r = RunRbpsim("report --compare " + a.string() + " " + (a / "nope").string() + " --out " +
+                out.string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("nope: not a folder"));
+  EXPECT_EQ(ReadFile(out / "index.html"), before);
+  r = RunRbpsim("report --compare " + a.string() + " " + b.string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("--out DIR is required"));
+  for (const fs::path& d : {a, b, out}) fs::remove_all(d);
+}
+
 TEST(ReportCommand, BadInputExitsTwoNamingTheFile) {
   const fs::path dir = TempDir("bad");
   RunResult r = RunRbpsim("report --run " + (dir / "nope").string());

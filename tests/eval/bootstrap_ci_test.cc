@@ -1,0 +1,98 @@
+// The report's 95 % intervals (bootstrap over images), checked statistically
+// on synthetic oracle runs: over many independent 48-image runs the interval
+// covers the metric's value on a very large run about 95 % of the time;
+// averaging two independent cells narrows it by about 1/sqrt(2); a perfect
+// estimator's interval is the point 100; the draws are seeded.
+
+#include "eval/bootstrap_ci.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/error.h"
+#include "eval/synthetic_runs.h"
+
+namespace rbpsim::eval {
+namespace {
+
+using ::rbpsim::testing::OracleRecords;
+using ::rbpsim::testing::SyntheticObjects;
+
+baselines::OracleOptions Noise(uint64_t seed) {
+  baselines::OracleOptions o;
+  o.rotation_noise_deg = 4;
+  o.translation_noise_m = 0.015;
+  o.size_noise_rel = 0.08;
+  o.failure_rate = 0.05;
+  o.seed = seed;
+  return o;
+}
+
+int Index(const char* name) {
+  for (int k = 0; k < kNumReported; ++k)
+    if (std::string(kReportedNames[k]) == name) return k;
+  return -1;
+}
+
+TEST(BootstrapApIntervals, CoverAboutNinetyFivePercentOfIndependentRuns) {
+  // The "true" values: one run of 3000 images (its own sampling error is ~8x smaller).
+  const auto truth = ReportedValues(Summarize(OracleRecords(SyntheticObjects(3000, 99), Noise(1))).mean);
+  BootstrapOptions options;
+  options.draws = 400;
+  const char* metrics[] = {"IoU50", "IoU75", "5deg2cm", "5deg5cm", "10deg5cm"};
+  constexpr int kRuns = 80;
+  for (const char* name : metrics) {
+    const int k = Index(name);
+    int covered = 0;
+    for (int run = 0; run < kRuns; ++run) {
+      const auto records = OracleRecords(SyntheticObjects(48, 1000 + run), Noise(50 + run));
+      options.seed = run;
+      const Interval ci = BootstrapApIntervals({records}, options)[k];
+      ASSERT_LE(ci.low, ci.high) << name;
+      covered += ci.low <= truth[k] && truth[k] <= ci.high;
+    }
+    // Binomial(80, 0.95): 95 % of runs give 72..80; the percentile bootstrap at
+    // 48 images may undercover slightly, so allow down to 68 (85 %).
+    EXPECT_GE(covered, 68) << name << ": " << covered << "/" << kRuns << " (truth " << truth[k] << ")";
+    std::printf("%-9s covered %d/%d\n", name, covered, kRuns);
+  }
+}
+
+TEST(BootstrapApIntervals, MeanOfTwoIndependentCellsIsNarrowerBySqrtTwo) {
+  BootstrapOptions options;
+  options.draws = 2000;
+  const auto a = OracleRecords(SyntheticObjects(48, 5), Noise(3));
+  const Interval one = BootstrapApIntervals({a}, options)[Index("5deg5cm")];
+  const Interval two = BootstrapApIntervals({a, a}, options)[Index("5deg5cm")];
+  const double ratio = (two.high - two.low) / (one.high - one.low);
+  EXPECT_GT(ratio, 1 / std::sqrt(2.0) - 0.12) << ratio;
+  EXPECT_LT(ratio, 1 / std::sqrt(2.0) + 0.12) << ratio;
+}
+
+TEST(BootstrapApIntervals, PerfectEstimatorIsExactlyOneHundredAndDrawsAreSeeded) {
+  const auto objects = SyntheticObjects(20, 3);
+  const auto perfect = OracleRecords(objects, baselines::OracleOptions{});
+  for (const Interval& ci : BootstrapApIntervals({perfect})) {
+    EXPECT_EQ(ci.low, 100.0);
+    EXPECT_EQ(ci.high, 100.0);
+  }
+  const auto noisy = OracleRecords(objects, Noise(4));
+  BootstrapOptions o;
+  const auto first = BootstrapApIntervals({noisy}, o), again = BootstrapApIntervals({noisy}, o);
+  o.seed = 8;
+  const auto other = BootstrapApIntervals({noisy}, o);
+  bool differs = false;
+  for (int k = 0; k < kNumReported; ++k) {
+    EXPECT_EQ(first[k].low, again[k].low);
+    EXPECT_EQ(first[k].high, again[k].high);
+    differs = differs || first[k].low != other[k].low || first[k].high != other[k].high;
+  }
+  EXPECT_TRUE(differs);
+  EXPECT_TRUE(std::isnan(BootstrapApIntervals({}, o)[0].low));
+  o.draws = 10;
+  EXPECT_THROW(BootstrapApIntervals({noisy}, o), InputError);
+}
+
+}  // namespace
+}  // namespace rbpsim::eval
