@@ -1,7 +1,8 @@
 // Eval and train folders as `rbpsim regress` and `rbpsim report` read them
 // (report/regress_report.h, report/html_report.h, report/train_report.h):
 // base/ and run/ with metrics.json and records.jsonl, and train/log.csv +
-// options.json, as an "@@ path" archive (fuzz_files.h).
+// options.json, as an "@@ path" archive (fuzz_files.h). run/examples.json is
+// read by the HTML report when the archive has one.
 #include <vector>
 
 #include "core/error.h"
@@ -29,7 +30,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   } catch (const InputError&) {
   }
   try {
-    report::WriteHtmlReport(root / "run", root / "index.html");
+    report::HtmlReportOptions html;
+    html.bootstrap_draws = 100;  // the least Check() allows (intervals are not under test)
+    report::WriteHtmlReport(root / "run", root / "index.html", html);
   } catch (const InputError&) {
   }
   try {
