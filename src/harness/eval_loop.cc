@@ -70,7 +70,9 @@ EvalRun EvaluateSuite(const scene::Suite& suite, PoseEstimator& estimator,
   run.info.seed = suite.seed;
   internal::FinishRun(suite.name, estimator, static_cast<int>(frames.size()), num_frames, options,
                       "synthesize_s", synth_ns * 1e-9, estimate_s, run_s, run);
-  if (options.examples.fixed > 0 || options.examples.worst > 0) {
+  // Not for one shard: the worst objects are the whole run's, and a merge has
+  // no frames to draw them on.
+  if (options.shard.count == 1 && (options.examples.fixed > 0 || options.examples.worst > 0)) {
     const auto t_examples = Clock::now();
     ExampleOptions examples = options.examples;
     examples.threads = internal::WorkerCount(options.threads);

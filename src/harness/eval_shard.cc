@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <map>
+#include <sstream>
 #include <string>
 
 #include "core/error.h"
@@ -44,16 +45,30 @@ std::string DigestPath(const fs::path& path) {
   return Hex(h);
 }
 
-// "kind:ARGUMENT" specs name a file (rbp:PATH) or carry an argument; the file
-// is identified by its content, anything else by its text.
+// Every word of an exec: command that names a file (a script, a model it
+// loads), by content, so that editing the script splits the run.
+json CommandFiles(const std::string& command) {
+  json files = json::object();
+  std::istringstream words(command);
+  std::string word;
+  std::error_code ec;
+  while (words >> word)
+    if (fs::is_regular_file(word, ec)) files[word] = DigestPath(word);
+  return files;
+}
+
+// "kind:ARGUMENT" specs name a file (rbp:PATH, torchscript:PATH) or carry an
+// argument (exec:COMMAND); a file is identified by its content, anything else
+// by its text.
 json EstimatorIdentity(const EstimatorOptions& o) {
   json j;
   const size_t colon = o.name.find(':');
   j["kind"] = o.name.substr(0, colon);
+  const std::string kind = j["kind"];
   if (colon != std::string::npos) {
     const std::string arg = o.name.substr(colon + 1);
     std::error_code ec;
-    if (fs::is_regular_file(arg, ec)) {
+    if (kind != "exec" && fs::is_regular_file(arg, ec)) {
       j["file_digest"] = DigestPath(arg);
     } else {
       j["argument"] = arg;
@@ -61,7 +76,6 @@ json EstimatorIdentity(const EstimatorOptions& o) {
   }
   // Only the options the estimator reads, so that a default elsewhere changing
   // does not split one run.
-  const std::string kind = j["kind"];
   if (kind == "oracle") {
     j["oracle"] = {{"rotation_noise_deg", o.oracle.rotation_noise_deg},
                    {"translation_noise_m", o.oracle.translation_noise_m},
@@ -78,6 +92,12 @@ json EstimatorIdentity(const EstimatorOptions& o) {
         {"tolerance", o.icp.tolerance},         {"min_scale", o.icp.min_scale},
         {"max_scale", o.icp.max_scale},         {"inlier_fraction", o.icp.inlier_fraction},
         {"truncation_m", o.icp.truncation_m},   {"visibility_weight", o.icp.visibility_weight}};
+  } else if (kind == "torchscript") {
+    j["priors_digest"] = DigestPath(o.priors);  // the model's third input
+  } else if (kind == "exec") {
+    // The timeout decides which objects a slow child answers at all.
+    j["exec_timeout_s"] = o.exec_timeout_s;
+    j["command_files"] = CommandFiles(o.name.substr(colon + 1));
   } else {
     j["rbp_preset"] = o.rbp_preset;
   }

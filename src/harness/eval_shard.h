@@ -9,16 +9,19 @@
 //    "shard_count", "frames_total", "frames" (this shard's), "records",
 //    "run": identity}
 // where identity is what every shard of one run must share: the suite (name,
-// seed and a digest of its YAML) or the dataset, the estimator (spec, name,
-// options, a digest of its model file), the mask source and the rbpsim build
+// seed and a digest of its YAML) or the dataset, the estimator (kind, the
+// options it reads, a digest of its model file; for exec: the command, its
+// timeout and a digest of each file the command names), the mask source and the rbpsim build
 // (BuildCommit()). Merging refuses folders whose identities, frame sets or
 // shard counts differ, and a missing or doubled shard, naming the folder.
 //
 // The merged records are the shards' records in frame order (each frame's
 // records come whole from the one shard that owns it, in their file order),
 // so records.jsonl and records.csv are byte-identical to the unsharded run's
-// and every metric equal; only metrics.json's "timing" differs (the shards'
-// stage times summed, plus "shards").
+// but for each object's measured latency_ms, and every metric equal; only
+// metrics.json's "timing" differs (the shards' stage times summed, plus
+// "shards"). Shards render no example frames (eval --examples), so the merged
+// report has none.
 
 #include <nlohmann/json.hpp>
 #include <vector>

@@ -120,7 +120,8 @@ struct ExecEstimator::Impl {
     if (from_child >= 0) close(from_child), from_child = -1;
     if (pid < 0) return "was not running";
     int status = 0;
-    if (kill_first) kill(pid, SIGKILL);
+    // The whole group: `sh -c` may have forked the estimator rather than exec'd it.
+    if (kill_first) kill(-pid, SIGKILL);
     while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
     }
     pid = -1;
@@ -211,9 +212,16 @@ ExecEstimator::ExecEstimator(const ExecOptions& options) : impl_(std::make_uniqu
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_adddup2(&actions, in[0], STDIN_FILENO);
   posix_spawn_file_actions_adddup2(&actions, out[1], STDOUT_FILENO);
+  // Its own process group, so that killing a hung estimator kills what the
+  // shell started too (and no orphan keeps running).
+  posix_spawnattr_t attr;
+  posix_spawnattr_init(&attr);
+  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP);
+  posix_spawnattr_setpgroup(&attr, 0);
   const char* argv[] = {"sh", "-c", options.command.c_str(), nullptr};
-  const int rc = posix_spawn(&impl_->pid, "/bin/sh", &actions, nullptr,
+  const int rc = posix_spawn(&impl_->pid, "/bin/sh", &actions, &attr,
                              const_cast<char* const*>(argv), environ);
+  posix_spawnattr_destroy(&attr);
   posix_spawn_file_actions_destroy(&actions);
   close(in[0]);
   close(out[1]);

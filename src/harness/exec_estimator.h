@@ -15,9 +15,9 @@
 //
 // A child that exits, does not answer within the timeout, or answers anything
 // else (not JSON, another id, missing or non-numeric fields, an R that is not a
-// rotation) throws InputError naming the command and the object; the child is
-// then killed. Each object's latency is the time from writing its request to
-// reading its answer.
+// rotation) throws InputError naming the command and the object; the child and
+// its process group are then killed. Each object's latency is the time from
+// writing its request to reading its answer.
 
 #include <memory>
 #include <string>

@@ -165,9 +165,9 @@ std::string RecordsCsv(const std::vector<eval::Record>& records) {
   }
   out +=
       ",rotation_deg,translation_cm,size_rel_x,size_rel_y,size_rel_z,size_rel_mean,iou_legacy,"
-      "iou_true,latency_ms";
+      "iou_true";
   for (const std::string& name : factor_names) out += "," + CsvField("factor." + name);
-  out += "\n";
+  out += ",latency_ms\n";  // last: the one measured column (it differs between runs)
   auto box_fields = [](const Box9D& b, bool present) {
     std::string s;
     for (int i = 0; i < 9; ++i)
@@ -189,12 +189,11 @@ std::string RecordsCsv(const std::vector<eval::Record>& records) {
     } else {
       out += ",,,,,,,,";
     }
-    out += "," + (std::isfinite(r.latency_ms) ? Num(r.latency_ms) : std::string());
     for (const std::string& name : factor_names) {
       const auto it = r.factors.find(name);
       out += "," + (it == r.factors.end() ? std::string() : CsvField(it->second));
     }
-    out += "\n";
+    out += "," + (std::isfinite(r.latency_ms) ? Num(r.latency_ms) : std::string()) + "\n";
   }
   return out;
 }

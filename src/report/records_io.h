@@ -12,6 +12,8 @@
 //    "errors": {"rotation_deg": .., "translation_cm": .., "size_rel": [3],
 //               "iou_legacy": .., "iou_true": ..} | null,
 //    "latency_ms": estimator wall time for the object | null (not measured; optional)}
+// latency_ms (records.csv: the last column) is the one field that differs
+// between two runs of the same suite and seed; every other byte is reproducible.
 
 #include <nlohmann/json.hpp>
 #include <string>

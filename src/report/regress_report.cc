@@ -205,6 +205,15 @@ LatencyCheck CheckLatency(const EvalFolder& baseline, const EvalFolder& run, dou
   c.baseline_ms = median(baseline);
   c.run_ms = median(run);
   c.max_ratio = max_ratio;
+  if (max_ratio < 0) ThrowInputError("--max-latency-ratio must be >= 0 (got {})", max_ratio);
+  // A gate asked for but not computable must not pass silently.
+  if (max_ratio > 0)
+    for (const EvalFolder* f : {&baseline, &run})
+      if (!std::isfinite(f == &baseline ? c.baseline_ms : c.run_ms))
+        ThrowInputError(
+            "{}: --max-latency-ratio needs latency_ms in records.jsonl, and no record has one "
+            "(written before rbpsim recorded latency? rerun its eval)",
+            (f->dir / "records.jsonl").string());
   return c;
 }
 

@@ -33,7 +33,7 @@ struct PlotSeries {
   /// Interval of each point (same length as y, or empty = none); non-finite
   /// entries are skipped. Drawn as a translucent band under the line when `band`,
   /// else as an error bar with caps at each point.
-  std::vector<double> y_low, y_high;
+  std::vector<double> y_low = {}, y_high = {};
   bool band = false;
 };
 

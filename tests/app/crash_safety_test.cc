@@ -31,10 +31,13 @@
 #include <thread>
 #include <vector>
 
+#include "testing/records_text.h"
+
 namespace {
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
+using ::rbpsim::testing::JsonlWithoutLatency;
 using ::testing::HasSubstr;
 
 std::string Source(const std::string& p) { return std::string(RBPSIM_SOURCE_DIR) + "/" + p; }
@@ -228,7 +231,8 @@ TEST_F(CrashSafety, EvalKilledAtSeededPointsLeavesNoFolderOrAWholeOne) {
   const Outcome ref = RunToEnd(EvalArgs(dir_ / "ref"));
   const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   ASSERT_EQ(ref.exit_code, 0) << ref.output;
-  const std::string records = ReadAll(dir_ / "ref" / "records.jsonl");
+  // Every byte but each object's measured latency_ms must match.
+  const std::string records = JsonlWithoutLatency(ReadAll(dir_ / "ref" / "records.jsonl"));
   ASSERT_FALSE(records.empty());
   int killed = 0;
   for (unsigned seed : {1u, 2u, 3u, 4u, 5u}) {
@@ -243,13 +247,13 @@ TEST_F(CrashSafety, EvalKilledAtSeededPointsLeavesNoFolderOrAWholeOne) {
     if (fs::exists(out)) {  // then whole: every file, the same records
       for (const char* f : {"records.jsonl", "records.csv", "metrics.json", "index.html"})
         EXPECT_TRUE(fs::is_regular_file(out / f)) << "seed " << seed << ": " << f;
-      EXPECT_EQ(ReadAll(out / "records.jsonl"), records) << "seed " << seed;
+      EXPECT_EQ(JsonlWithoutLatency(ReadAll(out / "records.jsonl")), records) << "seed " << seed;
     }
     std::printf("eval kill seed %u: at %.2f of %.1f s, killed %d, folder %s\n", seed, fraction,
                 seconds, k.killed ? 1 : 0, fs::exists(out) ? "whole" : "absent");
     const Outcome rerun = RunToEnd(EvalArgs(out));
     ASSERT_EQ(rerun.exit_code, 0) << "seed " << seed << ": " << rerun.output;
-    EXPECT_EQ(ReadAll(out / "records.jsonl"), records) << "seed " << seed;
+    EXPECT_EQ(JsonlWithoutLatency(ReadAll(out / "records.jsonl")), records) << "seed " << seed;
   }
   EXPECT_GE(killed, 3);
 }

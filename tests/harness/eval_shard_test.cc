@@ -1,20 +1,28 @@
 // End to end: `rbpsim eval --shard I/N` on every shard and `rbpsim merge` give
-// the folder the unsharded eval writes (records byte-identical, every metric
-// equal); merging shards of other runs, a missing or a doubled shard exits 2
-// naming it.
+// the folder the unsharded eval writes (records byte-identical but for each
+// object's measured latency_ms, every metric equal); merging shards of other
+// runs (another seed, mask source, frame set, split, build, or estimator: oracle
+// options, exec: command, timeout or script, torchscript: model or priors), a
+// missing or a doubled shard exits 2 naming it.
 
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <nlohmann/json.hpp>
 #include <string>
 
 #include "core/fs.h"
+#include "testing/records_text.h"
+#include "testing/python.h"
 #include "testing/run_rbpsim.h"
 #include "testing/temp_dir.h"
 
 namespace rbpsim {
 namespace {
 
+using ::rbpsim::testing::CsvWithoutLatency;
+using ::rbpsim::testing::JsonlWithoutLatency;
+using ::rbpsim::testing::PythonHas;
 using ::rbpsim::testing::RunRbpsim;
 using ::rbpsim::testing::RunResult;
 using json = nlohmann::json;
@@ -52,8 +60,10 @@ json WithoutTiming(json metrics) {
 }
 
 void ExpectSameEvalFolder(const fs::path& merged, const fs::path& unsharded) {
-  EXPECT_EQ(ReadFile(merged / "records.jsonl"), ReadFile(unsharded / "records.jsonl"));
-  EXPECT_EQ(ReadFile(merged / "records.csv"), ReadFile(unsharded / "records.csv"));
+  EXPECT_EQ(JsonlWithoutLatency(ReadFile(merged / "records.jsonl")),
+            JsonlWithoutLatency(ReadFile(unsharded / "records.jsonl")));
+  EXPECT_EQ(CsvWithoutLatency(ReadFile(merged / "records.csv")),
+            CsvWithoutLatency(ReadFile(unsharded / "records.csv")));
   const json a = json::parse(ReadFile(merged / "metrics.json"));
   const json b = json::parse(ReadFile(unsharded / "metrics.json"));
   EXPECT_EQ(WithoutTiming(a), WithoutTiming(b));
@@ -154,6 +164,87 @@ TEST(EvalShard, ShardsOfAnotherRunExitTwoNamingTheDifference) {
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find("not of shard 3/3"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(out));
+}
+
+// A child answering a fixed box; `size` makes two versions of the script differ.
+std::string FixedChild(double size) {
+  return "import json, sys\nfor line in sys.stdin:\n    req = json.loads(line)\n"
+         "    print(json.dumps({'id': req['id'], 'R': [[1, 0, 0], [0, 1, 0], [0, 0, 1]], "
+         "'t': req['points'][0], 's': [" + std::to_string(size) + "] * 3}), flush=True)\n";
+}
+
+// Shard I/2 of the first 4 ci.yaml frames with `estimator` and `args`, always run
+// afresh (the scripts and models it reads change between calls).
+fs::path ShardOf(const std::string& name, int i, const std::string& estimator,
+                 const std::string& args = "") {
+  const fs::path out = Dir() / name;
+  fs::remove_all(out);
+  const RunResult r = RunRbpsim("--threads 2 eval --suite scenes/ci.yaml --frames 4 --estimator '" +
+                                estimator + "' --shard " + std::to_string(i) + "/2 " + args +
+                                " --out " + out.string());
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  return out;
+}
+
+void ExpectRefused(const fs::path& a, const fs::path& b, const std::string& what) {
+  const fs::path out = Dir() / "refused_identity";
+  const RunResult r = Merge(out, {a, b});
+  EXPECT_EQ(r.exit_code, 2) << what << ": " << r.output;
+  EXPECT_NE(r.output.find("another run than"), std::string::npos) << what << ": " << r.output;
+  EXPECT_NE(r.output.find("estimator"), std::string::npos) << what << ": " << r.output;
+  EXPECT_FALSE(fs::exists(out)) << what;
+}
+
+TEST(EvalShard, ExecShardsMergeOnlyWithTheSameCommandTimeoutAndScript) {
+  if (!PythonHas("json")) GTEST_SKIP() << "no /usr/bin/python3";
+  const fs::path script = Dir() / "child.py";
+  WriteFileAtomic(script, FixedChild(0.1));
+  const std::string exec = "exec:/usr/bin/python3 " + script.string();
+  const fs::path first = ShardOf("exec1", 1, exec);
+  const fs::path second = ShardOf("exec2", 2, exec);
+  const fs::path merged = Dir() / "exec_merged";
+  const RunResult ok = Merge(merged, {first, second});
+  ASSERT_EQ(ok.exit_code, 0) << ok.output;
+  EXPECT_EQ(json::parse(ReadFile(merged / "metrics.json"))["run"]["num_frames"], 4);
+  fs::remove_all(merged);
+  // Shards render no example frames (the worst objects are the whole run's).
+  EXPECT_FALSE(fs::exists(first / "examples.json"));
+
+  ExpectRefused(first, ShardOf("exec_cmd", 2, "exec:/usr/bin/python3 -u " + script.string()),
+                "another command");
+  ExpectRefused(first, ShardOf("exec_timeout", 2, exec, "--exec-timeout 30"), "another timeout");
+  WriteFileAtomic(script, FixedChild(0.2));  // the same command, an edited script
+  ExpectRefused(first, ShardOf("exec_script", 2, exec), "another script");
+}
+
+TEST(EvalShard, TorchscriptShardsMergeOnlyWithTheSameModelAndPriors) {
+  if (!PythonHas("torch")) GTEST_SKIP() << "/usr/bin/python3 cannot import torch (python3-torch)";
+  const fs::path model = Dir() / "model.pt", maker = Dir() / "make_model.py";
+  // The size is baked into the scripted module as a constant.
+  auto make = [&](const char* size) {
+    WriteFileAtomic(maker, std::string(R"(import sys, torch
+class Box(torch.nn.Module):
+    def forward(self, points, category, prior):
+        return torch.eye(3), points.mean(0), torch.full([3], )") + size + R"() + 0 * prior.sum()
+torch.jit.save(torch.jit.script(Box()), sys.argv[1])
+)");
+    ASSERT_EQ(std::system(("/usr/bin/python3 " + maker.string() + " " + model.string()).c_str()), 0);
+  };
+  make("0.1");
+  const std::string ts = "torchscript:" + model.string();
+  const fs::path first = ShardOf("ts1", 1, ts);
+  // The priors by content: a copy elsewhere is the same run, a changed one is not.
+  const fs::path priors = Dir() / "priors_copy";
+  fs::remove_all(priors);
+  fs::copy(std::string(RBPSIM_SOURCE_DIR) + "/assets/priors", priors, fs::copy_options::recursive);
+  const fs::path merged = Dir() / "ts_merged";
+  const RunResult ok = Merge(merged, {first, ShardOf("ts2", 2, ts, "--priors " + priors.string())});
+  ASSERT_EQ(ok.exit_code, 0) << ok.output;
+  fs::remove_all(merged);
+  WriteFileAtomic(priors / "extra.txt", "changed");
+  ExpectRefused(first, ShardOf("ts_priors", 2, ts, "--priors " + priors.string()), "other priors");
+  make("0.2");  // the same path, another model
+  ExpectRefused(first, ShardOf("ts_model", 2, ts), "another model");
 }
 
 TEST(EvalShard, BadShardArgumentExitsTwo) {

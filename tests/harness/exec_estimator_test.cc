@@ -5,16 +5,19 @@
 // garbage gives exit 2, an error naming the object, and no eval folder.
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "core/fs.h"
+#include "testing/python.h"
 #include "testing/run_rbpsim.h"
+#include "testing/temp_dir.h"
 
 namespace rbpsim {
 namespace {
@@ -23,20 +26,11 @@ using ::rbpsim::testing::RunRbpsim;
 using ::rbpsim::testing::RunResult;
 using Json = nlohmann::json;
 
-const fs::path& Dir() {
-  static const fs::path dir = [] {
-    const fs::path d =
-        fs::temp_directory_path() / ("rbpsim_exec_test_" + std::to_string(::getpid()));
-    fs::remove_all(d);
-    fs::create_directories(d);
-    return d;
-  }();
-  return dir;
-}
+const fs::path& Dir() { return ::rbpsim::testing::ScratchDir("rbpsim_exec_estimator_test"); }
 
-bool PythonHas(const std::string& module) {
-  return std::system(("/usr/bin/python3 -c 'import " + module + "' >/dev/null 2>&1").c_str()) == 0;
-}
+using ::rbpsim::testing::PythonHas;
+#define REQUIRE_PYTHON(module) \
+  if (!PythonHas(module)) GTEST_SKIP() << "/usr/bin/python3 cannot import " module
 
 fs::path WriteScript(const std::string& name, const std::string& text) {
   const fs::path path = Dir() / name;
@@ -72,6 +66,7 @@ for line in sys.stdin:
 )";
 
 TEST(ExecEstimator, RecordsHoldExactlyWhatTheChildAnswersAndItsLatency) {
+  REQUIRE_PYTHON("json");
   const fs::path script = WriteScript("fixed.py", kFixed);
   const fs::path out = Dir() / "fixed";
   const RunResult r = Eval("exec:/usr/bin/python3 " + script.string(), out);
@@ -105,26 +100,66 @@ TEST(ExecEstimator, RecordsHoldExactlyWhatTheChildAnswersAndItsLatency) {
     ++predicted;
   }
   EXPECT_GT(predicted, 3);
+  EXPECT_GT(cans, 0) << "scenes/smoke.yaml should hold a detected can";
   EXPECT_EQ(r.output.find("error"), std::string::npos) << r.output;
-  (void)cans;
 }
 
 TEST(ExecEstimator, TheReadmeExampleRunsAndIsTheFileTheReadmeShows) {
   const std::string example = ReadFile("tools/exec_pca_estimator.py");
   EXPECT_NE(ReadFile("README.md").find(example), std::string::npos)
       << "README.md must show tools/exec_pca_estimator.py verbatim";
-  if (!PythonHas("numpy")) GTEST_SKIP() << "/usr/bin/python3 has no numpy";
+  REQUIRE_PYTHON("numpy");
   const fs::path out = Dir() / "pca";
   const RunResult r = Eval("exec:/usr/bin/python3 tools/exec_pca_estimator.py", out);
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  int predicted = 0;
+  std::vector<double> translation_cm;
   for (const Json& j : Records(out))
     if (!j["pred"].is_null()) {
-      ++predicted;
       EXPECT_GT(j["latency_ms"].get<double>(), 0.0);
-      EXPECT_LT(j["errors"]["translation_cm"].get<double>(), 25.0);
+      translation_cm.push_back(j["errors"]["translation_cm"].get<double>());
     }
-  EXPECT_GT(predicted, 3);
+  ASSERT_GT(translation_cm.size(), 3u);
+  // A PCA box sits on the visible surface, so its centre is near the object (its
+  // axes are not NOCS axes, and depth-edge outliers stretch some boxes: the
+  // median, not every object); a broken one is tens of centimetres off.
+  std::sort(translation_cm.begin(), translation_cm.end());
+  EXPECT_LT(translation_cm[translation_cm.size() / 2], 20.0);
+
+  // The closed form, through the protocol itself: the points of a 7x3x5 grid
+  // filling a box of extents 0.3 x 0.1 x 0.2 m (camera x, y, z) centred at
+  // (0.1, -0.05, 0.8). PCA orders the axes by variance, so the example's box
+  // has object y (the longest) along camera x, object x (the middle) along
+  // camera z, object z along camera y; s = (0.2, 0.3, 0.1); t = the centre.
+  Json points = Json::array();
+  for (int i = 0; i < 7; ++i)
+    for (int j = 0; j < 3; ++j)
+      for (int k = 0; k < 5; ++k)
+        points.push_back({0.1 + 0.3 * (i / 6.0 - 0.5), -0.05 + 0.1 * (j / 2.0 - 0.5),
+                          0.8 + 0.2 * (k / 4.0 - 0.5)});
+  const Json request = {{"id", 4}, {"frame", 0}, {"instance", 1}, {"category", "mug"},
+                        {"category_id", 5}, {"points", points}};
+  WriteFileAtomic(Dir() / "grid_request.jsonl", request.dump() + "\n");
+  ASSERT_EQ(std::system(("/usr/bin/python3 tools/exec_pca_estimator.py < " +
+                         (Dir() / "grid_request.jsonl").string() + " > " +
+                         (Dir() / "grid_answer.jsonl").string())
+                            .c_str()),
+            0);
+  const Json answer = Json::parse(ReadFile(Dir() / "grid_answer.jsonl"));
+  EXPECT_EQ(answer["id"], 4);
+  const double s[] = {0.2, 0.3, 0.1}, t[] = {0.1, -0.05, 0.8};
+  const int axis_of[] = {2, 0, 1};  // object axis c lies along camera axis axis_of[c]
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(answer["s"][k].get<double>(), s[k], 1e-9) << k;
+    EXPECT_NEAR(answer["t"][k].get<double>(), t[k], 1e-9) << k;
+    for (int c = 0; c < 3; ++c)
+      EXPECT_NEAR(std::abs(answer["R"][k][c].get<double>()), axis_of[c] == k ? 1.0 : 0.0, 1e-9)
+          << k << "," << c;
+  }
+  const auto R = [&](int r, int c) { return answer["R"][r][c].get<double>(); };
+  const double det = R(0, 0) * (R(1, 1) * R(2, 2) - R(1, 2) * R(2, 1)) -
+        R(0, 1) * (R(1, 0) * R(2, 2) - R(1, 2) * R(2, 0)) +
+        R(0, 2) * (R(1, 0) * R(2, 1) - R(1, 1) * R(2, 0));
+  EXPECT_NEAR(det, 1.0, 1e-9) << "a rotation, not a reflection";
 }
 
 // A broken child: exit 2, the error names the command's object, no folder written
@@ -140,6 +175,7 @@ void ExpectBroken(const std::string& name, const std::string& child, const std::
 }
 
 TEST(ExecEstimator, ADeadHungOrGarbledChildStopsTheRunNamingTheObject) {
+  REQUIRE_PYTHON("json");
   const std::string py = "exec:/usr/bin/python3 ";
   ExpectBroken("dies", py + WriteScript("dies.py", "import sys\nsys.stdin.readline()\nsys.exit(3)\n").string(),
                "the estimator exited with status 3 before answering");
@@ -167,7 +203,7 @@ TEST(ExecEstimator, ADeadHungOrGarbledChildStopsTheRunNamingTheObject) {
 }
 
 TEST(TorchscriptEstimator, APythonScriptedModuleRunsInEval) {
-  if (!PythonHas("torch")) GTEST_SKIP() << "/usr/bin/python3 has no torch (python3-torch)";
+  REQUIRE_PYTHON("torch");
   const fs::path model = Dir() / "model.pt";
   const fs::path maker = WriteScript("make_model.py", R"(import sys, torch
 class Estimator(torch.nn.Module):

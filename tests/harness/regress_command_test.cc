@@ -10,6 +10,7 @@
 #include <string>
 
 #include "core/fs.h"
+#include "testing/records_text.h"
 #include "testing/run_rbpsim.h"
 
 namespace rbpsim {
@@ -65,6 +66,23 @@ TEST(RegressCommand, LatencyIsReportedAndGatedOnlyWhenAsked) {
   EXPECT_NE(r.output.find("FAIL at --max-latency-ratio"), std::string::npos) << r.output;
   r = RunRbpsim(Regress(a, b, "--max-latency-ratio 1000000"));
   EXPECT_EQ(r.exit_code, 0) << r.output;
+  // A baseline written before records carried latency (as the committed one):
+  // reported as not recorded, and a latency gate on it is refused, not passed.
+  const fs::path old = Dir() / "no_latency";
+  fs::remove_all(old);
+  fs::copy(a, old);
+  WriteFileAtomic(old / "records.jsonl",
+                  ::rbpsim::testing::JsonlWithoutLatency(ReadFile(a / "records.jsonl")));
+  r = RunRbpsim(Regress(old, b));
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("baseline not recorded"), std::string::npos) << r.output;
+  r = RunRbpsim(Regress(old, b, "--max-latency-ratio 2"));
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find((old / "records.jsonl").string() + ": --max-latency-ratio needs latency_ms"),
+            std::string::npos)
+      << r.output;
+  r = RunRbpsim(Regress(a, b, "--max-latency-ratio -1"));
+  EXPECT_EQ(r.exit_code, 2) << r.output;
 }
 
 TEST(RegressCommand, MoreRotationNoiseFailsOnRotationMetrics) {

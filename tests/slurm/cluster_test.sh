@@ -77,8 +77,14 @@ read -r array merge < <(SBATCH_ARGS=--cpus-per-task=1 "$S/submit_eval.sh" "$work
 expect_completed "$array" "eval array"
 expect_completed "$merge" "merge"
 "$rbpsim" --threads 2 eval "${eval_args[@]}" --out "$work/eval_whole" > "$work/eval_whole.out" 2>&1
-cmp "$work/eval/eval/records.jsonl" "$work/eval_whole/records.jsonl" || fail "records.jsonl differs"
-cmp "$work/eval/eval/records.csv" "$work/eval_whole/records.csv" || fail "records.csv differs"
+# Every byte but each object's measured latency_ms (records.csv: the last column).
+no_latency_jsonl() { sed -E 's/"latency_ms":(null|[-+0-9.eE]+),?//' "$1"; }
+no_latency_csv() { sed -E 's/,[^,]*$//' "$1"; }
+grep -q '"latency_ms":' "$work/eval_whole/records.jsonl" || fail "records.jsonl has no latency_ms"
+cmp <(no_latency_jsonl "$work/eval/eval/records.jsonl") <(no_latency_jsonl "$work/eval_whole/records.jsonl") ||
+  fail "records.jsonl differs"
+cmp <(no_latency_csv "$work/eval/eval/records.csv") <(no_latency_csv "$work/eval_whole/records.csv") ||
+  fail "records.csv differs"
 no_timing() { sed '/"timing": {/,/}/d' "$1"; }
 diff <(no_timing "$work/eval/eval/metrics.json") <(no_timing "$work/eval_whole/metrics.json") ||
   fail "metrics.json differs beyond timing"
