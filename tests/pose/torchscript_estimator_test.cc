@@ -53,7 +53,7 @@ constexpr const char* kEcho = R"(
 def forward(self, points: Tensor, category: Tensor, prior: Tensor):
     R = torch.tensor([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
     t = points.mean(0)
-    s = torch.stack([(category + 1).to(torch.float32), torch.tensor(float(prior.size(0))),
+    s = torch.stack([(category + 1).float(), torch.tensor(float(prior.size(0))),
                      torch.tensor(float(points.size(0)))]) / 10.0
     return R, t, s, prior[0, 0] + 0.5
 )";
@@ -84,14 +84,14 @@ TEST(TorchscriptEstimator, ReturnsWhatTheModuleComputesFromTheDocumentedInputs) 
 TEST(TorchscriptEstimator, NonFiniteOutputIsNoEstimateAndThreeOutputsScoreOne) {
   TorchscriptEstimator nan(Options(SaveModule("nan", R"(
 def forward(self, points: Tensor, category: Tensor, prior: Tensor):
-    return torch.eye(3), torch.full([3], float('nan')), torch.ones(3, dtype=torch.float64)
+    return torch.eye(3), torch.full([3], float('nan')), torch.ones([3]).double()
 )")));
   const PoseEstimate e = nan.Estimate({Sample(Category::kCan, 4)})[0];
   EXPECT_FALSE(e.ok);
   EXPECT_EQ(e.failure, "non-finite estimate");
   TorchscriptEstimator three(Options(SaveModule("three", R"(
 def forward(self, points: Tensor, category: Tensor, prior: Tensor):
-    return torch.eye(3), torch.zeros(3), torch.ones(3, dtype=torch.float64)
+    return torch.eye(3), torch.zeros(3), torch.ones([3]).double()
 )")));
   const PoseEstimate f = three.Estimate({Sample(Category::kCan, 4)})[0];
   ASSERT_TRUE(f.ok);
@@ -117,7 +117,7 @@ TEST(TorchscriptEstimator, ContractBreachesNameTheFileAndTheObject) {
   const std::string head = "def forward(self, points: Tensor, category: Tensor, prior: Tensor):\n";
   ExpectRejected("wrong_shape", head + "    return torch.eye(3), torch.zeros(4), torch.ones(3)\n",
                  "output t must be a floating tensor of shape [3]");
-  ExpectRejected("int_dtype", head + "    return torch.eye(3), torch.zeros(3), torch.ones(3, dtype=torch.int64)\n",
+  ExpectRejected("int_dtype", head + "    return torch.eye(3), torch.zeros(3), torch.ones([3]).long()\n",
                  "output s must be a floating tensor");
   ExpectRejected("not_tuple", head + "    return torch.eye(3)\n", "must return a tuple");
   ExpectRejected("two", head + "    return torch.eye(3), torch.zeros(3)\n", "tuple of 2");
