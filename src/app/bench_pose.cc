@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <string>
+#include <utility>
 
 #include "app/bench.h"
 #include "pose/rbp_pose.h"
@@ -13,7 +14,7 @@ namespace {
 
 // Issue 6: RBP-Pose inference latency per object (fast path, random weights,
 // strided pooling) at batch 1 and 8 for both presets, with each stage's share,
-// and the cost of one cpu-preset training step at batch 32 (reference modules).
+// and the cost of one cpu-preset training step at batch 32 (fused and reference 3D-GCN).
 void PoseSection(const BenchContext& context, BenchTable* table) {
   const int repeats = std::min(context.repeats, 10);
   for (const char* preset : {"paper", "cpu"}) {
@@ -31,9 +32,11 @@ void PoseSection(const BenchContext& context, BenchTable* table) {
     }
   }
   const pose::NetConfig cpu = pose::NetConfig::Cpu();
-  for (bool face : {false, true}) {
-    table->Add("pose", fmt::format("cpu train step B=32{}", face ? " + face branch" : ""),
-               context.threads, pose::MeasureTrainStepMs(cpu, 32, face, 2), "ms",
+  for (auto [face, reference] : {std::pair{false, false}, {true, false}, {false, true}}) {
+    table->Add("pose",
+               fmt::format("cpu train step B=32{}{}", face ? " + face branch" : "",
+                           reference ? " (reference 3D-GCN)" : ""),
+               context.threads, pose::MeasureTrainStepMs(cpu, 32, face, 2, reference), "ms",
                "forward + backward + Adam, best of 2");
   }
 }

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <utility>
 
 #include "app/bench.h"
 #include "app/train_source.h"
@@ -16,13 +17,18 @@ namespace {
 void TrainSection(const BenchContext& context, BenchTable* table) {
   const int steps = std::max(2, std::min(context.repeats, 5));
   double fastest_step_s = 0, samples_per_s = 0;
-  for (int stage : {1, 2}) {
+  // The trainer's fused 3D-GCN layers, and stage 1 once more through the
+  // reference modules (the step time before the fused backward) for the ratio.
+  for (auto [stage, reference] : {std::pair{1, false}, {2, false}, {1, true}}) {
     const TrainBenchResult r =
-        MeasureTraining("scenes/train.yaml", stage, 32, steps, context.threads);
-    table->Add("train", fmt::format("stage {} step B=32 cpu preset", stage), r.threads, r.step_s,
-               "s",
+        MeasureTraining("scenes/train.yaml", stage, 32, steps, context.threads, reference);
+    table->Add("train",
+               fmt::format("stage {} step B=32 cpu preset{}", stage,
+                           reference ? " (reference 3D-GCN)" : ""),
+               r.threads, r.step_s, "s",
                fmt::format("median of {} (min {:.3f}); forward + backward + Ranger", steps,
                            r.step_s_min));
+    if (reference) continue;  // the source's rate and the fastest step are the trainer's path
     if (stage == 1) {
       samples_per_s = r.samples_per_s;
       table->Add("train", "scene source (train.yaml)", r.threads, r.samples_per_s, "samples/s",

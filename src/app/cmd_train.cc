@@ -48,6 +48,7 @@ struct TrainCliOptions {
   bool predict_uncertainty = false;
   std::string priors = "assets/priors";
   bool no_prefetch = false;
+  bool reference_gcn = false;
   int64_t warmup = 1000;
   double lr = 1e-4;  ///< Ranger's peak learning rate (released: 1e-4)
 };
@@ -88,6 +89,7 @@ void RunTrain(TrainCliOptions o) {
   t.val_every = o.val_every;
   t.threads = limit.threads();
   t.prefetch = !o.no_prefetch;
+  t.reference_gcn = o.reference_gcn;
   t.warmup_iters = o.warmup;
   t.lr = o.lr;
   t.init_weights = o.init;
@@ -152,7 +154,7 @@ void RunTrain(TrainCliOptions o) {
 }  // namespace
 
 TrainBenchResult MeasureTraining(const std::string& suite_path, int stage, int batch, int steps,
-                                 int threads) {
+                                 int threads, bool reference_gcn) {
   using Clock = std::chrono::steady_clock;
   ThreadLimit limit(threads);  // the scene source's TBB workers
   TrainBenchResult r;
@@ -174,6 +176,7 @@ TrainBenchResult MeasureTraining(const std::string& suite_path, int stage, int b
   t.loss.consistency = stage == 2;
   t.prefetch = false;
   t.progress = false;
+  t.reference_gcn = reference_gcn;
   t.val_every = t.checkpoint_every = t.log_every = 1000000;
   const shapes::ShapePriors priors = shapes::LoadPriors("assets/priors");
   std::vector<pose::CategoryPriorData> prior_data;
@@ -230,6 +233,9 @@ void AddTrainCommand(CLI::App& app) {
                 "Eq. 5 with the vote heads' log-variance (the released code zeroes it)");
   cmd->add_option("--priors", o->priors, "Shape priors folder")->capture_default_str();
   cmd->add_flag("--no-prefetch", o->no_prefetch, "Produce each batch on the training thread");
+  cmd->add_flag("--reference-gcn", o->reference_gcn,
+                "Train through the reference 3D-GCN modules (default: fused layers with "
+                "hand-written backward; same gradients, faster)");
   cmd->callback([o] { RunTrain(*o); });
 }
 

@@ -58,8 +58,9 @@ struct TrainBenchResult {
   int threads = 0;           ///< the workers both ran on (TBB and LibTorch intra-op)
 };
 /// Times `steps` trainer steps of `stage` at `batch` and the scene source's data
-/// rate, both on `threads` workers (0 = all cores).
+/// rate, both on `threads` workers (0 = all cores); `reference_gcn`: the trainer's
+/// 3D-GCN layers are the reference modules instead of the fused ones (TrainOptions).
 TrainBenchResult MeasureTraining(const std::string& suite_path, int stage, int batch, int steps,
-                                 int threads);
+                                 int threads, bool reference_gcn = false);
 
 }  // namespace rbpsim::app

@@ -4,8 +4,8 @@
 # (issue 16) cover the parsers of outside input without LibTorch.
 rbpsim_add_library(
   NAME rbpsim_pose_base
-  SRCS net_config.cc rotation.cc pool_subset.cc gcn3d_kernels.cc pickle_reader.cc
-       point_io.cc preprocess.cc
+  SRCS net_config.cc rotation.cc pool_subset.cc gcn3d_kernels.cc gcn3d_grad_kernels.cc
+       pickle_reader.cc point_io.cc preprocess.cc
   PUBLIC_LINK_LIBS rbpsim_core
   PRIVATE_LINK_LIBS nlohmann_json::nlohmann_json)
 if(NOT RBPSIM_WITH_TORCH)
@@ -20,7 +20,8 @@ find_package(Torch REQUIRED GLOBAL)
 # The torch translation units (~20 s each).
 rbpsim_add_library(
   NAME rbpsim_pose
-  SRCS gcn3d.cc posenet.cc fast_inference.cc checkpoint.cc rbp_pose.cc torchscript_estimator.cc
+  SRCS gcn3d.cc gcn3d_autograd.cc posenet.cc fast_inference.cc checkpoint.cc rbp_pose.cc
+       torchscript_estimator.cc
   PUBLIC_LINK_LIBS rbpsim_pose_base ${TORCH_LIBRARIES}
   PRIVATE_LINK_LIBS nlohmann_json::nlohmann_json TBB::tbb)
 

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "core/error.h"
+#include "pose/gcn3d_autograd.h"
 #include "pose/gcn3d_kernels.h"
 
 namespace rbpsim::pose {
@@ -52,7 +53,10 @@ void CheckPoints(const torch::Tensor& vertices, const torch::Tensor& neighbors) 
   RBPSIM_CHECK_EQ(vertices.dim(), 3);
   RBPSIM_CHECK_EQ(vertices.size(2), 3);
   RBPSIM_CHECK_EQ(neighbors.dim(), 3);
-  RBPSIM_CHECK(vertices.scalar_type() == torch::kFloat && neighbors.scalar_type() == torch::kLong);
+  // double: the gradient tests run the reference path in double as well.
+  RBPSIM_CHECK((vertices.scalar_type() == torch::kFloat ||
+                vertices.scalar_type() == torch::kDouble) &&
+               neighbors.scalar_type() == torch::kLong);
 }
 
 GcnShape ShapeOf(const torch::Tensor& neighbors, int supports, int channels) {
@@ -105,6 +109,13 @@ torch::Tensor ConvSurfaceImpl::ForwardFused(const torch::Tensor& neighbors,
   return out;
 }
 
+torch::Tensor ConvSurfaceImpl::ForwardTrain(const torch::Tensor& neighbors,
+                                            const torch::Tensor& vertices) {
+  CheckPoints(vertices, neighbors);
+  const auto support = F::normalize(directions, F::NormalizeFuncOptions().dim(0));
+  return FusedSurfaceGrad(neighbors, vertices, support, kernel_num);
+}
+
 ConvLayerImpl::ConvLayerImpl(int in_channel, int out_channel, int support_num)
     : in_channel(in_channel), out_channel(out_channel), support_num(support_num) {
   const double stdv = 1.0 / std::sqrt(static_cast<double>(out_channel * (support_num + 1)));
@@ -155,8 +166,25 @@ torch::Tensor ConvLayerImpl::ForwardFused(const torch::Tensor& neighbors,
   return out;
 }
 
+torch::Tensor ConvLayerImpl::ForwardTrain(const torch::Tensor& neighbors,
+                                          const torch::Tensor& vertices,
+                                          const torch::Tensor& features) {
+  CheckPoints(vertices, neighbors);
+  const int64_t B = features.size(0), V = features.size(1);
+  const auto support = F::normalize(directions, F::NormalizeFuncOptions().dim(0));
+  const auto linear = torch::addmm(bias, features.reshape({B * V, in_channel}), weights);
+  return FusedConvSupportGrad(neighbors, vertices, support, linear.view({B, V, -1}));
+}
+
 Pooled PoolLayer(const torch::Tensor& vertices, const torch::Tensor& features,
-                 const torch::Tensor& subset, int neighbor_num, const torch::Tensor& sorted_knn) {
+                 const torch::Tensor& subset, int neighbor_num, const torch::Tensor& sorted_knn,
+                 bool fused) {
+  if (fused) {
+    const auto knn = sorted_knn.defined() && sorted_knn.size(2) >= neighbor_num
+                         ? sorted_knn
+                         : NeighborIndex(vertices, neighbor_num);
+    return {GatherRows(vertices, subset), FusedPoolGrad(features, knn, subset, neighbor_num)};
+  }
   const auto nbr = sorted_knn.defined() && sorted_knn.size(2) >= neighbor_num
                        ? sorted_knn.slice(2, 0, neighbor_num)
                        : NeighborIndex(vertices, neighbor_num);
@@ -178,19 +206,28 @@ PclEncoderImpl::PclEncoderImpl(const NetConfig& c) : config(c) {
 }
 
 EncoderLevels PclEncoderImpl::Encode(const torch::Tensor& vertices, const torch::Tensor& obj_id,
-                                     const PoolSubsets& subsets, bool fused) {
+                                     const PoolSubsets& subsets, GcnPath path) {
   RBPSIM_CHECK_EQ(vertices.dim(), 3);
   const int64_t B = vertices.size(0);
   auto bn_relu = [](torch::nn::BatchNorm1d& bn, const torch::Tensor& x) {
     return torch::relu(bn(x.transpose(1, 2)).transpose(1, 2));
   };
   auto surface = [&](const torch::Tensor& n, const torch::Tensor& v) {
-    return fused ? conv_0->ForwardFused(n, v) : conv_0->forward(n, v);
+    switch (path) {
+      case GcnPath::kInference: return conv_0->ForwardFused(n, v);
+      case GcnPath::kTrain: return conv_0->ForwardTrain(n, v);
+      default: return conv_0->forward(n, v);
+    }
   };
   auto layer = [&](ConvLayer& conv, const torch::Tensor& n, const torch::Tensor& v,
                    const torch::Tensor& f) {
-    return fused ? conv->ForwardFused(n, v, f) : conv->forward(n, v, f);
+    switch (path) {
+      case GcnPath::kInference: return conv->ForwardFused(n, v, f);
+      case GcnPath::kTrain: return conv->ForwardTrain(n, v, f);
+      default: return conv->forward(n, v, f);
+    }
   };
+  const bool fused_pool = path == GcnPath::kTrain;
   EncoderLevels out;
   out.one_hot = torch::zeros({B, NetConfig::kNumCategories}, vertices.options())
                     .scatter_(1, obj_id.view({B, 1}).to(torch::kLong), 1.0);
@@ -201,11 +238,12 @@ EncoderLevels PclEncoderImpl::Encode(const torch::Tensor& vertices, const torch:
   const auto nbr0 = NeighborIndex(vertices, config.neighbor_num);
   out.fm0 = torch::relu(surface(nbr0, vertices));
   out.fm1 = bn_relu(bn1, layer(conv_1, nbr0, vertices, out.fm0));
-  const Pooled p1 = PoolLayer(vertices, out.fm1, subsets.level1, config.pool_neighbors, nbr0);
+  const Pooled p1 = PoolLayer(vertices, out.fm1, subsets.level1, config.pool_neighbors, nbr0, fused_pool);
   const auto nbr1 = NeighborIndex(p1.vertices, pooled_k(p1.vertices));
   out.fm2 = bn_relu(bn2, layer(conv_2, nbr1, p1.vertices, p1.features));
   out.fm3 = bn_relu(bn3, layer(conv_3, nbr1, p1.vertices, out.fm2));
-  const Pooled p2 = PoolLayer(p1.vertices, out.fm3, subsets.level2, config.pool_neighbors, nbr1);
+  const Pooled p2 = PoolLayer(p1.vertices, out.fm3, subsets.level2, config.pool_neighbors, nbr1,
+                               fused_pool);
   const auto nbr2 = NeighborIndex(p2.vertices, pooled_k(p2.vertices));
   out.fm4 = layer(conv_4, nbr2, p2.vertices, p2.features);
   out.global = std::get<0>(out.fm4.max(1));

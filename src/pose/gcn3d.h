@@ -4,9 +4,11 @@
 // as vendored by FS-Net / GPV-Pose / RBP-Pose (network/fs_net_repo/gcn3d.py),
 // and the RBP-Pose point encoder (pcl_encoder.py, rbp_pose_reference.md §1.1).
 //
-// Every layer has two paths: the reference path, a line-by-line tensor port of
-// the official code that autograd can train, and a fused inference path
-// (pose/gcn3d_kernels.h) used under NoGradGuard. Tests check they agree.
+// Every layer has three paths: the reference path, a line-by-line tensor port of
+// the official code that autograd can train; a fused inference path
+// (pose/gcn3d_kernels.h) used under NoGradGuard; and the fused training path
+// (pose/gcn3d_autograd.h: the same kernel plus saved arg-max indices and a
+// hand-written backward), which the trainer uses. Tests check they agree.
 //
 // Shapes: vertices [B, V, 3] float; neighbour indices [B, V, K] int64; features
 // [B, V, C] float (points-major, as in the official code).
@@ -16,6 +18,13 @@
 #include "pose/net_config.h"
 
 namespace rbpsim::pose {
+
+/// Which implementation of the 3D-GCN layers the encoder runs.
+enum class GcnPath {
+  kReference,  ///< tensor port of gcn3d.py, autograd through every op
+  kInference,  ///< fused kernels, no autograd (NoGradGuard)
+  kTrain,      ///< fused kernels with a hand-written backward (autograd Functions)
+};
 
 /// get_neighbor_index: the k nearest neighbours of each point, self excluded
 /// (the k+1 smallest squared distances, first dropped). [B, V, k] int64.
@@ -35,6 +44,8 @@ class ConvSurfaceImpl : public torch::nn::Module {
   torch::Tensor forward(const torch::Tensor& neighbors, const torch::Tensor& vertices);
   /// Fused inference kernel; same result, no autograd.
   torch::Tensor ForwardFused(const torch::Tensor& neighbors, const torch::Tensor& vertices);
+  /// Fused kernel with a hand-written backward; same result and gradients as forward().
+  torch::Tensor ForwardTrain(const torch::Tensor& neighbors, const torch::Tensor& vertices);
 
   int kernel_num, support_num;
   torch::Tensor directions;  ///< [3, S·kernel_num], official key "directions"
@@ -48,6 +59,8 @@ class ConvLayerImpl : public torch::nn::Module {
   torch::Tensor forward(const torch::Tensor& neighbors, const torch::Tensor& vertices,
                         const torch::Tensor& features);
   torch::Tensor ForwardFused(const torch::Tensor& neighbors, const torch::Tensor& vertices,
+                             const torch::Tensor& features);
+  torch::Tensor ForwardTrain(const torch::Tensor& neighbors, const torch::Tensor& vertices,
                              const torch::Tensor& features);
 
   int in_channel, out_channel, support_num;
@@ -66,9 +79,10 @@ struct Pooled {
 };
 /// `sorted_knn` (optional): the same points' NeighborIndex with at least
 /// `neighbor_num` columns, whose first columns are then reused (topk is sorted).
+/// `fused`: the max at the subset rows only, by the fused kernel (autograd-capable).
 Pooled PoolLayer(const torch::Tensor& vertices, const torch::Tensor& features,
                  const torch::Tensor& subset, int neighbor_num,
-                 const torch::Tensor& sorted_knn = torch::Tensor());
+                 const torch::Tensor& sorted_knn = torch::Tensor(), bool fused = false);
 
 /// Everything the encoder computes, before and after the official fusion.
 struct EncoderLevels {
@@ -89,9 +103,9 @@ class PclEncoderImpl : public torch::nn::Module {
  public:
   explicit PclEncoderImpl(const NetConfig& config);
   /// vertices [B, N, 3] (the official code centres observations first), obj_id [B] int64.
-  /// `fused` selects the inference kernels (no autograd).
+  /// `path` selects the layers' implementation (all give the same values).
   EncoderLevels Encode(const torch::Tensor& vertices, const torch::Tensor& obj_id,
-                       const PoolSubsets& subsets, bool fused);
+                       const PoolSubsets& subsets, GcnPath path);
   /// The official fusion: feat = cat[fm0, fm1, fm2, fm3, fm4 (nearest pooled point), one_hot]
   /// [B, N, FeatDim()].
   static torch::Tensor Fuse(const EncoderLevels& levels);

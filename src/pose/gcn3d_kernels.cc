@@ -8,23 +8,6 @@
 namespace rbpsim::pose {
 namespace {
 
-// Unit offsets from point v to its K neighbours (F.normalize: x / max(|x|, 1e-12)).
-void NeighborDirections(const GcnShape& shape, const float* vertices, const int64_t* neighbors,
-                        int64_t row, float* dirs) {
-  const int64_t b = row / shape.vertices;
-  const float* base = vertices + b * shape.vertices * 3;
-  const float* p = vertices + row * 3;
-  const int64_t* nbr = neighbors + row * shape.neighbors;
-  for (int k = 0; k < shape.neighbors; ++k) {
-    const float* q = base + nbr[k] * 3;
-    const float dx = q[0] - p[0], dy = q[1] - p[1], dz = q[2] - p[2];
-    const float norm = std::max(std::sqrt(dx * dx + dy * dy + dz * dz), 1e-12f);
-    dirs[3 * k + 0] = dx / norm;
-    dirs[3 * k + 1] = dy / norm;
-    dirs[3 * k + 2] = dz / norm;
-  }
-}
-
 // The inner loops run over channels c with every pointer restrict-qualified so
 // the compiler vectorises them (the centre/neighbour rows never alias the output).
 void SupportMax(int K, int C, const float* dirs, const float* __restrict ux,

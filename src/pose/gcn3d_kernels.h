@@ -13,6 +13,8 @@
 // Rows are processed in [row_begin, row_end) of the flattened B·V range so that a
 // caller can split the work over threads.
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 
 namespace rbpsim::pose {
@@ -24,6 +26,28 @@ struct GcnShape {
   int supports = 0;   ///< S
   int channels = 0;   ///< C (kernel_num / out_channel)
 };
+
+/// Unit offsets from point `row` (of the flattened B·V range) to its K neighbours,
+/// dirs [K, 3] (F.normalize: x / max(|x|, 1e-12)); `norms` [K] (optional) gets |x|.
+/// Shared by the inference and training kernels so both see the same directions.
+template <typename T>
+void NeighborDirections(const GcnShape& shape, const T* vertices, const int64_t* neighbors,
+                        int64_t row, T* dirs, T* norms = nullptr) {
+  const int64_t b = row / shape.vertices;
+  const T* base = vertices + b * shape.vertices * 3;
+  const T* p = vertices + row * 3;
+  const int64_t* nbr = neighbors + row * shape.neighbors;
+  for (int k = 0; k < shape.neighbors; ++k) {
+    const T* q = base + nbr[k] * 3;
+    const T dx = q[0] - p[0], dy = q[1] - p[1], dz = q[2] - p[2];
+    const T length = std::sqrt(dx * dx + dy * dy + dz * dz);
+    const T norm = std::max(length, T(1e-12));
+    dirs[3 * k + 0] = dx / norm;
+    dirs[3 * k + 1] = dy / norm;
+    dirs[3 * k + 2] = dz / norm;
+    if (norms) norms[k] = length;
+  }
+}
 
 /// Conv_surface: out[b,v,c] = Σ_s max_k ReLU(<dir(v,k), u_{s,c}>), out [B, V, C].
 void FusedSurface(const GcnShape& shape, const float* vertices, const int64_t* neighbors,

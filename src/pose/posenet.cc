@@ -142,9 +142,11 @@ PoseNetOutputs PoseNet9DImpl::Forward(const PoseNetInputs& in, const ForwardOpti
   const auto centred = points - mean;
   const auto seman = torch::zeros({B, N, config.seman_channels}, points.options());
 
+  const GcnPath gcn = options.fused        ? GcnPath::kInference
+                      : options.fused_grad ? GcnPath::kTrain
+                                           : GcnPath::kReference;
   PoseNetOutputs out;
-  const EncoderLevels obs =
-      pcl_encoder_obs->Encode(centred, in.obj_id, in.obs_subsets, options.fused);
+  const EncoderLevels obs = pcl_encoder_obs->Encode(centred, in.obj_id, in.obs_subsets, gcn);
   out.feat_obs = PclEncoderImpl::Fuse(obs);
   out.global_obs = obs.global;
   const auto fuse =
@@ -172,8 +174,7 @@ PoseNetOutputs PoseNet9DImpl::Forward(const PoseNetInputs& in, const ForwardOpti
   const auto& prior = in.prior;
   const int64_t M = prior.size(1);
   RBPSIM_CHECK_EQ(M, config.prior_points);
-  const EncoderLevels pri =
-      pcl_encoder_obs->Encode(prior, in.obj_id, in.prior_subsets, options.fused);
+  const EncoderLevels pri = pcl_encoder_obs->Encode(prior, in.obj_id, in.prior_subsets, gcn);
   const auto feat_prior = PclEncoderImpl::Fuse(pri);
   const auto index =
       in.obj_id.to(torch::kLong) +

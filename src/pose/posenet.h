@@ -39,6 +39,9 @@ struct ForwardOptions {
   /// released code zeroes it (predict_uncertainty = 0).
   bool predict_uncertainty = false;
   bool fused = false;         ///< fused 3D-GCN kernels (no autograd through the encoder)
+  /// Fused 3D-GCN kernels with hand-written backward (pose/gcn3d_autograd.h): the
+  /// reference modules' values and gradients, several times faster (the trainer's default).
+  bool fused_grad = false;
 };
 
 /// Official output names. Tensors not computed are undefined.

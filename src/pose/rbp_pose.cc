@@ -179,7 +179,8 @@ LatencyResult MeasureLatency(const RunnerOptions& options, int batch, int repeat
   return r;
 }
 
-double MeasureTrainStepMs(const NetConfig& config, int batch, bool face_branch, int repeats) {
+double MeasureTrainStepMs(const NetConfig& config, int batch, bool face_branch, int repeats,
+                          bool reference_gcn) {
   torch::manual_seed(0);
   PoseNet9D net(config);
   net->train();
@@ -197,6 +198,7 @@ double MeasureTrainStepMs(const NetConfig& config, int batch, bool face_branch, 
   ForwardOptions o;
   o.prior_branch = true;
   o.face_branch = face_branch;
+  o.fused_grad = !reference_gcn;
   double best = 1e300;
   for (int i = 0; i <= repeats; ++i) {
     const auto t = std::chrono::steady_clock::now();

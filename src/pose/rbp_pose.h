@@ -68,10 +68,12 @@ struct LatencyResult {
 };
 LatencyResult MeasureLatency(const RunnerOptions& options, int batch, int repeats);
 
-/// Best-of-`repeats` wall time (ms) of one training step at `batch`: reference
-/// Forward with the prior branch (and the face branch when asked), a loss over
-/// every output, backward and an Adam step.
-double MeasureTrainStepMs(const NetConfig& config, int batch, bool face_branch, int repeats);
+/// Best-of-`repeats` wall time (ms) of one training step at `batch`: Forward
+/// with the prior branch (and the face branch when asked), a loss over every
+/// output, backward and an Adam step; the 3D-GCN layers are the fused ones with
+/// hand-written backward (the trainer's) or, with `reference_gcn`, the reference modules.
+double MeasureTrainStepMs(const NetConfig& config, int batch, bool face_branch, int repeats,
+                          bool reference_gcn = false);
 
 struct EstimatorOptions {
   RunnerOptions runner;

@@ -269,6 +269,7 @@ struct Trainer::Impl {
     fo.face_branch = loss.face != FaceMode::kNone;
     fo.face_hypotheses = loss.face == FaceMode::kSprv;
     fo.predict_uncertainty = opt.loss.predict_uncertainty;
+    fo.fused_grad = !opt.reference_gcn;
     const PoseNetOutputs out = net->Forward(batch.in, fo);
     const LossTerms terms = ComputeLosses(out, batch.gt, batch.in.prior, loss);
     ranger->ZeroGrad();

@@ -71,6 +71,10 @@ struct TrainOptions {
   bool progress = true;    ///< progress bar on a TTY (stderr)
   int threads = 0;         ///< LibTorch intra-op threads; 0 = leave as is
   bool prefetch = true;    ///< produce batch s+1 on a second thread during step s
+  /// Train through the reference 3D-GCN modules instead of the fused layers with
+  /// hand-written backward (same values and gradients up to float rounding; a
+  /// cross-check). Not part of ToJson: a run may resume on either path.
+  bool reference_gcn = false;
   std::string
       init_weights;  ///< stage 2: stage-1 model.ckpt / checkpoint.pt (face branch re-initialised)
   void Check() const;

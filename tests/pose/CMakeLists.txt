@@ -7,8 +7,8 @@ if(NOT TARGET rbpsim_pose)
 endif()
 rbpsim_add_test(NAME pose/estimator_test SRCS estimator_test.cc LINK_LIBS rbpsim_pose)
 # Tests that use the LibTorch modules directly.
-foreach(name gcn3d_test network_test official_fixture_test checkpoint_test blas_test
-             torchscript_estimator_test)
+foreach(name gcn3d_test gcn3d_grad_test network_test official_fixture_test checkpoint_test
+             blas_test torchscript_estimator_test)
   rbpsim_add_test(NAME pose/${name} SRCS ${name}.cc LINK_LIBS rbpsim_pose nlohmann_json::nlohmann_json)
 endforeach()
 
@@ -19,6 +19,7 @@ target_link_libraries(pose_bench PRIVATE rbpsim_pose rbpsim_warnings)
 # Training (losses, Ranger, augmentation, overfit, resume); built with the trainer.
 if(TARGET rbpsim_pose_train)
   rbpsim_add_test(NAME pose/train_test SRCS train_test.cc LINK_LIBS rbpsim_pose_train)
+  rbpsim_add_test(NAME pose/train_fused_test SRCS train_fused_test.cc LINK_LIBS rbpsim_pose_train)
 endif()
 # `rbpsim train` requeued after SIGTERM with the same command line resumes bit-exactly.
 if(TARGET rbpsim_pose_train AND TARGET rbpsim)
