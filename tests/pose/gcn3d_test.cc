@@ -94,8 +94,8 @@ TEST(Gcn3d, EncoderShapesAndFusedAgreement) {
   const auto obj = torch::tensor({1, 4}, torch::kLong);
   std::vector<Rng> rngs = {Rng(1), Rng(2)};
   const PoolSubsets subsets = MakePoolSubsets(c, c.num_points, PoolMode::kRandom, rngs);
-  const EncoderLevels ref = enc->Encode(v, obj, subsets, false);
-  const EncoderLevels fused = enc->Encode(v, obj, subsets, true);
+  const EncoderLevels ref = enc->Encode(v, obj, subsets, GcnPath::kReference);
+  const EncoderLevels fused = enc->Encode(v, obj, subsets, GcnPath::kInference);
   const int64_t n1 = c.Level1Points(), n2 = c.Level2Points();
   EXPECT_EQ(ref.fm0.sizes(), (std::vector<int64_t>{B, c.num_points, c.encoder[0]}));
   EXPECT_EQ(ref.fm1.sizes(), (std::vector<int64_t>{B, c.num_points, c.encoder[1]}));
