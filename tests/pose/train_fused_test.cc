@@ -26,8 +26,10 @@ std::vector<TrainSample> RandomSamples(int count, int n) {
   for (int i = 0; i < count; ++i) {
     TrainSample s;
     s.object.category = kAllCategories[i % kAllCategories.size()];
-    s.object.gt.size = MeanSizeReal(s.object.category);
-    s.object.gt.camera_from_object = Pose::FromRt(Mat3d::Identity(), Vec3d(0, 0, 0.8));
+    Box9D box;
+    box.size = MeanSizeReal(s.object.category);
+    box.camera_from_object = Pose::FromRt(Mat3d::Identity(), Vec3d(0, 0, 0.8));
+    s.object.gt = box;
     s.object.points.resize(n, 3);
     s.object.nocs.resize(n, 3);
     s.model.resize(64, 3);
@@ -35,7 +37,7 @@ std::vector<TrainSample> RandomSamples(int count, int n) {
       const Vec3d q(rng.Uniform(-0.05, 0.05), rng.Uniform(-0.05, 0.05), rng.Uniform(-0.05, 0.05));
       s.object.points.row(j) = (q + Vec3d(0, 0, 0.8)).cast<float>().transpose();
       s.object.nocs.row(j) =
-          (q / s.object.gt.size.norm() + Vec3d::Constant(0.5)).cast<float>().transpose();
+          (q / box.size.norm() + Vec3d::Constant(0.5)).cast<float>().transpose();
     }
     for (int j = 0; j < 64; ++j)
       s.model.row(j) = Vec3d(rng.Uniform(-0.3, 0.3), rng.Uniform(-0.3, 0.3), rng.Uniform(-0.3, 0.3))
