@@ -150,6 +150,12 @@ TrainLog ReadTrainLog(const fs::path& csv) {
         ThrowInputError("{}:{}: column {}: \"{}\" is not a number", csv.string(), line_no,
                         log.columns[c], cells[c]);
     }
+    // The step number is used as an integer (window bounds): it must be one.
+    // (A NaN or 1e300 here was undefined behaviour when cast; found by fuzz_eval_folder.)
+    const double iter = row[log.Column("iter")];
+    if (!(iter >= 0 && iter <= 1e15 && iter == std::floor(iter)))
+      ThrowInputError("{}:{}: column iter: \"{}\" is not a step number (a whole number >= 0)",
+                      csv.string(), line_no, cells[log.Column("iter")]);
     log.rows.push_back(std::move(row));
   }
   return log;

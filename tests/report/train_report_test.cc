@@ -102,5 +102,22 @@ TEST(TrainReport, BadLogsNameTheFileAndLine) {
   for (const auto& d : {missing, bad, short_row, no_total, empty}) fs::remove_all(d);
 }
 
+// The step column is used as an integer: NaN, 1e300, a fraction or a
+// negative number there is bad input, not a cast (undefined behaviour, found
+// by fuzz_eval_folder under UBSan).
+TEST(TrainReport, StepNumbersMustBeWholeNumbers) {
+  for (const char* iter : {"nan", "1e300", "2.5", "-1", ""}) {
+    const fs::path dir =
+        Folder("rbpsim_train_report_iter", std::string("iter,total\n1,2\n") + iter + ",3\n");
+    try {
+      SummariseTrainLog(ReadTrainLog(dir / "log.csv"), 1);
+      ADD_FAILURE() << "no error for iter \"" << iter << "\"";
+    } catch (const InputError& e) {
+      EXPECT_THAT(e.what(), HasSubstr("log.csv:3: column iter")) << iter;
+    }
+    fs::remove_all(dir);
+  }
+}
+
 }  // namespace
 }  // namespace rbpsim::report
