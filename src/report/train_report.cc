@@ -135,6 +135,7 @@ TrainLog ReadTrainLog(const fs::path& csv) {
     if (log.Column(required) < 0)
       ThrowInputError("{}: no \"{}\" column in the header", csv.string(), required);
   }
+  const int iter_column = log.Column("iter");
   for (int line_no = 2; std::getline(in, line); ++line_no) {
     if (line.empty()) continue;
     const auto cells = SplitCsv(line);
@@ -152,10 +153,10 @@ TrainLog ReadTrainLog(const fs::path& csv) {
     }
     // The step number is used as an integer (window bounds): it must be one.
     // (A NaN or 1e300 here was undefined behaviour when cast; found by fuzz_eval_folder.)
-    const double iter = row[log.Column("iter")];
+    const double iter = row[iter_column];
     if (!(iter >= 0 && iter <= 1e15 && iter == std::floor(iter)))
       ThrowInputError("{}:{}: column iter: \"{}\" is not a step number (a whole number >= 0)",
-                      csv.string(), line_no, cells[log.Column("iter")]);
+                      csv.string(), line_no, cells[iter_column]);
     log.rows.push_back(std::move(row));
   }
   return log;
