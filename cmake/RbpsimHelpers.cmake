@@ -24,4 +24,11 @@ function(rbpsim_add_test)
   # Shared test helpers: #include "testing/run_rbpsim.h".
   target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   add_test(NAME ${ARG_NAME} COMMAND ${target} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  # Each test gets its own TMPDIR inside the build tree, so two build trees (or
+  # two tests of one tree under ctest -j) never share /tmp scratch folders:
+  # std::filesystem::temp_directory_path() and mktemp both honour TMPDIR. A
+  # modification (ctest >= 3.22), so a test's own ENVIRONMENT does not drop it.
+  set(tmp ${CMAKE_BINARY_DIR}/test-tmp/${target})
+  file(MAKE_DIRECTORY ${tmp})
+  set_tests_properties(${ARG_NAME} PROPERTIES ENVIRONMENT_MODIFICATION "TMPDIR=set:${tmp}")
 endfunction()
