@@ -141,32 +141,45 @@ void WriteContactSheet(const fs::path& path, const std::vector<SheetTile>& tiles
   }
   dataset::WritePreviewPng(path, sheet);
 #else
-  (void)path, (void)tiles, (void)tile;
+  static_cast<void>(path);
+  static_cast<void>(tiles);
+  static_cast<void>(tile);
   ThrowInputError("--preview needs the renderer and dataset modules (not in this build)");
 #endif
 }
 
-void RunShapes(const ShapesOptions& o) {
-  using namespace shapes;
+// The options, checked and parsed.
+struct ShapesPlan {
   std::vector<Category> categories;
+  shapes::Family family = shapes::Family::kTrain;
+  shapes::DeformMode mode = shapes::DeformMode::kNone;
+  shapes::DeformationOptions deform;
+  shapes::GeneratorOptions gen;
+  // Contact sheet: the first sheet_count instances of each category; one
+  // category is laid out as a grid of sheet_cols columns.
+  bool one_category = false;
+  int sheet_count = 0, sheet_cols = 0;
+};
+
+ShapesPlan PlanShapes(const ShapesOptions& o) {
+  using namespace shapes;
+  ShapesPlan plan;
   if (o.category == "all") {
-    categories.assign(kAllCategories.begin(), kAllCategories.end());
+    plan.categories.assign(kAllCategories.begin(), kAllCategories.end());
   } else {
-    categories.push_back(ParseCategory(o.category));
+    plan.categories.push_back(ParseCategory(o.category));
   }
-  const Family family = ParseFamily(o.family);
-  const DeformMode mode = ParseDeformMode(o.deform);
+  plan.family = ParseFamily(o.family);
+  plan.mode = ParseDeformMode(o.deform);
   if (o.count < 0) ThrowInputError("--count must be >= 0, got {}", o.count);
-  DeformationOptions deform_options;
   if (o.a1_ranges == "code") {
-    deform_options.a1_ranges = A1Ranges::kReleasedCode;
+    plan.deform.a1_ranges = A1Ranges::kReleasedCode;
   } else if (o.a1_ranges != "paper") {
     ThrowInputError("--a1-ranges must be paper or code, got \"{}\"", o.a1_ranges);
   }
-  deform_options.Check();
-  GeneratorOptions gen;
-  gen.target_triangles = o.triangles;
-  gen.Check();
+  plan.deform.Check();
+  plan.gen.target_triangles = o.triangles;
+  plan.gen.Check();
   if (o.preview_tile < 64 || o.preview_tile > 1024) {
     ThrowInputError("--preview-tile must be in [64, 1024] pixels, got {}", o.preview_tile);
   }
@@ -174,59 +187,83 @@ void RunShapes(const ShapesOptions& o) {
   if (o.preview)
     ThrowInputError("--preview needs the renderer and dataset modules (not in this build)");
 #endif
-  const bool one_category = categories.size() == 1;
-  const int sheet_count = std::min(o.count, one_category ? kMaxTiles : kMaxColumns);
-  const int sheet_cols =
-      one_category ? static_cast<int>(std::ceil(std::sqrt(static_cast<double>(sheet_count)))) : 0;
-  std::vector<SheetTile> tiles;
+  plan.one_category = plan.categories.size() == 1;
+  plan.sheet_count = std::min(o.count, plan.one_category ? kMaxTiles : kMaxColumns);
+  plan.sheet_cols =
+      plan.one_category
+          ? static_cast<int>(std::ceil(std::sqrt(static_cast<double>(plan.sheet_count))))
+          : 0;
+  return plan;
+}
 
+// Instance i of category c: Generate, then Deform when asked, each from its
+// own stream of the seed (so a deformation leaves the shape's draws alone).
+shapes::ShapeInstance MakeInstance(const ShapesOptions& o, const ShapesPlan& plan, Category c,
+                                   int i) {
+  using namespace shapes;
+  const std::initializer_list<uint64_t> keys = {static_cast<uint64_t>(CategoryId(c)),
+                                                static_cast<uint64_t>(plan.family),
+                                                static_cast<uint64_t>(i)};
+  Rng rng = Rng::Derive(o.seed, keys);
+  ShapeInstance inst = Generate(c, plan.family, rng, plan.gen);
+  if (plan.mode != DeformMode::kNone) {
+    Rng drng = Rng::Derive(o.seed ^ 0x5a17ULL, keys);
+    inst = Deform(inst, SampleDeformation(c, plan.mode, plan.deform, drng), plan.deform);
+  }
+  return inst;
+}
+
+// Writes category c's instances (row `row` of the contact sheet) into the
+// staging folder, appends their manifest entries to `instances` and their
+// sheet tiles to `tiles`, and prints the category's timing line.
+void WriteCategory(const ShapesOptions& o, const ShapesPlan& plan, Category c, int row,
+                   const fs::path& staging, nlohmann::json* instances,
+                   std::vector<SheetTile>* tiles) {
+  using namespace shapes;
+  double generate_s = 0, export_s = 0;
+  size_t triangles = 0;
+  for (int i = 0; i < o.count; ++i) {
+    const auto t0 = std::chrono::steady_clock::now();
+    ShapeInstance inst = MakeInstance(o, plan, c, i);
+    const auto t1 = std::chrono::steady_clock::now();
+    const std::string file =
+        fmt::format("{}_{}_{:04d}.glb", CategoryName(c), FamilyName(plan.family), i);
+    WriteGlb(staging / file, inst);
+    const auto t2 = std::chrono::steady_clock::now();
+    generate_s += std::chrono::duration<double>(t1 - t0).count();
+    export_s += std::chrono::duration<double>(t2 - t1).count();
+    triangles += inst.mesh.NumFaces();
+    nlohmann::json entry = InstanceMetadata(inst);
+    entry["file"] = file;
+    entry["index"] = i;
+    instances->push_back(entry);
+    if (o.preview && i < plan.sheet_count) {
+      SheetTile t;
+      t.index = i;
+      t.row = plan.one_category ? i / plan.sheet_cols : row;
+      t.col = plan.one_category ? i % plan.sheet_cols : i;
+      t.instance = std::move(inst);
+      tiles->push_back(std::move(t));
+    }
+  }
+  if (o.count > 0) {
+    fmt::print(
+        "{:7s} {:3d} instances, {:6.0f} triangles each, {:6.2f} ms generate+deform, "
+        "{:5.2f} ms export per instance\n",
+        CategoryName(c), o.count, static_cast<double>(triangles) / o.count,
+        1e3 * generate_s / o.count, 1e3 * export_s / o.count);
+  }
+}
+
+void RunShapes(const ShapesOptions& o) {
+  const ShapesPlan plan = PlanShapes(o);
   CheckReplaceableOutput(o.out, "manifest.json");
   StagingDir staging(o.out);
   nlohmann::json instances = nlohmann::json::array();
-  int row = -1;  // contact-sheet row of the category
-  for (Category c : categories) {
-    ++row;
-    double generate_s = 0, export_s = 0;
-    size_t triangles = 0;
-    for (int i = 0; i < o.count; ++i) {
-      const std::initializer_list<uint64_t> keys = {static_cast<uint64_t>(CategoryId(c)),
-                                                    static_cast<uint64_t>(family),
-                                                    static_cast<uint64_t>(i)};
-      const auto t0 = std::chrono::steady_clock::now();
-      Rng rng = Rng::Derive(o.seed, keys);
-      ShapeInstance inst = Generate(c, family, rng, gen);
-      if (mode != DeformMode::kNone) {
-        Rng drng = Rng::Derive(o.seed ^ 0x5a17ULL, keys);
-        inst = Deform(inst, SampleDeformation(c, mode, deform_options, drng), deform_options);
-      }
-      const auto t1 = std::chrono::steady_clock::now();
-      const std::string file =
-          fmt::format("{}_{}_{:04d}.glb", CategoryName(c), FamilyName(family), i);
-      WriteGlb(staging.staging() / file, inst);
-      const auto t2 = std::chrono::steady_clock::now();
-      generate_s += std::chrono::duration<double>(t1 - t0).count();
-      export_s += std::chrono::duration<double>(t2 - t1).count();
-      triangles += inst.mesh.NumFaces();
-      nlohmann::json entry = InstanceMetadata(inst);
-      entry["file"] = file;
-      entry["index"] = i;
-      instances.push_back(entry);
-      if (o.preview && i < sheet_count) {
-        SheetTile t;
-        t.index = i;
-        t.row = one_category ? i / sheet_cols : row;
-        t.col = one_category ? i % sheet_cols : i;
-        t.instance = std::move(inst);
-        tiles.push_back(std::move(t));
-      }
-    }
-    if (o.count > 0) {
-      fmt::print(
-          "{:7s} {:3d} instances, {:6.0f} triangles each, {:6.2f} ms generate+deform, "
-          "{:5.2f} ms export per instance\n",
-          CategoryName(c), o.count, static_cast<double>(triangles) / o.count,
-          1e3 * generate_s / o.count, 1e3 * export_s / o.count);
-    }
+  std::vector<SheetTile> tiles;
+  for (size_t row = 0; row < plan.categories.size(); ++row) {
+    WriteCategory(o, plan, plan.categories[row], static_cast<int>(row), staging.staging(),
+                  &instances, &tiles);
   }
   nlohmann::json manifest = {{"format", "rbpsim-shapes-manifest"},
                              {"version", 1},

@@ -8,6 +8,7 @@
 #include <numeric>
 
 #include "core/error.h"
+#include "scene/sampler.h"
 #include "shapes/generate.h"
 
 namespace rbpsim::coverage {
@@ -49,26 +50,10 @@ shapes::ShapeInstance MakeShape(const ShapeDistribution& d, Category category, u
     shape = shapes::Generate(category, d.family, rng, generator);
   }
   Rng deform = Rng::Derive(seed, {stream, c, jj, kDeformKey});
-  // As scene/sampler.cc: A2 needs the articulation, which imported meshes lack.
-  const bool can_deform = category != Category::kLaptop || shape.articulation.valid;
-  if (d.deform != shapes::DeformMode::kNone && can_deform) {
-    const shapes::DeformationRecord record =
-        shapes::SampleDeformation(category, d.deform, d.deform_options, deform);
-    shape = shapes::Deform(shape, record, d.deform_options);
-  }
-  if (category == Category::kLaptop && d.lid_angle_deg && shape.articulation.valid) {
-    shapes::DeformationOptions lid = d.deform_options;
-    lid.min_opening_deg = 0.5;
-    lid.max_opening_deg = 179.5;
-    lid.lid_delta_max_deg = 180;
-    const auto [lo, hi] = *d.lid_angle_deg;
-    const double target = (lo == hi ? lo : deform.Uniform(lo, hi)) * kDeg;
-    shapes::DeformationRecord record;
-    record.kind = shapes::DeformKind::kLidRotation;
-    record.lid_angle = target - shape.articulation.opening_angle;
-    if (std::fabs(record.lid_angle) > 1e-9) shape = shapes::Deform(shape, record, lid);
-  }
-  return shape;
+  std::optional<scene::Range> lid;
+  if (d.lid_angle_deg) lid = scene::Range{d.lid_angle_deg->first, d.lid_angle_deg->second};
+  return scene::DeformLikeCell(std::move(shape), category, d.deform, d.deform_options,
+                               lid ? &*lid : nullptr, deform);
 }
 
 std::vector<ShapeSample> DrawShapes(const ShapeDistribution& d, Category category, uint64_t seed,

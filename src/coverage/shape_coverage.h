@@ -33,7 +33,8 @@ inline constexpr uint64_t kSurfaceKey = 0x5afe'0001;
 inline constexpr uint64_t kSecondSurfaceKey = 0x5afe'0002;  ///< the sampling-floor check
 
 /// Where the shapes of one distribution come from (a training suite with an
-/// augmentation, or one test-suite cell); mirrors scene/sampler.cc's MakeShape.
+/// augmentation, or one test-suite cell); deformed as scene/sampler.cc
+/// deforms (scene::DeformLikeCell).
 struct ShapeDistribution {
   shapes::Family family = shapes::Family::kTrain;
   /// Non-empty: shapes are these meshes (NOCS frame) of the category, in turn,

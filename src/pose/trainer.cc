@@ -15,6 +15,7 @@
 #include "core/error.h"
 #include "core/fs.h"
 #include "core/log.h"
+#include "core/train_log.h"
 #include "pose/checkpoint.h"
 #include "pose/losses.h"
 #include "pose/posenet.h"
@@ -33,8 +34,6 @@ constexpr double kPi = 3.14159265358979323846;
 // Rng::Derive streams of step s: Derive(seed, {s, b, kStream...}).
 constexpr uint64_t kAugmentStream = 1, kResampleStream = 2, kPoolStream = 3, kModelStream = 4,
                    kTorchStream = 5;
-// log.csv columns after the loss terms (grad_norm ... elapsed_s).
-constexpr size_t kTrailingColumns = 11;
 constexpr float kNocsMargin = 0.02f;  // a point is the object's when its NOCS is in [-m, 1+m]^3
 
 struct Batch {
@@ -394,6 +393,99 @@ struct Trainer::Impl {
       v.copy_(src.at(k));
     }
   }
+  // A fresh run's folder (it may hold other files, not a run's) gets
+  // options.json; a resumed one is loaded from its checkpoint.pt and its
+  // log.csv cut back to the checkpoint's step.
+  void OpenRunFolder(const fs::path& dir, bool resume) {
+    if (resume) {
+      LoadState(dir / "checkpoint.pt");
+      TruncateLog(dir / "log.csv");
+    } else {
+      // Other files (a redirected stdout.log) may be there; a run's own may not.
+      for (const char* name : {"checkpoint.pt", "model.ckpt", "log.csv", "options.json"}) {
+        if (fs::exists(dir / name)) {
+          ThrowInputError(
+              "{}: holds a training run ({}); use --resume to continue it, or another --out",
+              dir.string(), name);
+        }
+      }
+      fs::create_directories(dir);
+      WriteFileAtomic(dir / "options.json", opt.ToJson() + "\n");
+    }
+    if (!fs::exists(dir / "options.json"))
+      WriteFileAtomic(dir / "options.json", opt.ToJson() + "\n");
+  }
+
+  // Drops the log rows written after the checkpoint (a run killed between
+  // them) and takes the loss-term columns from the header.
+  void TruncateLog(const fs::path& csv) {
+    if (!fs::exists(csv)) return;
+    std::istringstream in(ReadFile(csv));
+    std::string line, kept;
+    bool header = true;
+    while (std::getline(in, line)) {
+      if (header) {
+        kept += line + "\n";
+        header = false;
+        std::stringstream hs(line);
+        std::vector<std::string> cols;
+        for (std::string col; std::getline(hs, col, ',');) cols.push_back(col);
+        csv_terms = train_log::LossTerms(cols);
+        continue;
+      }
+      if (std::stoll(line.substr(0, line.find(','))) <= iter) kept += line + "\n";
+    }
+    WriteFileAtomic(csv, kept);
+  }
+
+  // One log.csv row (train_log.h), after the header when the log has none
+  // yet: the first step's loss terms fix the columns.
+  void WriteLogRow(const StepRecord& rec, double elapsed_s, std::ofstream* log) {
+    std::ofstream& out = *log;
+    if (csv_terms.empty()) {
+      for (const auto& t : rec.terms) csv_terms.push_back(t.first);
+      out << train_log::HeaderLine(csv_terms);
+    }
+    out << rec.iter << "," << fmt::format("{:.6g}", rec.lr) << ","
+        << fmt::format("{:.6g}", rec.total);
+    for (const auto& n : csv_terms) {
+      double v = 0;
+      for (const auto& t : rec.terms) {
+        if (t.first == n) v = t.second;
+      }
+      out << "," << fmt::format("{:.6g}", v);
+    }
+    auto opt_val = [](double v) { return v < 0 ? std::string() : fmt::format("{:.4g}", v); };
+    out << "," << fmt::format("{:.4g}", rec.grad_norm) << "," << fmt::format("{:.4f}", rec.step_s)
+        << "," << fmt::format("{:.4f},{:.4f},{:.4f}", rec.forward_s, rec.backward_s, rec.optim_s)
+        << "," << fmt::format("{:.4f}", rec.data_wait_s) << "," << (rec.skipped ? 1 : 0) << ","
+        << opt_val(rec.val_rot_deg) << "," << opt_val(rec.val_trans_cm) << ","
+        << opt_val(rec.val_size_cm) << "," << fmt::format("{:.1f}", elapsed_s) << "\n";
+    out.flush();
+  }
+
+  // A progress bar on a terminal, else a log line every log_every steps;
+  // `per_step_s` is the mean step time so far (with the data wait).
+  void ReportProgress(const StepRecord& rec, double per_step_s, bool tty) const {
+    const double eta = per_step_s * static_cast<double>(opt.iters - iter);
+    if (tty) {
+      const int width = 30;
+      const int done = static_cast<int>(width * iter / opt.iters);
+      std::fprintf(stderr, "\rstage %d [%s%s] %lld/%lld loss %.4f %.2f s/it ETA %02d:%02d:%02d ",
+                   opt.stage, std::string(done, '#').c_str(),
+                   std::string(width - done, '.').c_str(), static_cast<long long>(iter),
+                   static_cast<long long>(opt.iters), rec.total, per_step_s,
+                   static_cast<int>(eta / 3600), static_cast<int>(eta / 60) % 60,
+                   static_cast<int>(eta) % 60);
+      std::fflush(stderr);
+    } else if (iter % opt.log_every == 0) {
+      spdlog::info("stage {} iter {}/{} loss {:.4f} lr {:.3g} {:.2f} s/it{}", opt.stage, iter,
+                   opt.iters, rec.total, rec.lr, per_step_s,
+                   rec.val_rot_deg >= 0 ? fmt::format(" val rot {:.2f} deg trans {:.2f} cm",
+                                                      rec.val_rot_deg, rec.val_trans_cm)
+                                        : "");
+    }
+  }
 };
 
 double Trainer::LrFactor(const TrainOptions& o, int64_t it) {
@@ -506,51 +598,17 @@ TrainSummary Trainer::Run(const std::string& out_dir, bool resume, const std::at
                           const std::function<void(const StepRecord&)>& on_step) {
   Impl& m = *impl_;
   const fs::path dir(out_dir);
-  const fs::path csv = dir / "log.csv";
-  if (resume) {
-    m.LoadState(dir / "checkpoint.pt");
-    // Drop log rows written after the checkpoint (a run killed between them).
-    if (fs::exists(csv)) {
-      std::istringstream in(ReadFile(csv));
-      std::string line, kept;
-      bool header = true;
-      while (std::getline(in, line)) {
-        if (header) {
-          kept += line + "\n";
-          header = false;
-          std::stringstream hs(line);
-          std::string col;
-          std::vector<std::string> cols;
-          while (std::getline(hs, col, ',')) cols.push_back(col);
-          m.csv_terms.assign(cols.begin() + std::min<size_t>(3, cols.size()),
-                             cols.end() - std::min<size_t>(kTrailingColumns, cols.size()));
-          continue;
-        }
-        if (std::stoll(line.substr(0, line.find(','))) <= m.iter) kept += line + "\n";
-      }
-      WriteFileAtomic(csv, kept);
-    }
-  } else {
-    // Other files (a redirected stdout.log) may be there; a run's own may not.
-    for (const char* name : {"checkpoint.pt", "model.ckpt", "log.csv", "options.json"}) {
-      if (fs::exists(dir / name)) {
-        ThrowInputError("{}: holds a training run ({}); use --resume to continue it, or another --out",
-                        out_dir, name);
-      }
-    }
-    fs::create_directories(dir);
-    WriteFileAtomic(dir / "options.json", m.opt.ToJson() + "\n");
-  }
-  if (!fs::exists(dir / "options.json"))
-    WriteFileAtomic(dir / "options.json", m.opt.ToJson() + "\n");
+  m.OpenRunFolder(dir, resume);
 
   TrainSummary summary;
   summary.first_iter = m.iter + 1;
   const bool tty = m.opt.progress && isatty(fileno(stderr));
-  std::ofstream log(csv, std::ios::app);
+  std::ofstream log(dir / "log.csv", std::ios::app);
   double step_sum = 0;
   int64_t steps = 0;
   const auto run_start = Clock::now();
+  // The batch of the next step is made while this one trains (opt.prefetch),
+  // else when it is asked for.
   std::future<Batch> next;
   auto launch = [&](int64_t step) {
     if (step > m.opt.iters) return;
@@ -582,53 +640,11 @@ TrainSummary Trainer::Run(const std::string& out_dir, bool resume, const std::at
       rec.val_trans_cm = v.val_trans_cm;
       rec.val_size_cm = v.val_size_cm;
     }
-    if (m.csv_terms.empty()) {
-      for (const auto& t : rec.terms) m.csv_terms.push_back(t.first);
-      log << "iter,lr,total";
-      for (const auto& n : m.csv_terms) log << "," << n;
-      log << ",grad_norm,step_s,forward_s,backward_s,optim_s,data_wait_s,skipped,val_rot_deg,val_"
-             "trans_cm,"
-             "val_size_cm,elapsed_s\n";
-    }
-    log << rec.iter << "," << fmt::format("{:.6g}", rec.lr) << ","
-        << fmt::format("{:.6g}", rec.total);
-    for (const auto& n : m.csv_terms) {
-      double v = 0;
-      for (const auto& t : rec.terms) {
-        if (t.first == n) v = t.second;
-      }
-      log << "," << fmt::format("{:.6g}", v);
-    }
-    auto opt_val = [](double v) { return v < 0 ? std::string() : fmt::format("{:.4g}", v); };
-    log << "," << fmt::format("{:.4g}", rec.grad_norm) << "," << fmt::format("{:.4f}", rec.step_s)
-        << "," << fmt::format("{:.4f},{:.4f},{:.4f}", rec.forward_s, rec.backward_s, rec.optim_s)
-        << "," << fmt::format("{:.4f}", rec.data_wait_s) << "," << (rec.skipped ? 1 : 0) << ","
-        << opt_val(rec.val_rot_deg) << "," << opt_val(rec.val_trans_cm) << ","
-        << opt_val(rec.val_size_cm) << ","
-        << fmt::format("{:.1f}", Seconds(run_start, Clock::now())) << "\n";
-    log.flush();
+    m.WriteLogRow(rec, Seconds(run_start, Clock::now()), &log);
     step_sum += rec.step_s + rec.data_wait_s;
     ++steps;
     if (on_step) on_step(rec);
-    const double per = step_sum / static_cast<double>(steps);
-    const double eta = per * static_cast<double>(m.opt.iters - m.iter);
-    if (tty) {
-      const int width = 30;
-      const int done = static_cast<int>(width * m.iter / m.opt.iters);
-      std::fprintf(stderr, "\rstage %d [%s%s] %lld/%lld loss %.4f %.2f s/it ETA %02d:%02d:%02d ",
-                   m.opt.stage, std::string(done, '#').c_str(),
-                   std::string(width - done, '.').c_str(), static_cast<long long>(m.iter),
-                   static_cast<long long>(m.opt.iters), rec.total, per,
-                   static_cast<int>(eta / 3600), static_cast<int>(eta / 60) % 60,
-                   static_cast<int>(eta) % 60);
-      std::fflush(stderr);
-    } else if (m.iter % m.opt.log_every == 0) {
-      spdlog::info("stage {} iter {}/{} loss {:.4f} lr {:.3g} {:.2f} s/it{}", m.opt.stage, m.iter,
-                   m.opt.iters, rec.total, rec.lr, per,
-                   rec.val_rot_deg >= 0 ? fmt::format(" val rot {:.2f} deg trans {:.2f} cm",
-                                                      rec.val_rot_deg, rec.val_trans_cm)
-                                        : "");
-    }
+    m.ReportProgress(rec, step_sum / static_cast<double>(steps), tty);
     summary.last = rec;
     if (m.iter % m.opt.checkpoint_every == 0 && m.iter < m.opt.iters) m.SaveState(dir);
   }

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "core/train_log.h"
 #include "report/html_report.h"
 #include "report/svg_plot.h"
 
@@ -17,12 +18,6 @@ namespace rbpsim::report {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-// Columns of log.csv that are not loss terms.
-const std::set<std::string> kNotTerms = {
-    "iter",      "lr",         "total",     "grad_norm",   "step_s",       "forward_s",
-    "backward_s", "optim_s",   "data_wait_s", "skipped",   "val_rot_deg",  "val_trans_cm",
-    "val_size_cm", "elapsed_s"};
 
 // Loss groups of Eq. 9 by term name (pose/losses.cc); unknown terms go to "other".
 std::string TermGroup(const std::string& term) {
@@ -228,7 +223,7 @@ std::string BuildTrainReport(const TrainLog& log, const std::string& title,
   std::vector<std::string> groups;
   std::vector<std::vector<double>> group_sum;
   for (const auto& name : log.columns) {
-    if (kNotTerms.count(name)) continue;
+    if (!train_log::IsLossTerm(name)) continue;
     const std::string g = TermGroup(name);
     auto it = std::find(groups.begin(), groups.end(), g);
     if (it == groups.end()) {

@@ -1,8 +1,9 @@
 #pragma once
 // The page and the summary table of a `rbpsim train` run folder: loss and
 // validation-error curves from its log.csv (pose/trainer.h writes one row per
-// step: iter, lr, total, every weighted loss term, timing columns ending in
-// "_s", and val_rot_deg / val_trans_cm / val_size_cm every val_every steps).
+// step; core/train_log.h has the columns: iter, lr, total, every weighted loss
+// term, timing columns ending in "_s", and val_rot_deg / val_trans_cm /
+// val_size_cm every val_every steps).
 // One self-contained HTML file (inline CSS and SVG, no scripts); its content
 // depends only on the folder's files.
 

@@ -45,21 +45,31 @@ shapes::ShapeInstance MakeShape(const Suite& suite, const CellSpec& cell, Catego
     shape = shapes::Generate(category, family, rng, generator);
   }
   const DeformationSpec& d = cell.deformation;
-  const shapes::DeformationOptions options = DeformationOptionsFor(d.strength);
+  const shapes::DeformMode mode = d.strength > 0 ? ToShapes(d.mode) : shapes::DeformMode::kNone;
+  return DeformLikeCell(std::move(shape), category, mode, DeformationOptionsFor(d.strength),
+                        d.has_lid_angle ? &d.lid_angle_deg : nullptr, rng);
+}
+
+}  // namespace
+
+shapes::ShapeInstance DeformLikeCell(shapes::ShapeInstance shape, Category category,
+                                     shapes::DeformMode mode,
+                                     const shapes::DeformationOptions& options,
+                                     const Range* lid_angle_deg, Rng& rng) {
   // A2 needs the laptop's articulation, which imported meshes do not have.
   const bool can_deform = category != Category::kLaptop || shape.articulation.valid;
-  if (d.mode != DeformMode::kNone && d.strength > 0 && can_deform) {
+  if (mode != shapes::DeformMode::kNone && can_deform) {
     const shapes::DeformationRecord record =
-        shapes::SampleDeformation(category, ToShapes(d.mode), options, rng);
+        shapes::SampleDeformation(category, mode, options, rng);
     shape = shapes::Deform(shape, record, options);
   }
-  if (category == Category::kLaptop && d.has_lid_angle && shape.articulation.valid) {
+  if (category == Category::kLaptop && lid_angle_deg && shape.articulation.valid) {
     // A2 as the articulation: rotate the lid to the sampled opening angle.
     shapes::DeformationOptions lid = options;
     lid.min_opening_deg = 0.5;
     lid.max_opening_deg = 179.5;
     lid.lid_delta_max_deg = 180;
-    const double target = Uniform(rng, d.lid_angle_deg) * kDeg;
+    const double target = Uniform(rng, *lid_angle_deg) * kDeg;
     shapes::DeformationRecord record;
     record.kind = shapes::DeformKind::kLidRotation;
     record.lid_angle = target - shape.articulation.opening_angle;
@@ -67,8 +77,6 @@ shapes::ShapeInstance MakeShape(const Suite& suite, const CellSpec& cell, Catego
   }
   return shape;
 }
-
-}  // namespace
 
 shapes::DeformationOptions DeformationOptionsFor(double strength) {
   shapes::DeformationOptions o;

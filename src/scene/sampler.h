@@ -62,4 +62,15 @@ Pose LookAt(const Vec3d& eye, const Vec3d& target, double roll);
 /// The A1/linear/A2 sampling ranges for a strength (1 = shapes' defaults).
 shapes::DeformationOptions DeformationOptionsFor(double strength);
 
+/// `shape` (of `category`) deformed as a cell says, drawing from `rng`:
+/// `mode` with `options` (kNone: none; laptops only with an articulation,
+/// which A2 needs and imported meshes lack), then, for laptops with an
+/// articulation and a `lid_angle_deg` range (degrees; null: as generated),
+/// the lid turned to an opening angle drawn uniformly from it. The sampler
+/// and src/coverage's shape distributions both deform through it.
+shapes::ShapeInstance DeformLikeCell(shapes::ShapeInstance shape, Category category,
+                                     shapes::DeformMode mode,
+                                     const shapes::DeformationOptions& options,
+                                     const Range* lid_angle_deg, Rng& rng);
+
 }  // namespace rbpsim::scene
