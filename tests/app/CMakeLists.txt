@@ -3,6 +3,14 @@ rbpsim_add_test(NAME app/cli_test SRCS cli_test.cc LINK_LIBS rbpsim_core)
 target_compile_definitions(app_cli_test PRIVATE RBPSIM_BINARY="$<TARGET_FILE:rbpsim>")
 add_dependencies(app_cli_test rbpsim)
 
+# The bench's category frame against its committed digests (needs the renderer
+# section with the shape generators' scene).
+if(TARGET rbpsim_renderer AND TARGET rbpsim_shapes)
+  rbpsim_add_test(NAME app/bench_digest_test SRCS bench_digest_test.cc LINK_LIBS rbpsim_core)
+  target_compile_definitions(app_bench_digest_test PRIVATE RBPSIM_BINARY="$<TARGET_FILE:rbpsim>")
+  add_dependencies(app_bench_digest_test rbpsim)
+endif()
+
 # The shipped RBP-Pose model against its recorded predictions (needs the rbp estimator).
 if(RBPSIM_WITH_TORCH)
   rbpsim_add_test(NAME app/shipped_model_test SRCS shipped_model_test.cc
