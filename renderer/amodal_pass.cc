@@ -3,8 +3,8 @@
 // px_count_all, bbox_obj, visib_fract, amodal mask, per-part counts). Most
 // pixels are answered from the full frame; only the rest are traced, with a
 // ray mask that only the object answers. The AVX-512 kernels
-// (avx512_amodal.cc) pick, pack and count the same pixels as the portable
-// code here.
+// (avx512_amodal.cc) and the AVX2 ones (avx2_amodal.cc) pick and pack, and
+// the AVX-512 ones count, the same pixels as the portable code here.
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -15,6 +15,7 @@
 #include <memory>
 #include <vector>
 
+#include "renderer/avx2_kernels.h"
 #include "renderer/avx512_kernels.h"
 #include "renderer/packet_tracing.h"
 #include "renderer/portable_shading.h"
@@ -172,7 +173,7 @@ struct AmodalJob {
 // caller picks the scene and ray mask it is traced with.
 std::unique_ptr<AmodalJob> NewJob(size_t k, const InstanceInfo& info, const ScreenBounds& b,
                                   const std::vector<SupportPlane>& planes, const FrameMaps& maps,
-                                  const RayGen& gen, int tile_size, bool avx512) {
+                                  const RayGen& gen, int tile_size, bool wide_tiles) {
   auto job = std::make_unique<AmodalJob>();
   job->k = k;
   job->bx0 = b.x0;
@@ -189,12 +190,12 @@ std::unique_ptr<AmodalJob> NewJob(size_t k, const InstanceInfo& info, const Scre
     hull.RowSpan(b.y0 + j, b.x0, b.x1, &job->span_lo[j], &job->span_hi[j]);
   }
   job->hits.assign(static_cast<size_t>(job->bw) * job->bh, 0);
-  // The AVX-512 pass reads the frame's depth and ids 16 pixels of a row at
-  // a time: in tiles as wide as the box, it reads each image row front to
-  // back (what the hardware prefetchers follow), and packs the lanes to
-  // trace over the whole width (a ray's hit does not depend on the other
-  // lanes of its packet, so the frame is the same).
-  job->grid = TileGrid{b.x0, b.y0, b.x1, b.y1, tile_size, avx512 ? job->bw : 0};
+  // The AVX-512 and AVX2 passes read the frame's depth and ids 16 or 8
+  // pixels of a row at a time: in tiles as wide as the box, they read each
+  // image row front to back (what the hardware prefetchers follow), and pack
+  // the lanes to trace over the whole width (a ray's hit does not depend on
+  // the other lanes of its packet, so the frame is the same).
+  job->grid = TileGrid{b.x0, b.y0, b.x1, b.y1, tile_size, wide_tiles ? job->bw : 0};
   AmodalCull& cull = job->cull;
   cull.w = maps.w;
   cull.h = maps.h;
@@ -417,7 +418,7 @@ void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const C
     if (bounds.x1 <= bounds.x0 || bounds.y1 <= bounds.y0) continue;
     stats.amodal_box = {bounds.x0, bounds.y0, bounds.x1 - bounds.x0, bounds.y1 - bounds.y0};
     std::unique_ptr<AmodalJob> job =
-        NewJob(k, info, bounds, planes, maps, gen, options.tile_size, avx512);
+        NewJob(k, info, bounds, planes, maps, gen, options.tile_size, avx512 || avx2);
     if (options.amodal_masks) stats.amodal_mask = MaskImage(job->bw, job->bh, 1, 0);
     // The frame's scene with the object's ray mask (only that instance
     // answers: the same hits as a scene of it alone, without building one per
@@ -453,6 +454,14 @@ void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const C
           TraceAmodal16(job.scene, gen, job.grid, t, t + 1, job.cull, info,
                         num_parts ? info.mesh->parts.data() : nullptr, job.hits.data(), job.bx0,
                         job.by0, job.bw, job.ray_mask);
+          traced = true;
+        }
+      }
+      if constexpr (N == 8) {
+        if (avx2) {
+          TraceAmodal8(job.scene, gen, job.grid, t, t + 1, job.cull, info,
+                       num_parts ? info.mesh->parts.data() : nullptr, job.hits.data(), job.bx0,
+                       job.by0, job.bw, job.ray_mask);
           traced = true;
         }
       }

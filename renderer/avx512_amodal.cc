@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "renderer/avx512_kernels.h"
+#include "renderer/kernel_shared.h"
 #include "renderer/portable_shading.h"
 
 #ifndef __AVX512BW__
@@ -118,90 +119,20 @@ uint16_t AmodalCull::Want16(int u, int v, uint16_t in_tile, float* tnear_out) co
 }
 
 // The amodal pass's tracing with 16-wide packets: the lanes that want()
-// selects are packed, in pixel order within each tile, into dense packets
-// (a box's unknown pixels are sparse: ~6 of 16 lanes per packet), so Embree
-// traces a third as many packets. Each ray is the pixel's own (same
-// direction and tnear as unpacked), and packing never crosses a tile, so the
-// result does not depend on how TBB splits the tiles.
+// selects are packed into dense packets (TraceAmodalPacked,
+// kernel_shared.h), so Embree traces a third as many packets.
 void TraceAmodal16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int begin, int end,
                    const AmodalCull& want, const InstanceInfo& info, const uint16_t* face_parts,
                    uint16_t* hits, int bx0, int by0, int bw, unsigned ray_mask) {
-  auto on_hit = [&](int u, int v, const RTCRayHit16& rh, int i) {
-    uint16_t label = 0;
-    if (rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID) {
-      label = face_parts ? face_parts[HitFace(info, rh.hit.primID[i], rh.hit.u[i], rh.hit.v[i],
-                                              rh.ray.dir_x[i], rh.ray.dir_y[i], rh.ray.tfar[i])] +
-                               1
-                         : 1;
-    }
-    hits[static_cast<size_t>(v - by0) * bw + (u - bx0)] = label;
-  };
-  constexpr int kBatch = 8;  // packets traced before their hits are read (see TraceTiles16)
-  struct alignas(64) Slot {
-    RTCRayHit16 rh;
-    int valid[16];
-    int u[16], v[16];
-    int lanes;
-  };
-  std::vector<Slot> slots(kBatch);
-  RTCIntersectContext context = CoherentContext16();
-  for (Slot& slot : slots) {
-    InitFixedRayFields16(&slot.rh);
-    for (unsigned& m : slot.rh.ray.mask) m = ray_mask;
-  }
-  int queued = 0;   // slots traced, hits not read yet
-  int filling = 0;  // lanes of slots[queued] set up so far
-  auto flush = [&] {
-    for (int j = 0; j < queued; ++j) {
-      const Slot& slot = slots[j];
-      for (int i = 0; i < slot.lanes; ++i) on_hit(slot.u[i], slot.v[i], slot.rh, i);
-    }
-    queued = 0;
-  };
-  auto emit = [&] {  // trace slots[queued] with its `filling` lanes
-    if (!filling) return;
-    Slot& slot = slots[queued];
-    for (int i = 0; i < 16; ++i) {
-      slot.valid[i] = i < filling ? -1 : 0;
-      slot.rh.ray.tfar[i] = std::numeric_limits<float>::infinity();
-      slot.rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
-      slot.rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
-      if (i >= filling) {  // unused lanes: a finite ray, masked off
-        slot.rh.ray.dir_x[i] = slot.rh.ray.dir_x[0];
-        slot.rh.ray.dir_y[i] = slot.rh.ray.dir_y[0];
-        slot.rh.ray.tnear[i] = 0.0f;
-      }
-    }
-    slot.lanes = filling;
-    rtcIntersect16(slot.valid, scene, &context, &slot.rh);
-    filling = 0;
-    if (++queued == kBatch) flush();
-  };
-  for (int t = begin; t < end; ++t) {
-    int tx0, ty0, tx1, ty1;
-    grid.Tile(t, &tx0, &ty0, &tx1, &ty1);
-    for (int v = ty0; v < ty1; ++v) {
-      for (int px = tx0; px < tx1; px += 16) {
-        const int cols = std::min(tx1 - px, 16);
-        const unsigned in_mask = cols == 16 ? 0xFFFFu : (1u << cols) - 1;
-        alignas(64) float tnear[16];
-        const unsigned lanes = want.Want16(px, v, static_cast<__mmask16>(in_mask), tnear);
-        for (unsigned b = lanes; b; b &= b - 1) {
-          const int i = __builtin_ctz(b);
-          Slot& slot = slots[queued];
-          const int u = px + i;
-          slot.u[filling] = u;
-          slot.v[filling] = v;
-          slot.rh.ray.dir_x[filling] = gen.Dx(u);
-          slot.rh.ray.dir_y[filling] = gen.Dy(v);
-          slot.rh.ray.tnear[filling] = tnear[i];
-          if (++filling == 16) emit();
-        }
-      }
-    }
-    emit();  // packets never span two tiles
-  }
-  flush();
+  TraceAmodalPacked<16, 8, RTCRayHit16>(
+      scene, gen, grid, begin, end,
+      [&want](int u, int v, unsigned in_tile, float* tnear) -> unsigned {
+        return want.Want16(u, v, static_cast<__mmask16>(in_tile), tnear);
+      },
+      [](const int* valid, RTCScene s, RTCIntersectContext* c, RTCRayHit16* rh) {
+        rtcIntersect16(valid, s, c, rh);
+      },
+      info, face_parts, hits, bx0, by0, bw, ray_mask);
 }
 
 // The amodal pass's per-box bookkeeping, 32 pixels per step (integer work:

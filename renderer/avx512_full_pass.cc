@@ -31,6 +31,7 @@
 
 #include "renderer/avx512_kernels.h"
 #include "renderer/hit_geometry.h"
+#include "renderer/kernel_shared.h"
 #include "renderer/portable_shading.h"
 
 #ifndef __AVX512BW__
@@ -491,18 +492,7 @@ RTCIntersectContext CoherentContext16() {
   return context;
 }
 
-void InitFixedRayFields16(RTCRayHit16* rh) {
-  for (int i = 0; i < 16; ++i) {
-    rh->ray.org_x[i] = 0.0f;
-    rh->ray.org_y[i] = 0.0f;
-    rh->ray.org_z[i] = 0.0f;
-    rh->ray.dir_z[i] = 1.0f;
-    rh->ray.time[i] = 0.0f;
-    rh->ray.mask[i] = 0xFFFFFFFFu;
-    rh->ray.id[i] = static_cast<unsigned>(i);
-    rh->ray.flags[i] = 0;
-  }
-}
+void InitFixedRayFields16(RTCRayHit16* rh) { InitFixedRayFields<16>(rh, 0xFFFFFFFFu); }
 
 namespace {
 
@@ -648,56 +638,19 @@ void RenderTiles16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int 
     int px;
     __mmask16 in_tile;
   };
-  // Left uninitialised (new T[n]): every field and band pixel that is read
-  // is written first, and zero-filling ~140 kB per TBB task showed in perf.
+  // Left uninitialised (new T[n]): every field that is read is written
+  // first, and zero-filling ~140 kB per TBB task showed in perf.
   const std::unique_ptr<Slot[]> slots(new Slot[batch]);
   RTCIntersectContext context = CoherentContext16();
   for (int j = 0; j < batch; ++j) InitFixedRayFields16(&slots[j].rh);
-  // The staging band: images of tw x 4 pixels.
-  const size_t band = static_cast<size_t>(packets) * 4 * 4;
-  const std::unique_ptr<float[]> band_f(new float[band * 8 + 16]);
-  const std::unique_ptr<uint16_t[]> band_u(new uint16_t[band * 3 + 32]);
-  PacketTargets st;
-  st.width = tw;
-  st.depth = band_f.get();
-  st.incidence = frame.incidence ? band_f.get() + band : nullptr;
-  st.nocs = frame.nocs ? band_f.get() + 2 * band : nullptr;
-  st.normals = frame.normals ? band_f.get() + 5 * band : nullptr;
-  st.inst_map = frame.inst_map ? band_u.get() : nullptr;
-  st.cat_map = frame.inst_map ? band_u.get() + band : nullptr;
-  st.part_map = frame.part_map ? band_u.get() + 2 * band : nullptr;
-  // The band's channels: (frame image, band image, bytes per pixel).
-  struct Channel {
-    char* dst;
-    const char* src;
-    int bytes;
-  };
-  Channel channels[7];
-  int num_channels = 0;
-  auto add = [&](auto* dst, const auto* src, int per_pixel) {
-    using T = std::remove_pointer_t<decltype(dst)>;
-    if (dst) {
-      channels[num_channels++] = {reinterpret_cast<char*>(dst), reinterpret_cast<const char*>(src),
-                                  static_cast<int>(sizeof(T)) * per_pixel};
-    }
-  };
-  add(frame.depth, st.depth, 1);
-  add(frame.incidence, st.incidence, 1);
-  add(frame.nocs, st.nocs, 3);
-  add(frame.normals, st.normals, 3);
-  add(frame.inst_map, st.inst_map, 1);
-  add(frame.cat_map, st.cat_map, 1);
-  add(frame.part_map, st.part_map, 1);
+  StagingBand band(frame, tw, packets, 4);
   alignas(64) int in_tile_flags[16];
   for (int t = begin; t < end; ++t) {
     int tx0, ty0, tx1, ty1;
     grid.Tile(t, &tx0, &ty0, &tx1, &ty1);
-    st.x0 = tx0;
     for (int py = ty0; py < ty1; py += 4) {
       const int rows = std::min(ty1 - py, 4);
-      st.y0 = py;
-      // Bytes of each channel's band rows already copied to the images.
-      size_t copied[7][4] = {};
+      const PacketTargets& st = band.Targets(tx0, py);
       for (int cx = tx0; cx < tx1; cx += 4 * batch) {
         const int cx1 = std::min(tx1, cx + 4 * batch);
         int queued = 0;
@@ -728,25 +681,7 @@ void RenderTiles16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int 
         // traversal had run through the caches: 0.6-0.8 of ~1 ms per frame):
         // per channel and row, the whole 64-byte lines up to the batch's end,
         // and at the row's end the rest.
-        const bool row_end = cx1 == tx1;
-        for (int c = 0; c < num_channels; ++c) {
-          const Channel& ch = channels[c];
-          const size_t shaded = static_cast<size_t>(cx1 - tx0) * ch.bytes;
-          for (int r = 0; r < rows; ++r) {
-            char* dst = ch.dst + (static_cast<size_t>(py + r) * frame.width + tx0) * ch.bytes;
-            const char* src = ch.src + static_cast<size_t>(r) * tw * ch.bytes;
-            size_t upto = shaded;
-            if (!row_end) {  // up to the last line boundary
-              const uintptr_t start = reinterpret_cast<uintptr_t>(dst);
-              const uintptr_t line_end = (start + shaded) & ~uintptr_t{63};
-              upto = line_end > start ? line_end - start : 0;
-            }
-            if (upto > copied[c][r]) {
-              CopyStreaming(dst + copied[c][r], src + copied[c][r], upto - copied[c][r]);
-              copied[c][r] = upto;
-            }
-          }
-        }
+        band.CopyOut(rows, cx1, tx1, CopyStreaming);
       }
     }
   }

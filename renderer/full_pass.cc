@@ -2,8 +2,8 @@
 // pixel's depth, labels, NOCS, normals and incidence, the visible-pixel
 // statistics, then the amodal pass; and the benchmark's bare loop
 // (TraceBareN) over the same packets. Dispatches per TBB task to the
-// AVX-512 kernels (16-wide packets on a CPU with AVX-512) or to the portable
-// tracer and shading.
+// AVX-512 kernels (16-wide packets on a CPU with AVX-512), the AVX2 kernels
+// (8-wide packets on a CPU with AVX2) or to the portable tracer and shading.
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -11,6 +11,7 @@
 #include <atomic>
 #include <mutex>
 
+#include "renderer/avx2_kernels.h"
 #include "renderer/avx512_kernels.h"
 #include "renderer/packet_tracing.h"
 #include "renderer/portable_shading.h"
@@ -60,7 +61,9 @@ void Raycaster::Impl::RenderN(const RenderScene& scene, const Camera& camera,
   const RayGen gen(camera, 0, w, 0, h);
   // The AVX-512 full pass works in tiles as wide as the image, or kBandWidth
   // wide for images wider than kMaxBandWidth (RenderTiles16).
-  const bool staged = N == 16 && avx512 && (labels || options.nocs || options.normals);
+  // The AVX2 full pass (8-wide packets) likewise.
+  const bool vector_path = (N == 16 && avx512) || (N == 8 && avx2);
+  const bool staged = vector_path && (labels || options.nocs || options.normals);
   const int band_w = w <= kMaxBandWidth ? w : kBandWidth;
   const TileGrid grid{0, 0, w, h, options.tile_size, staged ? band_w : 0};
   float* depth = frame->depth.data.data();
@@ -96,6 +99,12 @@ void Raycaster::Impl::RenderN(const RenderScene& scene, const Camera& camera,
               return;
             }
           }
+          if constexpr (N == 8) {
+            if (avx2) {
+              TraceDepth8(top.scene, gen, grid, r.begin(), r.end(), info_table, depth, w);
+              return;
+            }
+          }
           TraceTiles<N>(top.scene, gen, grid, r.begin(), r.end(), AllPixels(),
                         [&](int px, int py, const int* in_tile, const int*, const RayHit& rh) {
                           for (int i = 0; i < N; ++i) {
@@ -114,9 +123,12 @@ void Raycaster::Impl::RenderN(const RenderScene& scene, const Camera& camera,
                             depth[static_cast<size_t>(py + i / kW) * w + px + i % kW] = z;
                           }
                         }, 0xFFFFFFFFu, single_rays);
-        } else if (staged) {
+        } else if (staged && N == 16) {
           RenderTiles16(top.scene, gen, grid, r.begin(), r.end(), targets, info_table,
                         stats ? &local : nullptr, part_offset.data());
+        } else if (staged) {
+          RenderTiles8(top.scene, gen, grid, r.begin(), r.end(), targets, info_table,
+                       stats ? &local : nullptr, part_offset.data());
         } else {
           TraceTiles<N>(top.scene, gen, grid, r.begin(), r.end(), AllPixels(),
                         [&](int px, int py, const int* in_tile, const int*, const RayHit& rh) {
@@ -157,6 +169,12 @@ int64_t Raycaster::Impl::TraceBareN(const RenderScene& scene, const Camera& came
         if constexpr (N == 16) {
           if (avx512) {
             total += TraceBare16(top.scene, gen, grid, r.begin(), r.end());
+            return;
+          }
+        }
+        if constexpr (N == 8) {
+          if (avx2) {
+            total += TraceBare8(top.scene, gen, grid, r.begin(), r.end());
             return;
           }
         }

@@ -234,11 +234,13 @@ void RaycasterOptions::ApplyEnvironment() {
       if (packet_width == 0) packet_width = std::stoi(value);
     } else if (key == "avx512" && (value == "0" || value == "1")) {
       if (value == "0") avx512 = false;
+    } else if (key == "avx2" && (value == "0" || value == "1")) {
+      if (value == "0") avx2 = false;
     } else if (key == "embree_isa") {
       if (embree_isa.empty()) embree_isa = value;
     } else {
       ThrowInputError(
-          "RBPSIM_RAYCASTER: '{}' is not packet_width=1|4|8|16, avx512=0|1 or embree_isa=ISA "
+          "RBPSIM_RAYCASTER: '{}' is not packet_width=1|4|8|16, avx512=0|1, avx2=0|1 or embree_isa=ISA "
           "(in '{}')",
           item, text);
     }
@@ -408,6 +410,7 @@ Raycaster::Raycaster(const RaycasterOptions& requested) : impl_(std::make_unique
   impl_->avx512 = options.avx512 && impl_->packet_width == 16 && avx512 &&
                   __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512dq") &&
                   __builtin_cpu_supports("avx512vl");
+  impl_->avx2 = options.avx2 && impl_->packet_width == 8 && __builtin_cpu_supports("avx2");
   impl_->Build(MakeUnitQuadXZ(), &impl_->quad);
   impl_->Build(MakeUnitBox(), &impl_->box);
   impl_->Build(MakeUnitCylinder(64), &impl_->cylinder);
@@ -526,12 +529,15 @@ std::vector<Vec3f> Raycaster::MeshVertices(MeshId mesh) const {
 
 int Raycaster::PacketWidth() const { return impl_->packet_width; }
 bool Raycaster::UsesAvx512Shading() const { return impl_->avx512; }
+bool Raycaster::UsesAvx2Shading() const { return impl_->avx2; }
 
 std::string Raycaster::Description() const {
   return fmt::format("embree {}.{}.{}{}, packets {} ({}), mesh build {}{}", RTC_VERSION_MAJOR,
                      RTC_VERSION_MINOR, RTC_VERSION_PATCH,
                      impl_->options.embree_isa.empty() ? "" : " max_isa " + impl_->options.embree_isa,
-                     impl_->packet_width, impl_->avx512 ? "avx512 shading" : "portable shading",
+                     impl_->packet_width, impl_->avx512 ? "avx512 shading"
+                     : impl_->avx2 ? "avx2 shading"
+                                   : "portable shading",
                      Name(impl_->options.mesh_build_quality),
                      impl_->options.robust ? ", robust" : "");
 }

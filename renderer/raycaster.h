@@ -52,13 +52,18 @@ struct RaycasterOptions {
   /// either way (the same IEEE operations per pixel); false runs the portable
   /// SSE code, for the tests that check this.
   bool avx512 = true;
+  /// 8-wide packets on a CPU with AVX2 (the width a CPU without AVX-512
+  /// gets): set up the rays and shade each packet in AVX2 registers
+  /// (avx2_full_pass.cc). Frames are bit-identical either way; false runs the
+  /// portable SSE code. On an AVX-512 host, packet_width=8 forces this path.
+  bool avx2 = true;
   /// Embree's own kernels: "" = the best ISA the CPU has, or the highest to
   /// use (Embree's max_isa): "sse2", "sse4.2", "avx", "avx2", "avx512". To
   /// check on one host that frames do not depend on Embree's ISA.
   std::string embree_isa;
   /// The environment variable RBPSIM_RAYCASTER (e.g.
   /// "packet_width=8,avx512=0,embree_isa=avx2") overrides fields left at
-  /// their defaults (packet_width 0, avx512 true, embree_isa ""), in every
+  /// their defaults (packet_width 0, avx512 and avx2 true, embree_isa ""), in every
   /// Raycaster of the process: how the whole pipeline (rbpsim render / eval)
   /// is run on forced paths. Throws InputError on a malformed value.
   void ApplyEnvironment();
@@ -115,6 +120,7 @@ class Raycaster {
   int PacketWidth() const;
   /// Whether packets are set up and shaded in AVX-512 registers.
   bool UsesAvx512Shading() const;
+  bool UsesAvx2Shading() const;
   /// E.g. "embree 3.13.5, packets 16 (avx512 shading), mesh build medium, robust".
   std::string Description() const;
 

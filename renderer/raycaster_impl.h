@@ -10,8 +10,11 @@
 //   amodal_pass.cc       per-object amodal counts and masks
 //   avx512_full_pass.cc  AVX-512 set-up and shading of the full pass
 //   avx512_amodal.cc     AVX-512 lane selection and tracing of the amodal pass
-// The avx512_*.cc files alone are compiled with -mavx512*; they are called
-// only when the CPU has AVX-512 (Impl::avx512, checked at run time).
+//   avx2_full_pass.cc    AVX2 set-up and shading of the full pass (8-wide)
+//   avx2_amodal.cc       AVX2 lane selection and tracing of the amodal pass
+// The avx512_*.cc files alone are compiled with -mavx512*, the avx2_*.cc
+// files alone with -mavx2; they are called only when the CPU has the ISA
+// (Impl::avx512, Impl::avx2, checked at run time).
 
 #include <embree3/rtcore.h>
 #include <pmmintrin.h>
@@ -136,6 +139,7 @@ struct Raycaster::Impl {
   RTCDevice device = nullptr;
   int packet_width = 16;  // 16, 8, 4, or 1 (4-wide rows traced ray by ray)
   bool avx512 = false;  // 16-wide packets set up and shaded in AVX-512 registers
+  bool avx2 = false;    // 8-wide packets set up and shaded in AVX2 registers
   std::vector<std::unique_ptr<MeshRecord>> meshes;  // user meshes
   MeshRecord quad, box, cylinder;                   // support prototypes
   size_t stored_triangles = 0;

@@ -131,8 +131,8 @@ void AddBenchCommand(CLI::App& app) {
   cmd->add_option("--repeats", options->repeats, "Timed repetitions per figure (median)")
       ->capture_default_str();
   cmd->add_option("--raycaster", options->raycaster,
-                  "Force a ray-caster path, as RBPSIM_RAYCASTER: e.g. packet_width=8,avx512=0 "
-                  "or embree_isa=avx2");
+                  "Force a ray-caster path, as RBPSIM_RAYCASTER: e.g. packet_width=8 (AVX2 "
+                  "shading), packet_width=8,avx2=0 (portable), avx512=0 or embree_isa=avx2");
   cmd->add_flag("--list", options->list, "List the sections this build has");
   cmd->callback([options] { RunBench(*options); });
 }

@@ -1,7 +1,7 @@
 // Frames of scenes/ci.yaml (frame synthesis: sampler, occluder search,
 // exact render, sensor and detector models) rendered on every ray-casting
 // path this host can run -- packet widths 16, 8, 4 and single rays, the
-// AVX-512 and portable shading, Embree's kernels capped at AVX2 and SSE4.2
+// AVX-512, AVX2 and portable shading, Embree's kernels capped at AVX2 and SSE4.2
 // (RBPSIM_RAYCASTER, see RaycasterOptions) -- must give the same bits: exact
 // depth, ids, NOCS, normals, per-object stats, sensor depth and detector
 // masks and part labels.
@@ -40,11 +40,14 @@ std::vector<PathConfig> Paths() {
   const PathConfig all[] = {
       {"16 avx512 shading", "packet_width=16", true, true},
       {"16 portable shading", "packet_width=16,avx512=0", false, true},
-      {"8", "packet_width=8", false, true},
+      {"8 avx2 shading", "packet_width=8", false, true},  // portable without AVX2
+      {"8 portable shading", "packet_width=8,avx2=0", false, true},
       {"4", "packet_width=4", false, true},
       {"single rays", "packet_width=1", false, true},
       {"16 avx512 shading, embree avx2", "packet_width=16,embree_isa=avx2", true, true},
-      {"8, embree avx2", "packet_width=8,embree_isa=avx2", false, true},
+      // What an AVX2-only host runs, and its portable twin.
+      {"8 avx2 shading, embree avx2", "packet_width=8,embree_isa=avx2", false, true},
+      {"8 portable shading, embree avx2", "packet_width=8,avx2=0,embree_isa=avx2", false, true},
       // Embree's SSE4.2 kernels (BVH4, other leaves) decide a few pixels
       // differently (hit_geometry.h): measured only.
       {"8, embree sse4.2", "packet_width=8,embree_isa=sse4.2", false, false},

@@ -230,23 +230,20 @@ TEST(RaycasterApi, PacketWidthsAndEmbreeIsasGiveTheSameBits) {
   }
 }
 
-// The AVX-512 packet code (16-wide set-up, shading and amodal selection) must
-// give the same bits as the portable SSE code: part labels, a box occluder,
+// A vector path's packet code (AVX-512: 16-wide set-up, shading and amodal
+// selection; AVX2: the same on 8 lanes) must give the same bits as the
+// portable SSE code: part labels, a box occluder,
 // objects cut by the image border (amodal pixels outside it), an image
 // size that leaves ragged packets and tiles, and an image too wide for
-// whole-row bands.
-TEST(RaycasterApi, Avx512PathEqualsPortablePath) {
-  // The condition Raycaster uses to take the AVX-512 path: without it both
-  // runs below would take the portable path and compare it with itself.
-  if (!(__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
-        __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl")))
-    GTEST_SKIP() << "this CPU lacks AVX-512 F/BW/DQ/VL: only the portable path can run";
-  RaycasterOptions simd, portable;
-  simd.packet_width = portable.packet_width = 16;
-  portable.avx512 = false;
+// whole-row bands. `simd` runs the vector path, `portable` the portable code
+// at the same width.
+void ExpectVectorPathEqualsPortablePath(const RaycasterOptions& simd,
+                                        const RaycasterOptions& portable) {
   std::vector<Frame> frames;
-  for (const RaycasterOptions& options : {simd, portable}) {
-    Raycaster raycaster(options);
+  for (int run = 0; run < 2; ++run) {
+    Raycaster raycaster(run == 0 ? simd : portable);
+    // Else the test would compare the portable path with itself.
+    EXPECT_EQ(raycaster.UsesAvx512Shading() || raycaster.UsesAvx2Shading(), run == 0);
     BenchmarkScene bench = MakeBenchmarkScene(&raycaster);
     TriangleMesh sphere = MakeBumpySphere(1.0, 0.05, 5, 60, 30);
     NormalizeToNocsFrame(&sphere);
@@ -312,6 +309,29 @@ TEST(RaycasterApi, Avx512PathEqualsPortablePath) {
     EXPECT_TRUE(SameBytes(frames[i].part_ids, frames[i + 6].part_ids));
     EXPECT_EQ(FrameDigest(frames[i]), FrameDigest(frames[i + 6]));
   }
+}
+
+TEST(RaycasterApi, Avx512PathEqualsPortablePath) {
+  // The condition Raycaster uses to take the AVX-512 path: without it both
+  // runs would take the portable path and compare it with itself.
+  if (!(__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+        __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl")))
+    GTEST_SKIP() << "this CPU lacks AVX-512 F/BW/DQ/VL: only the portable path can run";
+  RaycasterOptions simd, portable;
+  simd.packet_width = portable.packet_width = 16;
+  portable.avx512 = false;
+  ExpectVectorPathEqualsPortablePath(simd, portable);
+}
+
+// The AVX2 packet code (8-wide set-up, shading, amodal selection and
+// packing), the path of CPUs without AVX-512, against the portable code.
+TEST(RaycasterApi, Avx2PathEqualsPortablePath) {
+  if (!__builtin_cpu_supports("avx2"))
+    GTEST_SKIP() << "this CPU lacks AVX2: only the portable path can run";
+  RaycasterOptions simd, portable;
+  simd.packet_width = portable.packet_width = 8;
+  portable.avx2 = false;
+  ExpectVectorPathEqualsPortablePath(simd, portable);
 }
 
 TEST(RaycasterApi, UpdatedVerticesAreRendered) {
