@@ -3,8 +3,8 @@
 // px_count_all, bbox_obj, visib_fract, amodal mask, per-part counts). Most
 // pixels are answered from the full frame; only the rest are traced, with a
 // ray mask that only the object answers. The AVX-512 kernels
-// (avx512_amodal.cc) and the AVX2 ones (avx2_amodal.cc) pick and pack, and
-// the AVX-512 ones count, the same pixels as the portable code here.
+// (avx512_amodal.cc) and the AVX2 ones (avx2_amodal.cc) pick, pack and count
+// the same pixels as the portable code here.
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -25,6 +25,10 @@
 namespace rbpsim::renderer {
 
 namespace {
+
+// Which kernels do the amodal pass's per-box row loops (FillKnownHits,
+// CountTile): the same results on every choice.
+enum class RowKernels { kPortable, kAvx512, kAvx2 };
 
 // A support plane in the camera frame: n . p = c on it, n unit and towards
 // the camera (the camera's side has n . p > c).
@@ -281,8 +285,8 @@ void TraceTilePortable(const AmodalJob& job, int t, const InstanceInfo& info,
 // full frame sees the object (inside its visible bbox); every other known
 // pixel is a miss, as `hits` starts.
 void FillKnownHits(const AmodalJob& job, const ObjectStats& stats, int num_parts,
-                   const FrameMaps& maps, int tx0, int ty0, int tx1, int ty1, bool avx512,
-                   std::vector<uint16_t>* hits) {
+                   const FrameMaps& maps, int tx0, int ty0, int tx1, int ty1,
+                   RowKernels kernels, std::vector<uint16_t>* hits) {
   if (stats.bbox_visib.empty()) return;
   const uint16_t id = job.cull.id;
   const int vx0 = std::max(stats.bbox_visib.x, tx0);
@@ -294,8 +298,12 @@ void FillKnownHits(const AmodalJob& job, const ObjectStats& stats, int num_parts
     const uint16_t* part_row =
         maps.part_map ? maps.part_map + static_cast<size_t>(v) * maps.w : nullptr;
     uint16_t* hit_row = hits->data() + static_cast<size_t>(v - job.by0) * job.bw - job.bx0;
-    if (avx512) {
+    if (kernels == RowKernels::kAvx512) {
       FillKnownHits16(inst_row, num_parts ? part_row : nullptr, hit_row, vx0, vx1, id);
+      continue;
+    }
+    if (kernels == RowKernels::kAvx2) {
+      FillKnownHits8(inst_row, num_parts ? part_row : nullptr, hit_row, vx0, vx1, id);
       continue;
     }
     for (int u = vx0; u < vx1; ++u) {
@@ -323,7 +331,7 @@ struct TileCount {
 // Counts the hits of the tile [tx0, tx1) x [ty0, ty1) of `job`, row by row,
 // and sets its rows of `mask` (box-sized, zeros on entry; null = none).
 TileCount CountTile(const AmodalJob& job, int num_parts, int tx0, int ty0, int tx1, int ty1,
-                    bool avx512, uint8_t* mask) {
+                    RowKernels kernels, uint8_t* mask) {
   TileCount tc;
   tc.parts.assign(num_parts, 0);
   const int c0 = tx0 - job.bx0, n = tx1 - tx0;
@@ -331,11 +339,11 @@ TileCount CountTile(const AmodalJob& job, int num_parts, int tx0, int ty0, int t
     const uint16_t* row = job.hits.data() + static_cast<size_t>(j) * job.bw + c0;
     uint8_t* mask_row = mask ? mask + static_cast<size_t>(j) * job.bw + c0 : nullptr;
     int row_count = 0, first = n, last = -1;
-    if (avx512) {
+    if (kernels != RowKernels::kPortable) {
       // Labels by compares for a few parts (the categories have 1-4), else one by one.
       const bool few_parts = num_parts <= 16;
-      CountHitRow16(row, n, mask_row, few_parts ? num_parts : 0, tc.parts.data(), &row_count,
-                    &first, &last);
+      (kernels == RowKernels::kAvx512 ? CountHitRow16 : CountHitRow8)(
+          row, n, mask_row, few_parts ? num_parts : 0, tc.parts.data(), &row_count, &first, &last);
       if (row_count && !few_parts) {
         for (int i = first; i <= last; ++i) {
           if (row[i]) ++tc.parts[row[i] - 1];
@@ -466,9 +474,12 @@ void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const C
         }
       }
       if (!traced) TraceTilePortable<N>(job, t, info, maps, gen, packet_width == 1, &job.hits);
-      FillKnownHits(job, stats, num_parts, maps, tx0, ty0, tx1, ty1, avx512, &job.hits);
+      const RowKernels kernels = avx512 ? RowKernels::kAvx512
+                                 : avx2 ? RowKernels::kAvx2
+                                        : RowKernels::kPortable;
+      FillKnownHits(job, stats, num_parts, maps, tx0, ty0, tx1, ty1, kernels, &job.hits);
       uint8_t* mask = options.amodal_masks ? stats.amodal_mask.data.data() : nullptr;
-      tile_counts[item] = CountTile(job, num_parts, tx0, ty0, tx1, ty1, avx512, mask);
+      tile_counts[item] = CountTile(job, num_parts, tx0, ty0, tx1, ty1, kernels, mask);
     }
   });
 

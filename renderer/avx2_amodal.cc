@@ -133,4 +133,65 @@ void TraceAmodal8(RTCScene scene, const RayGen& gen, const TileGrid& grid, int b
       info, face_parts, hits, bx0, by0, bw, ray_mask);
 }
 
+// FillKnownHits16 on AVX2, 16 pixels per step.
+void FillKnownHits8(const uint16_t* inst_row, const uint16_t* part_row, uint16_t* hit_row, int u0,
+                    int u1, uint16_t id) {
+  const __m256i id_v = _mm256_set1_epi16(static_cast<short>(id));
+  const __m256i one = _mm256_set1_epi16(1);
+  int u = u0;
+  for (; u + 16 <= u1; u += 16) {
+    const __m256i eq = _mm256_cmpeq_epi16(
+        _mm256_loadu_si256(reinterpret_cast<const __m256i*>(inst_row + u)), id_v);
+    if (_mm256_testz_si256(eq, eq)) continue;
+    const __m256i value =
+        part_row ? _mm256_loadu_si256(reinterpret_cast<const __m256i*>(part_row + u)) : one;
+    __m256i* dst = reinterpret_cast<__m256i*>(hit_row + u);
+    _mm256_storeu_si256(dst, _mm256_blendv_epi8(_mm256_loadu_si256(dst), value, eq));
+  }
+  for (; u < u1; ++u) {
+    if (inst_row[u] == id) hit_row[u] = part_row ? part_row[u] : 1;
+  }
+}
+
+// CountHitRow16 on AVX2, 16 labels per step.
+void CountHitRow8(const uint16_t* row, int n, uint8_t* mask_row, int num_parts,
+                  int64_t* part_count, int* count, int* first, int* last) {
+  *count = 0;
+  *first = *last = -1;
+  const __m256i zero = _mm256_setzero_si256();
+  const __m128i ones = _mm_set1_epi8(1);
+  // 16 lanes of 16-bit compare results as 16 bits.
+  auto bits16 = [](__m256i m) {
+    return static_cast<unsigned>(
+        _mm_movemask_epi8(_mm_packs_epi16(_mm256_castsi256_si128(m), _mm256_extracti128_si256(m, 1))));
+  };
+  int i = 0;
+  for (; i + 16 <= n; i += 16) {
+    const __m256i v = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(row + i));
+    const __m256i miss = _mm256_cmpeq_epi16(v, zero);
+    const unsigned hit = ~bits16(miss) & 0xFFFFu;
+    if (!hit) continue;
+    *count += __builtin_popcount(hit);
+    if (*first < 0) *first = i + __builtin_ctz(hit);
+    *last = i + 31 - __builtin_clz(hit);
+    if (mask_row) {  // the mask row starts as zeros
+      const __m128i hit8 = _mm_andnot_si128(
+          _mm_packs_epi16(_mm256_castsi256_si128(miss), _mm256_extracti128_si256(miss, 1)), ones);
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(mask_row + i), hit8);
+    }
+    for (int p = 1; p <= num_parts; ++p) {
+      part_count[p - 1] += __builtin_popcount(
+          bits16(_mm256_cmpeq_epi16(v, _mm256_set1_epi16(static_cast<short>(p)))));
+    }
+  }
+  for (; i < n; ++i) {
+    if (!row[i]) continue;
+    ++*count;
+    if (*first < 0) *first = i;
+    *last = i;
+    if (mask_row) mask_row[i] = 1;
+    if (row[i] <= num_parts) ++part_count[row[i] - 1];
+  }
+}
+
 }  // namespace rbpsim::renderer

@@ -358,40 +358,17 @@ void StorePacket8(const PacketTargets& t, int px, int py, unsigned in_tile, __m2
     }
     return;
   }
-  alignas(32) float za[8], n0[8], n1[8], n2[8], xa[8], ya[8], wa[8], ia[8];
-  alignas(16) uint16_t insta[8], cata[8], parta[8];
-  _mm256_store_ps(za, z);
-  _mm256_store_ps(n0, nocs[0]);
-  _mm256_store_ps(n1, nocs[1]);
-  _mm256_store_ps(n2, nocs[2]);
-  _mm256_store_ps(xa, nx);
-  _mm256_store_ps(ya, ny);
-  _mm256_store_ps(wa, nz);
-  _mm256_store_ps(ia, inc);
-  _mm_store_si128(reinterpret_cast<__m128i*>(insta), inst);
-  _mm_store_si128(reinterpret_cast<__m128i*>(cata), cat);
-  _mm_store_si128(reinterpret_cast<__m128i*>(parta), part);
-  for (int i = 0; i < 8; ++i) {
-    if (!((in_tile >> i) & 1)) continue;
-    const size_t p = static_cast<size_t>(py + i / 4) * t.width + px + i % 4;
-    t.depth[p] = za[i];
-    if (t.inst_map) {
-      t.inst_map[p] = insta[i];
-      t.cat_map[p] = cata[i];
-      if (t.part_map) t.part_map[p] = parta[i];
-    }
-    if (t.nocs) {
-      t.nocs[3 * p] = n0[i];
-      t.nocs[3 * p + 1] = n1[i];
-      t.nocs[3 * p + 2] = n2[i];
-    }
-    if (t.normals) {
-      t.normals[3 * p] = xa[i];
-      t.normals[3 * p + 1] = ya[i];
-      t.normals[3 * p + 2] = wa[i];
-      t.incidence[p] = ia[i];
-    }
-  }
+  PacketLanes<8> s;
+  _mm256_store_ps(s.z, z);
+  for (int k = 0; k < 3; ++k) _mm256_store_ps(s.nocs[k], nocs[k]);
+  _mm256_store_ps(s.normal[0], nx);
+  _mm256_store_ps(s.normal[1], ny);
+  _mm256_store_ps(s.normal[2], nz);
+  _mm256_store_ps(s.inc, inc);
+  _mm_store_si128(reinterpret_cast<__m128i*>(s.inst), inst);
+  _mm_store_si128(reinterpret_cast<__m128i*>(s.cat), cat);
+  _mm_store_si128(reinterpret_cast<__m128i*>(s.part), part);
+  StoreLanes(t, px, py, in_tile, s);
 }
 
 // The depth of each hit lane (hit_geometry.h), 0 elsewhere.

@@ -297,40 +297,17 @@ void StorePacket16(const PacketTargets& t, int px, int py, __mmask16 in_tile, __
   }
   // Ragged edge: through packet-local arrays (one 64-byte store each, read
   // back lane by lane, which store forwarding serves).
-  alignas(64) float za[16], n0[16], n1[16], n2[16], xa[16], ya[16], wa[16], ia[16];
-  alignas(64) uint16_t insta[16], cata[16], parta[16];
-  _mm512_store_ps(za, z);
-  _mm512_store_ps(n0, nocs[0]);
-  _mm512_store_ps(n1, nocs[1]);
-  _mm512_store_ps(n2, nocs[2]);
-  _mm512_store_ps(xa, nx);
-  _mm512_store_ps(ya, ny);
-  _mm512_store_ps(wa, nz);
-  _mm512_store_ps(ia, inc);
-  _mm256_store_si256(reinterpret_cast<__m256i*>(insta), inst);
-  _mm256_store_si256(reinterpret_cast<__m256i*>(cata), cat);
-  _mm256_store_si256(reinterpret_cast<__m256i*>(parta), part);
-  for (int i = 0; i < 16; ++i) {
-    if (!((in_tile >> i) & 1)) continue;
-    const size_t p = static_cast<size_t>(py + i / 4) * t.width + px + i % 4;
-    t.depth[p] = za[i];
-    if (t.inst_map) {
-      t.inst_map[p] = insta[i];
-      t.cat_map[p] = cata[i];
-      if (t.part_map) t.part_map[p] = parta[i];
-    }
-    if (t.nocs) {
-      t.nocs[3 * p] = n0[i];
-      t.nocs[3 * p + 1] = n1[i];
-      t.nocs[3 * p + 2] = n2[i];
-    }
-    if (t.normals) {
-      t.normals[3 * p] = xa[i];
-      t.normals[3 * p + 1] = ya[i];
-      t.normals[3 * p + 2] = wa[i];
-      t.incidence[p] = ia[i];
-    }
-  }
+  PacketLanes<16> s;
+  _mm512_store_ps(s.z, z);
+  for (int k = 0; k < 3; ++k) _mm512_store_ps(s.nocs[k], nocs[k]);
+  _mm512_store_ps(s.normal[0], nx);
+  _mm512_store_ps(s.normal[1], ny);
+  _mm512_store_ps(s.normal[2], nz);
+  _mm512_store_ps(s.inc, inc);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(s.inst), inst);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(s.cat), cat);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(s.part), part);
+  StoreLanes(t, px, py, in_tile, s);
 }
 
 // Depth only: z of the hit (hit_geometry.h) where hit, else 0.

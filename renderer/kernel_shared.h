@@ -42,6 +42,38 @@ void InitFixedRayFields(RayHitN* rh, unsigned ray_mask) {
   }
 }
 
+// A shaded packet's lanes in packet-local arrays (one vector store each),
+// for the lane-by-lane stores at a ragged image edge (read back lane by
+// lane, which store forwarding serves).
+template <int N>
+struct PacketLanes {
+  alignas(64) float z[N], nocs[3][N], normal[3][N], inc[N];
+  alignas(64) uint16_t inst[N], cat[N], part[N];
+};
+
+// Stores the lanes of `s` in `in_tile` (lane i is pixel (px + i % 4,
+// py + i / 4) of `t`'s image coordinates) one by one.
+template <int N>
+void StoreLanes(const PacketTargets& t, int px, int py, unsigned in_tile, const PacketLanes<N>& s) {
+  for (int i = 0; i < N; ++i) {
+    if (!((in_tile >> i) & 1)) continue;
+    const size_t p = static_cast<size_t>(py + i / 4) * t.width + px + i % 4;
+    t.depth[p] = s.z[i];
+    if (t.inst_map) {
+      t.inst_map[p] = s.inst[i];
+      t.cat_map[p] = s.cat[i];
+      if (t.part_map) t.part_map[p] = s.part[i];
+    }
+    if (t.nocs) {
+      for (int k = 0; k < 3; ++k) t.nocs[3 * p + k] = s.nocs[k][i];
+    }
+    if (t.normals) {
+      for (int k = 0; k < 3; ++k) t.normals[3 * p + k] = s.normal[k][i];
+      t.incidence[p] = s.inc[i];
+    }
+  }
+}
+
 // The full pass's staging band (RenderTiles16, RenderTiles8): one packet row
 // of a tile (`rows` image rows x 4 * packets pixels) shaded into band images
 // in the frame's layouts, whose completed 64-byte lines are then copied to

@@ -54,8 +54,9 @@ void ExpectGoldenFrame(const std::string& raycaster) {
 
 TEST(BenchDigest, CategoryFrameMatchesTheCommittedDigests) { ExpectGoldenFrame(""); }
 
-TEST(BenchDigest, CategoryFrameIsTheSameOnThePortablePaths) {
-  ExpectGoldenFrame("packet_width=8,avx512=0");
+TEST(BenchDigest, CategoryFrameIsTheSameOnTheForcedPaths) {
+  ExpectGoldenFrame("packet_width=8");         // AVX2 shading where the CPU has AVX2
+  ExpectGoldenFrame("packet_width=8,avx2=0");  // portable 8-wide shading
   ExpectGoldenFrame("packet_width=1");
 }
 
