@@ -15,6 +15,7 @@
 
 #include "app/commands.h"
 #include "app/train_source.h"
+#include "core/cpu_time.h"
 #include "core/error.h"
 #include "core/fs.h"
 #include "core/log.h"
@@ -161,11 +162,17 @@ TrainBenchResult MeasureTraining(const std::string& suite_path, int stage, int b
   r.threads = limit.threads();
   const scene::Suite suite = scene::LoadSuite(suite_path);
   SceneSampleSource source(suite, 0, 1024);
+  // Warm-up: the first chunk pays for first-touch allocations and caches
+  // (~1.4x the steady per-frame CPU), which a training run pays once.
+  std::vector<pose::TrainSample> samples = source.Next(batch);
+  const double frames0 = std::stod(source.State());
   const auto t0 = Clock::now();
-  std::vector<pose::TrainSample> samples = source.Next(2 * batch);
+  const double cpu0_ms = ProcessCpuMs();
+  for (pose::TrainSample& s : source.Next(2 * batch)) samples.push_back(std::move(s));
   const double data_s = std::chrono::duration<double>(Clock::now() - t0).count();
-  r.samples_per_s = samples.size() / data_s;
-  r.frames_per_s = std::stod(source.State()) / data_s;
+  r.samples_per_s = 2 * batch / data_s;
+  r.frames_per_s = (std::stod(source.State()) - frames0) / data_s;
+  r.source_cpu_s_per_sample = 1e-3 * (ProcessCpuMs() - cpu0_ms) / (2 * batch);
 
   pose::TrainOptions t;
   t.stage = stage;
@@ -185,14 +192,21 @@ TrainBenchResult MeasureTraining(const std::string& suite_path, int stage, int b
   pose::Trainer trainer(t, std::move(prior_data), &fixed, {});
   const fs::path dir = fs::temp_directory_path() / fmt::format("rbpsim_train_bench_{}", ::getpid());
   fs::remove_all(dir);
-  std::vector<double> times;
+  std::vector<double> times, cpu_times;
+  double cpu_ms = ProcessCpuMs();
   trainer.Run(dir.string(), false, nullptr, [&](const pose::StepRecord& s) {
-    if (s.iter > 1) times.push_back(s.step_s);
+    const double now = ProcessCpuMs();
+    if (s.iter > 1) {
+      times.push_back(s.step_s);
+      cpu_times.push_back(1e-3 * (now - cpu_ms));
+    }
+    cpu_ms = now;
   });
   fs::remove_all(dir);
   std::sort(times.begin(), times.end());
   r.step_s = times[times.size() / 2];
   r.step_s_min = times.front();
+  r.step_cpu_s_min = *std::min_element(cpu_times.begin(), cpu_times.end());
   return r;
 }
 

@@ -53,12 +53,15 @@ namespace rbpsim::app {
 struct TrainBenchResult {
   double samples_per_s = 0;  ///< scene source incl. model points, threads as set
   double frames_per_s = 0;
+  double source_cpu_s_per_sample = 0;  ///< process CPU time per sample (robust to a shared host)
   double step_s = 0;         ///< median forward + backward + step
   double step_s_min = 0;
+  double step_cpu_s_min = 0;  ///< process CPU time of the cheapest step
   int threads = 0;           ///< the workers both ran on (TBB and LibTorch intra-op)
 };
 /// Times `steps` trainer steps of `stage` at `batch` and the scene source's data
-/// rate, both on `threads` workers (0 = all cores); `reference_gcn`: the trainer's
+/// rate (after one warm-up chunk, as the first step is not timed either), both on
+/// `threads` workers (0 = all cores), in wall and process CPU time; `reference_gcn`: the trainer's
 /// 3D-GCN layers are the reference modules instead of the fused ones (TrainOptions).
 TrainBenchResult MeasureTraining(const std::string& suite_path, int stage, int batch, int steps,
                                  int threads, bool reference_gcn = false);
