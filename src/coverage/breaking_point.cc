@@ -190,15 +190,18 @@ BreakingPoint FindBreakingPoint(const BreakingAxis& axis, const BreakingOptions&
       bp.stop = "frame budget";
       break;
     }
+    // Filled by push_back: GCC 12 warns (-Wnonnull, a false positive inside
+    // std::copy) on assigning a braced list of pointers here.
     std::vector<ValueData*> grow;
     if (axis.categorical) {
-      grow = {&base, values.back().get()};
+      grow.push_back(&base);
+      grow.push_back(values.back().get());
     } else if (!bp.found) {
       if (bp.points.back().lo > target) {
         bp.stop = "no crossing up to end";
         break;
       }
-      grow = {values.back().get()};
+      grow.push_back(values.back().get());
     } else {
       const size_t i = bi;  // t[i] >= c: the bracket's harsh end
       grow.push_back(values[i].get());
