@@ -147,9 +147,12 @@ void Raycaster::Impl::RenderN(const RenderScene& scene, const Camera& camera,
     AmodalPass<N>(infos, camera, options, top.scene, frame);
   }
   if (!options.labels) {  // computed only for the statistics
-    frame->instance_ids = {};
-    frame->category_ids = {};
-    frame->part_ids = {};
+    // Named temporaries, not `= {}`: clang 14 compiles `member = {}` inside a
+    // template (RenderN<N>) to a call of Image<uint16_t>'s destructor without
+    // ever emitting it (undefined at link; GCC is fine). Same frames.
+    frame->instance_ids = LabelImage();
+    frame->category_ids = LabelImage();
+    frame->part_ids = LabelImage();
   }
 }
 
