@@ -117,8 +117,11 @@ TEST(RaycasterApi, ObjectBehindTheCameraIsEmpty) {
 
 template <typename T>
 bool SameBytes(const Image<T>& a, const Image<T>& b) {
+  // An image left empty (e.g. no normals asked for) has a null data(): memcmp
+  // on it is undefined even for 0 bytes (UBSan, sanitized build).
   return a.width == b.width && a.height == b.height && a.data.size() == b.data.size() &&
-         std::memcmp(a.data.data(), b.data.data(), a.data.size() * sizeof(T)) == 0;
+         (a.data.empty() ||
+          std::memcmp(a.data.data(), b.data.data(), a.data.size() * sizeof(T)) == 0);
 }
 
 // Pixels with depth: what TraceBare counts as hits.
