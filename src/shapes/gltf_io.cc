@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <cstring>
 #include <sstream>
+#include <type_traits>
 
 #include "core/error.h"
 #include "shapes/mesh_topology.h"
@@ -332,6 +333,12 @@ ShapeInstance DecodeGlb(const std::string& bytes, const std::string& what) {
         const unsigned char* p = data.data() + begin + i * stride + k * comp;
         switch (acc.componentType) {
           case TINYGLTF_COMPONENT_TYPE_FLOAT: {
+            // glTF indices are unsigned integers; a float index cast to
+            // int64_t is undefined beyond its range (UBSan, fuzz_glb).
+            if constexpr (std::is_integral_v<T>) {
+              ThrowInputError("{}: accessor {}: indices must be unsigned integers, not floats",
+                              what, index);
+            }
             float f;
             std::memcpy(&f, p, 4);
             out.push_back(static_cast<T>(f));

@@ -101,6 +101,15 @@ TEST(Glb, BadFilesAreInputErrors) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("overruns its buffer"), std::string::npos) << e.what();
   }
+  // Float indices (values up to 2e28): cast to int64_t they were undefined
+  // behaviour (UBSan, fuzz_glb 10-minute run, issue 16).
+  try {
+    ReadGlb(fs::path(RBPSIM_SOURCE_DIR) / "fuzz/regression/glb/float_indices");
+    ADD_FAILURE() << "read";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("indices must be unsigned integers"), std::string::npos)
+        << e.what();
+  }
   fs::remove_all(dir);
 }
 
