@@ -50,5 +50,6 @@ if(TARGET rbpsim_dataset AND TARGET rbpsim_scene AND TARGET rbpsim_renderer AND 
   rbpsim_add_fuzzer(nocs rbpsim_dataset)
 endif()
 rbpsim_add_fuzzer(eval_folder rbpsim_report)
+rbpsim_add_fuzzer(shard rbpsim_harness)
 # Needs LibTorch (the zip container and its unpickler): torch builds only.
 rbpsim_add_fuzzer(checkpoint rbpsim_pose)

@@ -3,6 +3,7 @@
 #include <fmt/ranges.h>
 
 #include <algorithm>
+#include <limits>
 #include <map>
 #include <sstream>
 #include <string>
@@ -119,11 +120,43 @@ struct ShardFolder {
   report::RunInfo info;
 };
 
+// A whole number that fits an int (get<int> would wrap 2^32 to 0).
 int IntField(const json& doc, const char* key, const fs::path& file) {
   const json v = doc.value(key, json());
-  if (!v.is_number_integer())
-    ThrowInputError("{}: \"{}\" missing or not an integer", file.string(), key);
+  if (!v.is_number_integer() || v.get<int64_t>() < std::numeric_limits<int>::min() ||
+      v.get<int64_t>() > std::numeric_limits<int>::max() ||
+      (v.is_number_unsigned() && v.get<uint64_t>() > uint64_t{std::numeric_limits<int>::max()}))
+    ThrowInputError("{}: \"{}\" missing or not an integer of int range", file.string(), key);
   return v.get<int>();
+}
+
+// How many of the frames [0, total) shard `s` owns, without listing them
+// (Shard::Frames of a hostile frames_total would allocate gigabytes).
+int64_t OwnedFrames(const Shard& s, int total) {
+  return s.index < total ? (int64_t{total} - 1 - s.index) / s.count + 1 : 0;
+}
+
+// metrics.json's "run" fields a merge carries over; of the right type or absent.
+report::RunInfo MergedRunInfo(const json& metrics, const fs::path& file) {
+  report::RunInfo info;
+  if (!metrics.contains("run") || !metrics["run"].is_object())
+    ThrowInputError("{}: \"run\" missing or not an object", file.string());
+  const json& run = metrics["run"];
+  for (auto [key, out] : {std::pair{"suite", &info.suite}, std::pair{"estimator", &info.estimator},
+                          std::pair{"commit", &info.commit}}) {
+    if (!run.contains(key)) continue;
+    if (!run[key].is_string()) ThrowInputError("{}: run.{} must be a string", file.string(), key);
+    *out = run[key].get<std::string>();
+  }
+  if (run.contains("seed")) {
+    if (!run["seed"].is_number_unsigned())  // nlohmann reads every n >= 0 as unsigned
+      ThrowInputError("{}: run.seed must be a whole number >= 0", file.string());
+    info.seed = run["seed"].get<uint64_t>();
+  }
+  if (run.contains("timing") && run["timing"].is_object())
+    for (const auto& [k, v] : run["timing"].items())
+      if (v.is_number()) info.timing[k] = v.get<double>();
+  return info;
 }
 
 ShardFolder ReadShardFolder(const fs::path& dir) {
@@ -137,7 +170,7 @@ ShardFolder ReadShardFolder(const fs::path& dir) {
         dir.string());
   try {
     f.manifest = json::parse(ReadFile(file));
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, or out_of_range: "1e309"
     ThrowInputError("{}: malformed JSON ({})", file.string(), e.what());
   }
   if (!f.manifest.is_object() || f.manifest.value("schema", "") != "rbpsim.eval_shard")
@@ -154,13 +187,14 @@ ShardFolder ReadShardFolder(const fs::path& dir) {
 
   f.records = report::ReadRecordsJsonl(dir / "records.jsonl");
   const int total = IntField(f.manifest, "frames_total", file);
+  if (total < 0) ThrowInputError("{}: frames_total {} is negative", file.string(), total);
   if (static_cast<int>(f.records.size()) != IntField(f.manifest, "records", file))
     ThrowInputError("{}: holds {} records, shard.json says {}", (dir / "records.jsonl").string(),
                     f.records.size(), f.manifest["records"].get<int>());
-  if (IntField(f.manifest, "frames", file) != static_cast<int>(f.shard.Frames(total).size()))
+  if (IntField(f.manifest, "frames", file) != OwnedFrames(f.shard, total))
     ThrowInputError("{}: {} frames, but shard {} of {} frames has {}", file.string(),
                     f.manifest["frames"].get<int>(), f.shard.ToString(), total,
-                    f.shard.Frames(total).size());
+                    OwnedFrames(f.shard, total));
   int last = -1;
   for (const eval::Record& r : f.records) {
     if (r.frame < last || r.frame < 0 || r.frame >= total || !f.shard.Owns(r.frame))
@@ -168,15 +202,7 @@ ShardFolder ReadShardFolder(const fs::path& dir) {
                       (dir / "records.jsonl").string(), r.frame, f.shard.ToString(), total);
     last = r.frame;
   }
-  const json metrics = report::ReadMetricsJson(dir / "metrics.json");
-  const json& run = metrics["run"];
-  f.info.suite = run.value("suite", "");
-  f.info.seed = run.value("seed", uint64_t{0});
-  f.info.estimator = run.value("estimator", "");
-  f.info.commit = run.value("commit", "");
-  if (run.contains("timing") && run["timing"].is_object())
-    for (const auto& [k, v] : run["timing"].items())
-      if (v.is_number()) f.info.timing[k] = v.get<double>();
+  f.info = MergedRunInfo(report::ReadMetricsJson(dir / "metrics.json"), dir / "metrics.json");
   return f;
 }
 
@@ -263,12 +289,17 @@ MergeResult MergeEvalShards(const fs::path& out, const std::vector<fs::path>& sh
                       it->second.string());
   }
   const int count = shards.front().shard.count;
-  std::vector<std::string> missing;
-  for (int i = 0; i < count; ++i)
-    if (!by_index.count(i)) missing.push_back(Shard{i, count}.ToString());
-  if (!missing.empty())
-    ThrowInputError("merge: shard{} {} missing (got {} of {} folders)",
-                    missing.size() > 1 ? "s" : "", fmt::join(missing, ", "), shards.size(), count);
+  // Names the first few missing shards only: shard_count comes from a file
+  // and may be 2^31 - 1.
+  if (by_index.size() < static_cast<size_t>(count)) {
+    const size_t absent = count - by_index.size();
+    std::vector<std::string> missing;
+    for (int i = 0; i < count && missing.size() < 8; ++i)
+      if (!by_index.count(i)) missing.push_back(Shard{i, count}.ToString());
+    ThrowInputError("merge: shard{} {}{} missing (got {} of {} folders)", absent > 1 ? "s" : "",
+                    fmt::join(missing, ", "), absent > missing.size() ? ", ..." : "",
+                    shards.size(), count);
+  }
 
   EvalRun merged;
   merged.frames_total = shards.front().manifest["frames_total"];

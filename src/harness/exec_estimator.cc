@@ -62,7 +62,7 @@ PoseEstimate ParseExecAnswer(const std::string& line, int64_t id, const std::str
   json j;
   try {
     j = json::parse(line);
-  } catch (const json::parse_error&) {
+  } catch (const json::exception&) {  // parse_error, or out_of_range: "1e309"
     ThrowInputError("{}: the answer is not JSON: \"{}\"", where, Excerpt(line));
   }
   if (!j.is_object()) ThrowInputError("{}: the answer is not a JSON object: \"{}\"", where, Excerpt(line));

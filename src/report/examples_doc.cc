@@ -44,7 +44,7 @@ std::vector<ExampleRef> ParseExamplesJson(const std::string& text, const std::st
   json doc;
   try {
     doc = json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, or out_of_range: "1e309"
     ThrowInputError("{}: malformed JSON ({})", source, e.what());
   }
   if (!doc.is_object() || !doc.contains("schema") || doc["schema"] != "rbpsim.examples")

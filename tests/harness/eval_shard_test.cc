@@ -8,6 +8,8 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <functional>
+#include <sstream>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -164,6 +166,73 @@ TEST(EvalShard, ShardsOfAnotherRunExitTwoNamingTheDifference) {
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find("not of shard 3/3"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(out));
+}
+
+// A damaged or hostile shard folder is an input error naming its file: not an
+// escaped nlohmann exception (1e309, a seed of the wrong type), not an
+// assertion or UB (metrics.json without "run"), not gigabytes of frame or
+// shard lists from a declared count (found reading ReadShardFolder for the
+// sanitizer run, issue 16; each case exited 1 or aborted before).
+TEST(EvalShard, DamagedShardFilesExitTwoNamingTheFile) {
+  const fs::path out = Dir() / "refused_damaged";
+  struct Case {
+    const char* file;
+    std::function<void(json*)> edit;  // on the parsed file; null: `raw` replaces the text
+    std::string raw;
+    const char* what;
+  };
+  const std::vector<Case> cases = {
+      {"shard.json", nullptr, R"({"schema": "rbpsim.eval_shard", "frames": 1e309})", "malformed JSON"},
+      {"metrics.json", [](json* j) { j->erase("run"); }, "", "\"run\" missing"},
+      {"metrics.json", [](json* j) { (*j)["run"]["seed"] = "x"; }, "", "run.seed"},
+      {"metrics.json", [](json* j) { (*j)["run"]["suite"] = 3; }, "", "run.suite"},
+      {"shard.json", [](json* j) { (*j)["frames_total"] = 2147483647; }, "", "frames, but shard"},
+      {"shard.json", [](json* j) { (*j)["frames_total"] = 4294967302; }, "", "int range"},
+      {"shard.json", [](json* j) { (*j)["frames_total"] = -6; }, "", "negative"},
+  };
+  for (size_t k = 0; k < cases.size(); ++k) {
+    const Case& c = cases[k];
+    const fs::path bad = Dir() / ("damaged" + std::to_string(k));
+    fs::remove_all(bad);
+    fs::copy(Shard(3, 3), bad);
+    std::string text = c.raw;
+    if (c.edit) {
+      json j = json::parse(ReadFile(bad / c.file));
+      c.edit(&j);
+      text = j.dump();
+    }
+    WriteFileAtomic(bad / c.file, text);
+    const RunResult r = Merge(out, {Shard(1, 3), Shard(2, 3), bad});
+    EXPECT_EQ(r.exit_code, 2) << c.what << ": " << r.output;
+    EXPECT_NE(r.output.find(c.what), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find((bad / c.file).string()), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(out));
+  }
+  // A declared split of 2^31 - 1 shards: the error names a few missing ones.
+  const fs::path wide = Dir() / "damaged_wide";
+  fs::remove_all(wide);
+  fs::copy(Shard(1, 3), wide);
+  // Keep frame 0's records only: shard 1 of that split owns no other frame.
+  std::string kept;
+  int records = 0;
+  std::istringstream lines(ReadFile(wide / "records.jsonl"));
+  for (std::string line; std::getline(lines, line);) {
+    if (line.find("\"frame\":0,") == std::string::npos) continue;
+    kept += line + "\n";
+    ++records;
+  }
+  ASSERT_GT(records, 0);
+  WriteFileAtomic(wide / "records.jsonl", kept);
+  json manifest = json::parse(ReadFile(wide / "shard.json"));
+  manifest["shard_count"] = 2147483647;
+  manifest["frames"] = 1;
+  manifest["records"] = records;
+  WriteFileAtomic(wide / "shard.json", manifest.dump());
+  const RunResult r = Merge(out, {wide});
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("shards 2/2147483647, 3/2147483647"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(", ... missing"), std::string::npos) << r.output;
+  EXPECT_LT(r.output.size(), 2000u);
 }
 
 // A child answering a fixed box; `size` makes two versions of the script differ.

@@ -184,6 +184,9 @@ TEST(ExecEstimator, ADeadHungOrGarbledChildStopsTheRunNamingTheObject) {
                "no answer within 1 s (--exec-timeout); the estimator was killed", "--exec-timeout 1");
   ExpectBroken("garbage", py + WriteScript("garbage.py", "import sys\nfor l in sys.stdin: print('hello', flush=True)\n").string(),
                "the answer is not JSON: \"hello\"");
+  // A number beyond double (nlohmann's out_of_range, not a parse_error).
+  ExpectBroken("overflow", py + WriteScript("overflow.py", "import sys\nfor l in sys.stdin: print('{\"id\": 0, \"score\": 1e309}', flush=True)\n").string(),
+               "the answer is not JSON");
   ExpectBroken("wrong_id", py + WriteScript("wrong_id.py",
                                             "import json, sys\nfor l in sys.stdin: print(json.dumps({'id': 99, 'failure': 'x'}), flush=True)\n").string(),
                "the answer must carry \"id\": 0");

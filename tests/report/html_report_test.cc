@@ -230,6 +230,8 @@ TEST(ExamplesDoc, RejectsAnythingButTheSchema) {
   };
   EXPECT_THAT(error("{"), HasSubstr("x.json: malformed JSON"));
   EXPECT_THAT(error(R"({"schema": "other"})"), HasSubstr("not an rbpsim.examples"));
+  // A number beyond double is nlohmann's out_of_range, not a parse_error.
+  EXPECT_THAT(error(with("1.5", "1e309")), HasSubstr("x.json: malformed JSON"));
   EXPECT_THAT(error(with("examples/a_1.png", "../../etc/passwd.png")), HasSubstr("examples[0]: \"file\""));
   EXPECT_THAT(error(with("examples/a_1.png", "examples/a b.png")), HasSubstr("\"file\""));
   EXPECT_THAT(error(with("examples/a_1.png", "examples/x.svg")), HasSubstr("\"file\""));
