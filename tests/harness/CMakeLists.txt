@@ -14,3 +14,8 @@ rbpsim_add_test(NAME harness/exec_estimator_test SRCS exec_estimator_test.cc
                 LINK_LIBS rbpsim_core nlohmann_json::nlohmann_json)
 target_compile_definitions(harness_exec_estimator_test PRIVATE RBPSIM_BINARY="$<TARGET_FILE:rbpsim>")
 add_dependencies(harness_exec_estimator_test rbpsim)
+# torchscript: needs a binary built with LibTorch; the torch-free (sanitizer)
+# build skips those tests instead of failing them.
+foreach(t harness_eval_shard_test harness_exec_estimator_test)
+  target_compile_definitions(${t} PRIVATE RBPSIM_BINARY_HAS_TORCH=$<BOOL:${RBPSIM_WITH_TORCH}>)
+endforeach()

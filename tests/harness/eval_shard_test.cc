@@ -287,6 +287,7 @@ TEST(EvalShard, ExecShardsMergeOnlyWithTheSameCommandTimeoutAndScript) {
 }
 
 TEST(EvalShard, TorchscriptShardsMergeOnlyWithTheSameModelAndPriors) {
+  if (!RBPSIM_BINARY_HAS_TORCH) GTEST_SKIP() << "rbpsim built without LibTorch (RBPSIM_WITH_TORCH=OFF)";
   if (!PythonHas("torch")) GTEST_SKIP() << "/usr/bin/python3 cannot import torch (python3-torch)";
   const fs::path model = Dir() / "model.pt", maker = Dir() / "make_model.py";
   // The size is baked into the scripted module as a constant.

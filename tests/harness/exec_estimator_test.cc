@@ -206,6 +206,7 @@ TEST(ExecEstimator, ADeadHungOrGarbledChildStopsTheRunNamingTheObject) {
 }
 
 TEST(TorchscriptEstimator, APythonScriptedModuleRunsInEval) {
+  if (!RBPSIM_BINARY_HAS_TORCH) GTEST_SKIP() << "rbpsim built without LibTorch (RBPSIM_WITH_TORCH=OFF)";
   REQUIRE_PYTHON("torch");
   const fs::path model = Dir() / "model.pt";
   const fs::path maker = WriteScript("make_model.py", R"(import sys, torch
