@@ -32,6 +32,7 @@
 #include <vector>
 
 #include "testing/records_text.h"
+#include "testing/train_log_text.h"
 
 namespace {
 
@@ -307,22 +308,9 @@ size_t LogRows(const fs::path& csv) {
   return lines > 0 ? lines - 1 : 0;
 }
 
-// log.csv without the timing columns (names ending in "_s").
-std::string LogWithoutTimes(const fs::path& csv) {
-  std::istringstream in(ReadAll(csv));
-  std::string line, out;
-  std::vector<bool> keep;
-  while (std::getline(in, line)) {
-    std::vector<std::string> cells;
-    std::stringstream ls(line);
-    for (std::string c; std::getline(ls, c, ',');) cells.push_back(c);
-    if (keep.empty())
-      for (const std::string& c : cells) keep.push_back(c.size() < 2 || c.substr(c.size() - 2) != "_s");
-    for (size_t i = 0; i < cells.size() && i < keep.size(); ++i)
-      if (keep[i]) out += cells[i] + ",";
-    out += "\n";
-  }
-  return out;
+// log.csv without its timing columns (train_log_text.h).
+std::vector<std::string> LogWithoutTimes(const fs::path& csv) {
+  return ::rbpsim::testing::LogWithoutTimings(ReadAll(csv));
 }
 
 TEST_F(CrashSafety, TrainKilledAtSeededPointsResumesBitExactly) {

@@ -8,22 +8,17 @@
 
 #include "core/fs.h"
 #include "testing/run_rbpsim.h"
+#include "testing/temp_dir.h"
 
 namespace rbpsim {
 namespace {
 
+using ::rbpsim::testing::FreshTempDir;
 using ::rbpsim::testing::RunRbpsim;
 using ::rbpsim::testing::RunResult;
 
-fs::path TempDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("rbpsim_eval_command_test_" + name);
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
-
 TEST(EvalCommand, OracleOnSmokeWritesTheReport) {
-  const fs::path out = TempDir("oracle") / "run";
+  const fs::path out = FreshTempDir("rbpsim_eval_command_test_oracle") / "run";
   const RunResult r = RunRbpsim(
       "--threads 2 eval --suite scenes/smoke.yaml --estimator oracle "
       "--frames 2 --gt-masks --out " +
@@ -50,7 +45,7 @@ TEST(EvalCommand, OracleOnSmokeWritesTheReport) {
 }
 
 TEST(EvalCommand, IcpOnOneSmokeFrame) {
-  const fs::path out = TempDir("icp") / "run";
+  const fs::path out = FreshTempDir("rbpsim_eval_command_test_icp") / "run";
   const RunResult r =
       RunRbpsim("eval --suite scenes/smoke.yaml --estimator icp --frames 1 --out " + out.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
@@ -68,7 +63,7 @@ TEST(EvalCommand, IcpOnOneSmokeFrame) {
 }
 
 TEST(EvalCommand, BadInputExitsTwoAndWritesNothing) {
-  const fs::path dir = TempDir("bad");
+  const fs::path dir = FreshTempDir("rbpsim_eval_command_test_bad");
   RunResult r = RunRbpsim("eval --suite " + (dir / "missing.yaml").string() + " --out " +
                           (dir / "run").string());
   EXPECT_EQ(r.exit_code, 2) << r.output;
@@ -100,7 +95,7 @@ TEST(EvalCommand, BadInputExitsTwoAndWritesNothing) {
 #ifdef RBPSIM_EVAL_DATA
 // Render two smoke frames to BOP and NOCS layouts, then evaluate the datasets.
 TEST(EvalCommand, DatasetsInBothLayouts) {
-  const fs::path dir = TempDir("data");
+  const fs::path dir = FreshTempDir("rbpsim_eval_command_test_data");
   const RunResult render = RunRbpsim(
       "render --scene scenes/smoke.yaml --frames 2 --format bop,nocs "
       "--out " +
@@ -126,7 +121,7 @@ TEST(EvalCommand, DatasetsInBothLayouts) {
 }
 
 TEST(EvalCommand, MalformedDatasetNamesTheFile) {
-  const fs::path dir = TempDir("bad_data");
+  const fs::path dir = FreshTempDir("rbpsim_eval_command_test_bad_data");
   ASSERT_EQ(RunRbpsim("render --scene scenes/smoke.yaml --frames 1 --format bop --out " +
                       (dir / "render").string())
                 .exit_code,
@@ -151,7 +146,7 @@ TEST(EvalCommand, MalformedDatasetNamesTheFile) {
 // mask, and eval exited 0 with 100 % metrics; a non-integer image id in
 // scene_gt.json was an internal error (exit 1). Both are input errors (exit 2).
 TEST(EvalCommand, HostileDatasetFilesExitTwo) {
-  const fs::path dir = TempDir("hostile_data");
+  const fs::path dir = FreshTempDir("rbpsim_eval_command_test_hostile_data");
   ASSERT_EQ(RunRbpsim("render --scene scenes/smoke.yaml --frames 1 --format bop --out " +
                       (dir / "render").string())
                 .exit_code,

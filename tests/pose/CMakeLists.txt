@@ -16,9 +16,12 @@ endforeach()
 add_executable(pose_bench pose_bench.cc)
 target_link_libraries(pose_bench PRIVATE rbpsim_pose rbpsim_warnings)
 
-# Training (losses, Ranger, augmentation, overfit, resume); built with the trainer.
+# Training, built with the trainer: the losses and Ranger (LibTorch), the
+# augmentation and the trainer itself (schedule, overfit, resume; torch-free).
 if(TARGET rbpsim_pose_train)
-  rbpsim_add_test(NAME pose/train_test SRCS train_test.cc LINK_LIBS rbpsim_pose_train)
+  foreach(name losses_test ranger_test augment_test trainer_test)
+    rbpsim_add_test(NAME pose/${name} SRCS ${name}.cc LINK_LIBS rbpsim_pose_train)
+  endforeach()
   rbpsim_add_test(NAME pose/train_fused_test SRCS train_fused_test.cc LINK_LIBS rbpsim_pose_train)
 endif()
 # `rbpsim train` requeued after SIGTERM with the same command line resumes bit-exactly.

@@ -13,6 +13,7 @@
 #include "core/category.h"
 #include "core/rng.h"
 #include "pose/trainer.h"
+#include "testing/temp_dir.h"
 
 namespace rbpsim::pose {
 namespace {
@@ -77,8 +78,7 @@ TEST(TrainFused, ReferenceRunResumesThroughFusedLayers) {
   o.progress = false;
   o.prefetch = false;
   o.reference_gcn = true;
-  const fs::path base = fs::temp_directory_path() / "rbpsim_train_fused_resume";
-  fs::remove_all(base);
+  const fs::path base = ::rbpsim::testing::FreshTempDir("rbpsim_train_fused_resume");
   std::vector<float> straight, at3;
   {
     VectorSampleSource source(RandomSamples(8, 160));

@@ -5,13 +5,13 @@
 
 #include <gtest/gtest.h>
 
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include "core/fs.h"
 #include "testing/run_rbpsim.h"
 #include "testing/temp_dir.h"
+#include "testing/train_log_text.h"
 
 namespace rbpsim {
 namespace {
@@ -31,27 +31,9 @@ std::string TrainArgs(const fs::path& out) {
          out.string();
 }
 
-// log.csv without the timing columns (step_s .. data_wait_s, elapsed_s), which
-// differ between any two runs.
+// log.csv without its timing columns, header included (train_log_text.h).
 std::vector<std::string> LossColumns(const fs::path& csv) {
-  std::istringstream in(ReadFile(csv));
-  std::string line;
-  std::getline(in, line);
-  std::vector<std::string> header;
-  std::stringstream hs(line);
-  for (std::string c; std::getline(hs, c, ',');) header.push_back(c);
-  std::vector<std::string> rows;
-  while (std::getline(in, line)) {
-    std::stringstream ls(line);
-    std::string kept, c;
-    for (size_t i = 0; std::getline(ls, c, ','); ++i) {
-      const std::string& name = i < header.size() ? header[i] : "";
-      if (name.size() > 2 && name.compare(name.size() - 2, 2, "_s") == 0) continue;
-      kept += c + ",";
-    }
-    rows.push_back(kept);
-  }
-  return rows;
+  return ::rbpsim::testing::LogWithoutTimings(ReadFile(csv));
 }
 
 TEST(TrainRequeue, SameCommandAfterSigtermResumesBitExactly) {
@@ -69,7 +51,7 @@ TEST(TrainRequeue, SameCommandAfterSigtermResumesBitExactly) {
   const std::string first = ReadFile(Dir() / "first.log");
   ASSERT_NE(first.find("interrupted after"), std::string::npos) << first;
   ASSERT_TRUE(fs::exists(requeued / "checkpoint.pt"));
-  ASSERT_LT(LossColumns(requeued / "log.csv").size(), static_cast<size_t>(kIters));
+  ASSERT_LT(LossColumns(requeued / "log.csv").size(), static_cast<size_t>(kIters) + 1);
 
   // The requeued job: the same command line, no --resume.
   const RunResult b = RunRbpsim(TrainArgs(requeued));
@@ -83,7 +65,7 @@ TEST(TrainRequeue, SameCommandAfterSigtermResumesBitExactly) {
   const RunResult c = RunRbpsim(TrainArgs(requeued));
   ASSERT_EQ(c.exit_code, 0) << c.output;
   EXPECT_TRUE(ReadFile(requeued / "model.ckpt") == ReadFile(straight / "model.ckpt"));
-  EXPECT_EQ(LossColumns(requeued / "log.csv").size(), static_cast<size_t>(kIters));
+  EXPECT_EQ(LossColumns(requeued / "log.csv").size(), static_cast<size_t>(kIters) + 1);
 }
 
 TEST(TrainRequeue, RunKilledBeforeItsFirstCheckpointStartsAgain) {

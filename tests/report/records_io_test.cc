@@ -4,10 +4,12 @@
 #include <gtest/gtest.h>
 
 #include "core/error.h"
+#include "testing/temp_dir.h"
 
 namespace rbpsim::report {
 namespace {
 
+using ::rbpsim::testing::FreshTempDir;
 using ::testing::HasSubstr;
 using json = nlohmann::json;
 
@@ -36,15 +38,8 @@ std::vector<eval::Record> SampleRecords() {
   return {a, b};
 }
 
-fs::path TempDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("rbpsim_report_test_" + name);
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
-
 TEST(RecordsIo, JsonlRoundTrip) {
-  const fs::path path = TempDir("roundtrip") / "records.jsonl";
+  const fs::path path = FreshTempDir("rbpsim_report_test_roundtrip") / "records.jsonl";
   const auto records = SampleRecords();
   WriteRecordsJsonl(path, records);
   const auto back = ReadRecordsJsonl(path);
@@ -61,7 +56,7 @@ TEST(RecordsIo, JsonlRoundTrip) {
 }
 
 TEST(RecordsIo, MalformedJsonNamesFileAndLine) {
-  const fs::path path = TempDir("malformed") / "records.jsonl";
+  const fs::path path = FreshTempDir("rbpsim_report_test_malformed") / "records.jsonl";
   WriteRecordsJsonl(path, SampleRecords());
   WriteFileAtomic(path, ReadFile(path) + "{\"suite\": \"smoke\", \"frame\": \n");
   try {
@@ -85,7 +80,7 @@ TEST(RecordsIo, MalformedJsonNamesFileAndLine) {
 }
 
 TEST(RecordsIo, BadFieldsAreNamed) {
-  const fs::path dir = TempDir("fields");
+  const fs::path dir = FreshTempDir("rbpsim_report_test_fields");
   auto expect_error = [&](const std::string& line, const std::string& what) {
     const fs::path path = dir / "r.jsonl";
     WriteFileAtomic(path, line + "\n");

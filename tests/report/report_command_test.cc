@@ -11,21 +11,16 @@
 #include "report/metrics_json.h"
 #include "report/records_io.h"
 #include "testing/run_rbpsim.h"
+#include "testing/temp_dir.h"
 
 namespace rbpsim::report {
 namespace {
 
+using ::rbpsim::testing::FreshTempDir;
 using ::testing::HasSubstr;
 
 using ::rbpsim::testing::RunRbpsim;
 using ::rbpsim::testing::RunResult;
-
-fs::path TempDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("rbpsim_report_command_test_" + name);
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
 
 // A run folder as `rbpsim eval` writes it: two noise cells, one failure.
 void WriteRun(const fs::path& dir) {
@@ -55,7 +50,7 @@ void WriteRun(const fs::path& dir) {
 }
 
 TEST(ReportCommand, WritesIndexHtmlIntoTheRunFolderOrOut) {
-  const fs::path dir = TempDir("ok");
+  const fs::path dir = FreshTempDir("rbpsim_report_command_test_ok");
   WriteRun(dir);
   RunResult r = RunRbpsim("report --run " + dir.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
@@ -73,7 +68,7 @@ TEST(ReportCommand, WritesIndexHtmlIntoTheRunFolderOrOut) {
 }
 
 TEST(ReportCommand, CompareWritesTheSideBySidePage) {
-  const fs::path a = TempDir("cmp_a"), b = TempDir("cmp_b"), out = TempDir("cmp_out");
+  const fs::path a = FreshTempDir("rbpsim_report_command_test_cmp_a"), b = FreshTempDir("rbpsim_report_command_test_cmp_b"), out = FreshTempDir("rbpsim_report_command_test_cmp_out");
   WriteRun(a);
   WriteRun(b);
   fs::remove_all(out);
@@ -103,7 +98,7 @@ TEST(ReportCommand, CompareWritesTheSideBySidePage) {
 }
 
 TEST(ReportCommand, BadInputExitsTwoNamingTheFile) {
-  const fs::path dir = TempDir("bad");
+  const fs::path dir = FreshTempDir("rbpsim_report_command_test_bad");
   RunResult r = RunRbpsim("report --run " + (dir / "nope").string());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_THAT(r.output, HasSubstr("nope: not a folder"));

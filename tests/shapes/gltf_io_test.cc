@@ -12,16 +12,12 @@
 #include "shapes/deform.h"
 #include "shapes/generate.h"
 #include "shapes/mesh_import.h"
+#include "testing/temp_dir.h"
 
 namespace rbpsim::shapes {
 namespace {
 
-fs::path TempDir(const std::string& name) {
-  const fs::path dir =
-      fs::temp_directory_path() / ("rbpsim_" + name + "_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  return dir;
-}
+using ::rbpsim::testing::FreshTempDir;
 
 ShapeInstance Sample(Category c, uint64_t seed, DeformMode mode = DeformMode::kNonLinear) {
   Rng rng(seed);
@@ -64,7 +60,7 @@ TEST(Glb, SameInstanceSameBytes) {
 }
 
 TEST(Glb, AssimpReadsTheExportToo) {
-  const fs::path dir = TempDir("glb_assimp");
+  const fs::path dir = FreshTempDir("rbpsim_glb_assimp");
   const ShapeInstance a = Sample(Category::kCamera, 5);
   WriteGlb(dir / "camera.glb", a);
   const ImportedMesh m = ImportMesh(dir / "camera.glb");
@@ -75,7 +71,7 @@ TEST(Glb, AssimpReadsTheExportToo) {
 }
 
 TEST(Glb, BadFilesAreInputErrors) {
-  const fs::path dir = TempDir("glb_bad");
+  const fs::path dir = FreshTempDir("rbpsim_glb_bad");
   EXPECT_THROW(ReadGlb(dir / "missing.glb"), InputError);
   WriteFileAtomic(dir / "garbage.glb", "not a glb at all");
   EXPECT_THROW(ReadGlb(dir / "garbage.glb"), InputError);
@@ -117,7 +113,7 @@ TEST(Glb, BadFilesAreInputErrors) {
 TEST(Glb, PassesTheKhronosValidator) {
   if (std::system("node --version > /dev/null 2>&1") != 0) GTEST_SKIP() << "node not installed";
   const fs::path script = fs::path(RBPSIM_SOURCE_DIR) / "tools/validate_gltf.js";
-  const fs::path dir = TempDir("glb_validator");
+  const fs::path dir = FreshTempDir("rbpsim_glb_validator");
   std::string files;
   for (Category c : kAllCategories) {
     for (DeformMode mode : {DeformMode::kNone, DeformMode::kNonLinear}) {

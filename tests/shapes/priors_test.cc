@@ -3,17 +3,12 @@
 #include <gtest/gtest.h>
 
 #include "core/error.h"
+#include "testing/temp_dir.h"
 
 namespace rbpsim::shapes {
 namespace {
 
-fs::path TempDir(const std::string& name) {
-  const fs::path dir =
-      fs::temp_directory_path() / ("rbpsim_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+using ::rbpsim::testing::FreshTempDir;
 
 PriorBuildOptions Small() {
   PriorBuildOptions o;
@@ -33,7 +28,7 @@ void ExpectInNocs(const Points3f& p) {
 
 TEST(Priors, BuildSaveLoadRoundTrip) {
   const ShapePriors a = BuildPriors(Small());
-  const fs::path dir = TempDir("priors");
+  const fs::path dir = FreshTempDir("rbpsim_priors");
   SavePriors(a, dir);
   const ShapePriors b = LoadPriors(dir);
   for (Category c : kAllCategories) {
@@ -99,7 +94,7 @@ TEST(Priors, CommittedAssetsMatchTheGenerator) {
 }
 
 TEST(Priors, BadFoldersAreInputErrors) {
-  const fs::path dir = TempDir("priors_bad");
+  const fs::path dir = FreshTempDir("rbpsim_priors_bad");
   EXPECT_THROW(LoadPriors(dir), InputError);
   SavePriors(BuildPriors(Small()), dir);
   const std::string npy = ReadFile(dir / "mean_points.npy");
