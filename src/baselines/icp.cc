@@ -199,7 +199,10 @@ PoseEstimate IcpEstimator::EstimateOne(const ObjectSample& sample) const {
         Refine(fine, model.points, *model.tree, fits[order[k]], options_.max_iterations, options_);
     const double c = SelectionCost(refined, model.points, observed_tree, options_.truncation_m,
                                    options_.visibility_weight);
-    if (c < best_cost) best = refined, best_cost = c;
+    if (c < best_cost) {
+      best = refined;
+      best_cost = c;
+    }
   }
   if (!std::isfinite(best.mse)) {
     e.failure = "icp did not converge";

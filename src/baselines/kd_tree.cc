@@ -49,7 +49,10 @@ void KdTree::Search(int index, const Vec3f& q, int& best, float& best_d2) const 
   if (node.axis < 0) {
     for (int i = node.begin; i < node.end; ++i) {
       const float d2 = (points_[order_[i]] - q).squaredNorm();
-      if (d2 < best_d2) best_d2 = d2, best = order_[i];
+      if (d2 < best_d2) {
+        best_d2 = d2;
+        best = order_[i];
+      }
     }
     return;
   }

@@ -43,7 +43,10 @@ Support Classify(const std::vector<Interval>& support, const std::vector<Interva
                  double tolerance) {
   if (support.empty()) return ask.empty() ? Support::kInside : Support::kAbove;
   double lo = support.front().lo, hi = support.front().hi;
-  for (const Interval& s : support) lo = std::min(lo, s.lo), hi = std::max(hi, s.hi);
+  for (const Interval& s : support) {
+    lo = std::min(lo, s.lo);
+    hi = std::max(hi, s.hi);
+  }
   bool below = false, above = false, gap = false;
   for (const Interval& a : ask) {
     if (a.hi > hi + tolerance) above = true;

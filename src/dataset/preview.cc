@@ -76,12 +76,12 @@ void IdColour(uint16_t id, uint8_t rgb[3]) {
   const double p = val * (1 - s), q = val * (1 - s * f), t = val * (1 - s * (1 - f));
   double r, g, b;
   switch (sector % 6) {
-    case 0: r = val, g = t, b = p; break;
-    case 1: r = q, g = val, b = p; break;
-    case 2: r = p, g = val, b = t; break;
-    case 3: r = p, g = q, b = val; break;
-    case 4: r = t, g = p, b = val; break;
-    default: r = val, g = p, b = q; break;
+    case 0: r = val; g = t; b = p; break;
+    case 1: r = q; g = val; b = p; break;
+    case 2: r = p; g = val; b = t; break;
+    case 3: r = p; g = q; b = val; break;
+    case 4: r = t; g = p; b = val; break;
+    default: r = val; g = p; b = q; break;
   }
   rgb[0] = static_cast<uint8_t>(std::lround(255 * r));
   rgb[1] = static_cast<uint8_t>(std::lround(255 * g));

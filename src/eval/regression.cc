@@ -117,7 +117,10 @@ RegressionResult CompareRuns(const std::vector<Record>& baseline, const std::vec
   images.insert(images.end(), run_images.begin(), run_images.end());
   ReportedApCalculator aps(images);
   std::vector<int> base_selection(n), run_selection(n);
-  for (int i = 0; i < n; ++i) base_selection[i] = i, run_selection[i] = n + i;
+  for (int i = 0; i < n; ++i) {
+    base_selection[i] = i;
+    run_selection[i] = n + i;
+  }
   const auto base_values = aps(base_selection);
   const auto run_values = aps(run_selection);
   std::array<double, kNumReported> observed;

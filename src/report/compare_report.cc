@@ -276,7 +276,11 @@ CompareResult CompareEvalFolders(const std::vector<EvalFolder>& runs, const Comp
     for (size_t i = 0; i < n; ++i) h += FigureCell(fr ? failure[i] : figures[i][k], fr ? 100 : 1);
     for (size_t i = 1; i < n; ++i) {
       Difference d = fr ? failure_diff[i] : diffs[i][k];
-      if (fr) d.difference *= 100, d.ci.low *= 100, d.ci.high *= 100;
+      if (fr) {
+        d.difference *= 100;
+        d.ci.low *= 100;
+        d.ci.high *= 100;
+      }
       h += DiffCell(d);
     }
     h += "</tr>\n";

@@ -395,7 +395,8 @@ std::string AxisHtml(const SweepAxis& axis, const HtmlReportOptions& options,
       x_axis.categories.push_back(PrettyFactorLabel(axis.points[i].value));
     }
   } else if (axis.points.size() == 1) {
-    x_axis.min = xs[0] - 1, x_axis.max = xs[0] + 1;
+    x_axis.min = xs[0] - 1;
+    x_axis.max = xs[0] + 1;
   }
   const std::vector<std::string> classes = ClassesOnAxis(axis);
   // Intervals per class ("" = the class mean) and point.
@@ -420,7 +421,8 @@ std::string AxisHtml(const SweepAxis& axis, const HtmlReportOptions& options,
     panel.title = PercentTitle(metric);
     panel.x = x_axis;
     panel.y.label = "AP (%)";
-    panel.y.min = 0, panel.y.max = 100;
+    panel.y.min = 0;
+    panel.y.max = 100;
     auto get = [&metric](const MetricsRow& r) { return r.percent.at(metric); };
     for (const std::string& c : classes) {
       PlotSeries s;
@@ -471,8 +473,10 @@ std::string AxisHtml(const SweepAxis& axis, const HtmlReportOptions& options,
   o += "<th>rot. median (°)</th><th>trans. median (cm)</th></tr>\n</thead>\n<tbody>\n";
   for (const SweepPoint& p : axis.points) {
     double objects = 0, failures = 0;
-    for (const MetricsCell* c : p.cells)
-      objects += c->overall.objects, failures += c->overall.failures;
+    for (const MetricsCell* c : p.cells) {
+      objects += c->overall.objects;
+      failures += c->overall.failures;
+    }
     o += fmt::format("<tr><td class=\"left\">{}</td><td class=\"num\">{}</td>",
                      Esc(PrettyFactorLabel(p.value)), Count(objects));
     o += RateCell(failures, objects);
@@ -545,9 +549,11 @@ std::string CurvesSection(const MetricsDoc& doc) {
     PlotPanel panel;
     panel.title = spec.title;
     panel.x.label = spec.x_label;
-    panel.x.min = 0, panel.x.max = spec.x_max;
+    panel.x.min = 0;
+    panel.x.max = spec.x_max;
     panel.y.label = "AP (%)";
-    panel.y.min = 0, panel.y.max = 100;
+    panel.y.min = 0;
+    panel.y.max = 100;
     for (const auto& [name, c] : doc.class_curves)
       panel.series.push_back(series(name, ClassColor(name), 1.4, *spec.grid, c.*(spec.curve),
                                     spec.x_max, spec.x_scale));
@@ -645,15 +651,18 @@ std::string DistributionSection(const std::vector<eval::Record>& records,
     std::vector<PlotPanel> panels(2);
     panels[0].title = "Rotation error CDF";
     panels[0].x.label = "rotation error (degrees)";
-    panels[0].x.min = 0, panels[0].x.max = rot_max;
+    panels[0].x.min = 0;
+    panels[0].x.max = rot_max;
     panels[0].x_refs = {5, 10};
     panels[1].title = "Translation error CDF";
     panels[1].x.label = "translation error (cm)";
-    panels[1].x.min = 0, panels[1].x.max = trans_max;
+    panels[1].x.min = 0;
+    panels[1].x.max = trans_max;
     panels[1].x_refs = {2, 5, 10};
     for (PlotPanel& p : panels) {
       p.y.label = "objects with error ≤ x (%)";
-      p.y.min = 0, p.y.max = 100;
+      p.y.min = 0;
+      p.y.max = 100;
     }
     std::vector<std::string> names;
     for (const auto& [name, v] : rot) names.push_back(name);

@@ -47,9 +47,18 @@ Range AxisRange(const PlotAxis& axis, const std::vector<double>& data) {
   }
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
   for (double v : data)
-    if (std::isfinite(v)) lo = std::min(lo, v), hi = std::max(hi, v);
-  if (!std::isfinite(lo)) lo = 0.0, hi = 1.0;
-  if (hi - lo < 1e-12) lo -= 0.5, hi += 0.5;
+    if (std::isfinite(v)) {
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
+    }
+  if (!std::isfinite(lo)) {
+    lo = 0.0;
+    hi = 1.0;
+  }
+  if (hi - lo < 1e-12) {
+    lo -= 0.5;
+    hi += 0.5;
+  }
   r.ticks = NiceTicks(lo, hi);
   r.lo = r.ticks.front();
   r.hi = r.ticks.back();
@@ -279,7 +288,10 @@ std::string PlotSvg(const std::vector<PlotPanel>& panels, std::string_view label
     double x = kLeft, y = layout.panel_height + 6;
     for (const PlotSeries& s : panels[0].series) {
       const double w = 30 + TextWidth(s.name) + 18;
-      if (x + w > width - kRight && x > kLeft) x = kLeft, y += kLegendRow;
+      if (x + w > width - kRight && x > kLeft) {
+        x = kLeft;
+        y += kLegendRow;
+      }
       items.push_back({&s, x, y});
       x += w;
     }

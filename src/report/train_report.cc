@@ -93,7 +93,10 @@ PlotPanel Panel(const std::string& title, const std::string& y_label,
   p.title = title;
   p.x.label = "iteration";
   p.y.label = y_label;
-  if (robust_range) p.y.min = 0, p.y.max = RobustMax(series);
+  if (robust_range) {
+    p.y.min = 0;
+    p.y.max = RobustMax(series);
+  }
   p.series = std::move(series);
   return p;
 }

@@ -35,11 +35,17 @@ Camera ParseCamera(YamlMap m) {
   if (has_k) {
     const std::vector<double> k = m.Doubles("K", 4, 9);
     if (k.size() == 4) {
-      camera.fx = k[0], camera.fy = k[1], camera.cx = k[2], camera.cy = k[3];
+      camera.fx = k[0];
+      camera.fy = k[1];
+      camera.cx = k[2];
+      camera.cy = k[3];
     } else if (k.size() == 9) {
       if (k[1] != 0 || k[3] != 0 || k[6] != 0 || k[7] != 0 || k[8] != 1)
         m.Fail("K", "a 3x3 K must be [fx, 0, cx, 0, fy, cy, 0, 0, 1]");
-      camera.fx = k[0], camera.fy = k[4], camera.cx = k[2], camera.cy = k[5];
+      camera.fx = k[0];
+      camera.fy = k[4];
+      camera.cx = k[2];
+      camera.cy = k[5];
     } else {
       m.Fail("K", "expected [fx, fy, cx, cy] or 9 row-major values");
     }
@@ -123,7 +129,8 @@ TableSpec ParseTable(YamlMap m) {
     const std::vector<double> size = m.Doubles("size", 2, 2);
     if (!(size[0] >= 0.2 && size[0] <= 10 && size[1] >= 0.2 && size[1] <= 10))
       m.Fail("size", "table sides must lie in [0.2, 10] m");
-    t.size_x_m = size[0], t.size_z_m = size[1];
+    t.size_x_m = size[0];
+    t.size_z_m = size[1];
   } else {
     m.Get("size");
   }
@@ -201,13 +208,15 @@ std::unique_ptr<DepthStage> ParseStage(YamlMap m) {
     RandomHolesOptions o;
     o.mean_count = m.Double("count", o.mean_count, 0.0, 1000.0);
     const Range radius = m.RangeOf("radius_px", {o.radius_min_px, o.radius_max_px}, 0.5, 1000.0);
-    o.radius_min_px = radius.lo, o.radius_max_px = radius.hi;
+    o.radius_min_px = radius.lo;
+    o.radius_max_px = radius.hi;
     o.pixel_prob = m.Double("pixel_prob", o.pixel_prob, 0.0, 1.0);
     stage = MakeRandomHoles(o);
   } else if (type == "range_clip") {
     RangeClipOptions o;
     const Range r = m.RangeOf("range", {o.min_m, o.max_m}, 0.0, 100.0);
-    o.min_m = r.lo, o.max_m = r.hi;
+    o.min_m = r.lo;
+    o.max_m = r.hi;
     if (!(o.min_m < o.max_m)) m.Fail("range", "min must be below max");
     stage = MakeRangeClip(o);
   } else {
@@ -248,7 +257,8 @@ SegmentationSpec ParseSegmentation(YamlMap m) {
   o.miss_prob = m.Double("miss_prob", o.miss_prob, 0.0, 1.0);
   o.min_visible_px = m.Int("min_visible_px", o.min_visible_px, 0, 1 << 24);
   const Range dilate = m.RangeOf("dilate_px", {o.dilate_min_px, o.dilate_max_px}, -100.0, 100.0);
-  o.dilate_min_px = dilate.lo, o.dilate_max_px = dilate.hi;
+  o.dilate_min_px = dilate.lo;
+  o.dilate_max_px = dilate.hi;
   o.jitter_px = m.Double("jitter_px", o.jitter_px, 0.0, 50.0);
   o.jitter_scale_px = m.Double("jitter_scale_px", o.jitter_scale_px, 1.0, 1000.0);
   o.bleed_background_px = m.Double("bleed_background_px", o.bleed_background_px, 0.0, 100.0);

@@ -46,7 +46,10 @@ TEST(NearestByChamfer, PrunedSearchEqualsBruteForce) {
     std::vector<double> at_prefix;
     for (size_t r = 0; r < refs.size(); ++r) {
       const double cd = Chamfer(t.points, refs[r].points, o.query_points);
-      if (cd < best) best = cd, index = static_cast<int>(r);
+      if (cd < best) {
+        best = cd;
+        index = static_cast<int>(r);
+      }
       if (std::find(o.prefixes.begin(), o.prefixes.end(), static_cast<int>(r) + 1) != o.prefixes.end())
         at_prefix.push_back(best);
     }

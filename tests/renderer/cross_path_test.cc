@@ -73,7 +73,10 @@ int64_t DifferingPixels(const Image<T>& a, const Image<T>& b) {
 class ScopedEnv {
  public:
   ScopedEnv(const char* name, const char* value) : name_(name) {
-    if (const char* old = std::getenv(name)) old_ = old, had_ = true;
+    if (const char* old = std::getenv(name)) {
+      old_ = old;
+      had_ = true;
+    }
     setenv(name, value, 1);
   }
   ~ScopedEnv() {

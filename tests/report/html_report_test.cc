@@ -482,8 +482,10 @@ TEST(SvgPlot, HelpersEscapeFormatAndTick) {
 TEST(SvgPlot, PointsMapToThePlotRectangle) {
   PlotPanel panel;
   panel.title = "t";
-  panel.x.min = 0, panel.x.max = 10;
-  panel.y.min = 0, panel.y.max = 100;
+  panel.x.min = 0;
+  panel.x.max = 10;
+  panel.y.min = 0;
+  panel.y.max = 100;
   PlotSeries s;
   s.x = {0, 10};
   s.y = {0, 100};

@@ -185,8 +185,12 @@ sweep:
 // 256^4 = 2^32 wraps to 0: the limit must see the true count.
 std::string GridOf(int values_per_axis, int frames) {
   std::string zeros = "[0", nones = "[none";
-  for (int i = 1; i < values_per_axis; ++i) zeros += ", 0", nones += ", none";
-  zeros += "]", nones += "]";
+  for (int i = 1; i < values_per_axis; ++i) {
+    zeros += ", 0";
+    nones += ", none";
+  }
+  zeros += "]";
+  nones += "]";
   return "frames: " + std::to_string(frames) + "\nsweep:\n  axes:\n    noise_level: " + zeros +
          "\n    mask_error: " + zeros + "\n    deform_strength: " + zeros +
          "\n    occlusion: " + nones + "\n";
