@@ -11,7 +11,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 estimator="${1:-rbp:assets/models/rbp_cpu/model.ckpt}"
 ./scripts/install_deps.sh
-./scripts/build.sh
+./scripts/build.sh rbpsim
 # LibTorch's OpenMP workers spin while idle; passive waiting keeps a shared machine usable.
 export OMP_WAIT_POLICY=PASSIVE
 bin=build/src/app/rbpsim

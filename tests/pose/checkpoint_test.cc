@@ -89,7 +89,7 @@ TEST(Checkpoint, WrongShapeNamesTheKey) {
     EXPECT_NE(msg.find("\"ts.conv4.bias\" has shape [7]"), std::string::npos) << msg;
     EXPECT_NE(msg.find("expects [6]"), std::string::npos) << msg;
   }
-  tensors.erase("ts.conv4.bias");
+  ASSERT_EQ(tensors.erase("ts.conv4.bias"), 1u);
   const auto out2 = torch::pickle_save(root);
   WriteFileAtomic(Tmp("f.ckpt"), std::string_view(out2.data(), out2.size()));
   try {
