@@ -11,11 +11,12 @@
 #   scripts/sanitize_tests.sh [ctest args...]       every torch-free test
 #   scripts/sanitize_tests.sh --ci [ctest args...]  the CI step (.ci/run): only
 #       the readers of outside input (the libraries the fuzz targets link), their
-#       tests, every fuzz target's corpus and FUZZ_SECONDS (default 20) of
-#       fuzzing per target with a fixed seed. The whole torch-free tree (~190
-#       translation units at ~7 CPU-s each under ASan) does not fit CI's time;
-#       this scope is 97 (~800 CPU-s to compile, ~25 s of tests, 100 s of
-#       fuzzing on 2 cores: ~9-10 min on an idle 2-core machine).
+#       tests, the renderer's tests and the BOP / NOCS round trips (render,
+#       write, read back), every fuzz target's corpus and FUZZ_SECONDS
+#       (default 30) of fuzzing per target with a fixed seed. The whole
+#       torch-free tree (199 translation units at ~10 CPU-s each under ASan,
+#       and tests such as eval/regression_test that run for tens of minutes
+#       at -O1 under ASan) does not fit CI's time; this scope is ~120 units.
 #
 # Left out everywhere: every test that needs LibTorch (pose/gcn3d, network,
 # checkpoint, official_fixture, blas, estimator, train, cli; app/shipped_model;
@@ -36,16 +37,16 @@ targets=()
 tests=()
 if [ $ci -eq 1 ]; then
   # Test executables (as CMake names them) and the CTest names they register.
-  # Not dataset/{bop,nocs}_roundtrip_test: they render, and clang 14 does not
-  # emit Image<uint16_t>'s destructor in renderer/full_pass.cc (undefined at
-  # link, with or without sanitizers at -O0 and -O1); fuzz_bop and fuzz_nocs
-  # read the same folders without rendering.
   targets=(core_fs_test core_heap_test core_shard_test pose_pickle_reader_test pose_point_io_test
            shapes_gltf_io_test shapes_import_test scene_suite_test dataset_image_io_test
-           report_records_io_test report_metrics_json_test)
-  for t in pickle npy points_text suite glb exr png bop nocs eval_folder; do targets+=(fuzz_$t); done
-  tests=(-R '^(core/(fs|heap|shard)_test|pose/(pickle_reader|point_io)_test|shapes/(gltf_io|import)_test|scene/suite_test|dataset/image_io_test|report/(records_io|metrics_json)_test|fuzz/)')
-  : "${FUZZ_SECONDS:=20}"
+           report_records_io_test report_metrics_json_test
+           dataset_bop_roundtrip_test dataset_nocs_roundtrip_test)
+  for t in depth visibility raycaster_api primitive_meshes golden_digest cross_path; do
+    targets+=(renderer_${t}_test)
+  done
+  for t in pickle npy points_text suite glb exr png bop nocs eval_folder shard; do targets+=(fuzz_$t); done
+  tests=(-R '^(core/(fs|heap|shard)_test|pose/(pickle_reader|point_io)_test|shapes/(gltf_io|import)_test|scene/suite_test|dataset/(image_io|bop_roundtrip|nocs_roundtrip)_test|renderer/|report/(records_io|metrics_json)_test|fuzz/)')
+  : "${FUZZ_SECONDS:=30}"
   # A fixed seed: the same inputs are tried on every run of the same code.
   export FUZZ_SEED=${FUZZ_SEED:-1}
 fi
