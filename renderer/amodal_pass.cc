@@ -232,9 +232,8 @@ std::unique_ptr<AmodalJob> NewJob(size_t k, const InstanceInfo& info, const Scre
 // Traces the unknown pixels of tile t of `job` with the portable tracer
 // (the AVX-512 twin is TraceAmodal16) and writes their labels into job.hits.
 template <int N>
-void TraceTilePortable(const AmodalJob& job, int t, const InstanceInfo& info,
-                       const FrameMaps& maps, const RayGen& gen, bool single_rays,
-                       std::vector<uint16_t>* hits) {
+void TraceTilePortable(const AmodalJob& job, int t, const InstanceInfo& info, const FrameMaps& maps,
+                       const RayGen& gen, bool single_rays, std::vector<uint16_t>* hits) {
   using RayHit = typename Packet<N>::RayHit;
   constexpr int kW = Packet<N>::kW;
   const MeshRecord& mesh = *info.mesh;
@@ -285,8 +284,8 @@ void TraceTilePortable(const AmodalJob& job, int t, const InstanceInfo& info,
 // full frame sees the object (inside its visible bbox); every other known
 // pixel is a miss, as `hits` starts.
 void FillKnownHits(const AmodalJob& job, const ObjectStats& stats, int num_parts,
-                   const FrameMaps& maps, int tx0, int ty0, int tx1, int ty1,
-                   RowKernels kernels, std::vector<uint16_t>* hits) {
+                   const FrameMaps& maps, int tx0, int ty0, int tx1, int ty1, RowKernels kernels,
+                   std::vector<uint16_t>* hits) {
   if (stats.bbox_visib.empty()) return;
   const uint16_t id = job.cull.id;
   const int vx0 = std::max(stats.bbox_visib.x, tx0);
@@ -404,8 +403,7 @@ void SumTiles(const AmodalJob& job, const std::vector<TileCount>& tile_counts, i
 // object's tiles are summed (SumTiles).
 template <int N>
 void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const Camera& camera,
-                                 const RenderOptions& options, RTCScene top,
-                                 Frame* frame) const {
+                                 const RenderOptions& options, RTCScene top, Frame* frame) const {
   const AmodalLimits lim(camera, options.amodal_margin);
   const RayGen gen(camera, lim.x0, lim.x1, lim.y0, lim.y1);
   FrameMaps maps;

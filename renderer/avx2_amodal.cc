@@ -43,8 +43,8 @@ unsigned AmodalWant8(const AmodalCull& cull, int u, int v, unsigned in_tile, flo
   __m256i inst = _mm256_setzero_si256();
   if (v >= 0 && v < cull.h) {
     const int first_in = std::max(0, -u), last_in = std::min(8, cull.w - u);  // lanes in the image
-    const unsigned in_image = first_in < last_in ? ((1u << last_in) - 1) & ~((1u << first_in) - 1)
-                                                 : 0u;
+    const unsigned in_image =
+        first_in < last_in ? ((1u << last_in) - 1) & ~((1u << first_in) - 1) : 0u;
     image = hull & in_image;
     const ptrdiff_t p = static_cast<ptrdiff_t>(v) * cull.w + u;
     if (u >= 0 && u + 8 <= cull.w) {  // plain loads; lanes outside the hull are masked off below
@@ -73,8 +73,9 @@ unsigned AmodalWant8(const AmodalCull& cull, int u, int v, unsigned in_tile, flo
   const RayGen& gen = *cull.gen;
   const int first = u - gen.x0;
   const int left = static_cast<int>(gen.dx.size()) - first;
-  const __m256 dx = left >= 8 ? _mm256_loadu_ps(gen.dx.data() + first)
-                              : _mm256_maskload_ps(gen.dx.data() + first, LaneMask8((1u << left) - 1));
+  const __m256 dx = left >= 8
+                        ? _mm256_loadu_ps(gen.dx.data() + first)
+                        : _mm256_maskload_ps(gen.dx.data() + first, LaneMask8((1u << left) - 1));
   const __m256 dy = _mm256_set1_ps(gen.Dy(v));
   const unsigned on_support = seen & Bits8(_mm256_cmpeq_epi32(inst, _mm256_setzero_si256()));
   if (on_support) {
@@ -84,8 +85,9 @@ unsigned AmodalWant8(const AmodalCull& cull, int u, int v, unsigned in_tile, flo
                                                     _mm256_mul_ps(_mm256_set1_ps(pl[1]), dy)),
                                       _mm256_set1_ps(pl[2]));
       const __m256 dist = _mm256_sub_ps(_mm256_mul_ps(nd, d), _mm256_set1_ps(pl[3]));
-      const __m256 tol = _mm256_add_ps(_mm256_mul_ps(d, _mm256_set1_ps(AmodalCull::kOnPlaneRelative)),
-                                       _mm256_set1_ps(AmodalCull::kOnPlaneAbsolute));
+      const __m256 tol =
+          _mm256_add_ps(_mm256_mul_ps(d, _mm256_set1_ps(AmodalCull::kOnPlaneRelative)),
+                        _mm256_set1_ps(AmodalCull::kOnPlaneAbsolute));
       seen &= ~(on_support & Bits8(_mm256_cmp_ps(AbsPs(dist), tol, _CMP_LE_OQ)));
     }
   }
@@ -154,16 +156,16 @@ void FillKnownHits8(const uint16_t* inst_row, const uint16_t* part_row, uint16_t
 }
 
 // CountHitRow16 on AVX2, 16 labels per step.
-void CountHitRow8(const uint16_t* row, int n, uint8_t* mask_row, int num_parts,
-                  int64_t* part_count, int* count, int* first, int* last) {
+void CountHitRow8(const uint16_t* row, int n, uint8_t* mask_row, int num_parts, int64_t* part_count,
+                  int* count, int* first, int* last) {
   *count = 0;
   *first = *last = -1;
   const __m256i zero = _mm256_setzero_si256();
   const __m128i ones = _mm_set1_epi8(1);
   // 16 lanes of 16-bit compare results as 16 bits.
   auto bits16 = [](__m256i m) {
-    return static_cast<unsigned>(
-        _mm_movemask_epi8(_mm_packs_epi16(_mm256_castsi256_si128(m), _mm256_extracti128_si256(m, 1))));
+    return static_cast<unsigned>(_mm_movemask_epi8(
+        _mm_packs_epi16(_mm256_castsi256_si128(m), _mm256_extracti128_si256(m, 1))));
   };
   int i = 0;
   for (; i + 16 <= n; i += 16) {

@@ -43,12 +43,14 @@ constexpr int kTraceBatch8 = 32;
 // The lanes of a packet whose ray hit something.
 unsigned HitBits8(const RTCRayHit8& rh) {
   const __m256i invalid = _mm256_set1_epi32(static_cast<int>(RTC_INVALID_GEOMETRY_ID));
-  return ~Bits8(_mm256_cmpeq_epi32(_mm256_load_si256(reinterpret_cast<const __m256i*>(rh.hit.geomID)),
-                                   invalid)) &
+  return ~Bits8(_mm256_cmpeq_epi32(
+             _mm256_load_si256(reinterpret_cast<const __m256i*>(rh.hit.geomID)), invalid)) &
          0xFFu;
 }
 
-__m256i LoadInt8(const unsigned* p) { return _mm256_load_si256(reinterpret_cast<const __m256i*>(p)); }
+__m256i LoadInt8(const unsigned* p) {
+  return _mm256_load_si256(reinterpret_cast<const __m256i*>(p));
+}
 
 // The ray fields of an 8-wide packet (one 32-byte store each) and its valid
 // flags (lanes in `valid` are traced from tnear 0).
@@ -97,9 +99,9 @@ void CameraPlane4(const InstanceInfo& info, __m256d n0, __m256d n1, __m256d n2, 
                                        _mm256_mul_pd(_mm256_set1_pd(m[3 + j]), n1)),
                          _mm256_mul_pd(_mm256_set1_pd(m[6 + j]), n2));
   }
-  const __m256d no = _mm256_add_pd(
-      _mm256_add_pd(_mm256_mul_pd(n0, _mm256_set1_pd(o[0])), _mm256_mul_pd(n1, _mm256_set1_pd(o[1]))),
-      _mm256_mul_pd(n2, _mm256_set1_pd(o[2])));
+  const __m256d no = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(n0, _mm256_set1_pd(o[0])),
+                                                 _mm256_mul_pd(n1, _mm256_set1_pd(o[1]))),
+                                   _mm256_mul_pd(n2, _mm256_set1_pd(o[2])));
   *c = _mm256_sub_pd(k, no);
 }
 
@@ -109,10 +111,10 @@ __m256d PlaneT4(const __m256d* w, __m256d c, __m256d x, __m256d y, __m256d tf) {
   const __m256d nd =
       _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(w[0], x), _mm256_mul_pd(w[1], y)), w[2]);
   const __m256d t = _mm256_div_pd(c, nd);
-  const __m256d ok = _mm256_and_pd(
-      _mm256_cmp_pd(t, _mm256_setzero_pd(), _CMP_GT_OQ),
-      _mm256_cmp_pd(AbsPd(_mm256_sub_pd(t, tf)), _mm256_mul_pd(tf, _mm256_set1_pd(kRefineTolerance)),
-                    _CMP_LE_OQ));
+  const __m256d ok =
+      _mm256_and_pd(_mm256_cmp_pd(t, _mm256_setzero_pd(), _CMP_GT_OQ),
+                    _mm256_cmp_pd(AbsPd(_mm256_sub_pd(t, tf)),
+                                  _mm256_mul_pd(tf, _mm256_set1_pd(kRefineTolerance)), _CMP_LE_OQ));
   return _mm256_blendv_pd(tf, t, ok);
 }
 
@@ -198,9 +200,9 @@ __m256i ResolveTies8(const InstanceInfo& info, unsigned m, __m256i mask_i, const
   const __m256 d = _mm256_min_ps(_mm256_min_ps(_mm256_mul_ps(w, h[0]), _mm256_mul_ps(u, h[1])),
                                  _mm256_mul_ps(v, h[2]));
   const unsigned tie =
-      m & Bits8(_mm256_cmp_ps(
-              d, _mm256_set1_ps(static_cast<float>(kTiePreTestMargin * info.tie_epsilon)),
-              _CMP_LE_OQ));
+      m &
+      Bits8(_mm256_cmp_ps(
+          d, _mm256_set1_ps(static_cast<float>(kTiePreTestMargin * info.tie_epsilon)), _CMP_LE_OQ));
   if (!tie) return prim;
   alignas(32) uint32_t faces[8];
   _mm256_store_si256(reinterpret_cast<__m256i*>(faces), prim);
@@ -219,9 +221,9 @@ __m256i ResolveTies8(const InstanceInfo& info, unsigned m, __m256i mask_i, const
 // `info`, faces `faces` (after the tie rule); other lanes keep their z and
 // NOCS (ShadeGeometry16 on 8 lanes). A one_plane mesh needs no per-lane
 // record.
-void ShadeGeometry8(const InstanceInfo& info, __m256i mask_i, __m256i faces,
-                    const FaceRows8* rows, __m256 dx, __m256 dy, __m256 tfar, __m256* fx,
-                    __m256* fy, __m256* fz, __m256i* part, __m256* z, __m256* nocs) {
+void ShadeGeometry8(const InstanceInfo& info, __m256i mask_i, __m256i faces, const FaceRows8* rows,
+                    __m256 dx, __m256 dy, __m256 tfar, __m256* fx, __m256* fy, __m256* fz,
+                    __m256i* part, __m256* z, __m256* nocs) {
   const MeshRecord& mesh = *info.mesh;
   const float* rec = mesh.face_records;
   const __m256 mask = _mm256_castsi256_ps(mask_i);
@@ -412,8 +414,8 @@ void ShadePacket8(const PacketTargets& t, int px, int py, unsigned in_tile, cons
     if (table[first].flat &&
         Bits8(_mm256_cmpeq_epi32(inst_v, _mm256_set1_epi32(static_cast<int>(first)))) == 0xFF) {
       __m256 fx, fy, fz;
-      ShadeGeometry8(table[first], _mm256_set1_epi32(-1), prim, nullptr, dx, dy, tfar, &fx,
-                     &fy, &fz, nullptr, &z, nullptr);
+      ShadeGeometry8(table[first], _mm256_set1_epi32(-1), prim, nullptr, dx, dy, tfar, &fx, &fy,
+                     &fz, nullptr, &z, nullptr);
       const Vec3f& n = table[first].flat_normal;
       __m256 nx = _mm256_set1_ps(n.x()), ny = _mm256_set1_ps(n.y()), nz = _mm256_set1_ps(n.z());
       __m256 inc;
@@ -472,8 +474,8 @@ void ShadePacket8(const PacketTargets& t, int px, int py, unsigned in_tile, cons
         if (mesh.num_parts <= 16) {
           // One compare per label (see ShadePacket16).
           for (int p = 0; p < mesh.num_parts; ++p) {
-            counts[p] += __builtin_popcount(
-                m & Bits8(_mm256_cmpeq_epi32(labels, _mm256_set1_epi32(p + 1))));
+            counts[p] +=
+                __builtin_popcount(m & Bits8(_mm256_cmpeq_epi32(labels, _mm256_set1_epi32(p + 1))));
           }
         } else {
           alignas(32) int lane_labels[8];
@@ -514,16 +516,17 @@ void PrefetchFaceRecords8(const RTCRayHit8& rh, const InstanceInfo* table) {
   const unsigned hit = HitBits8(rh);
   if (!hit) return;
   const unsigned g = rh.hit.instID[0][__builtin_ctz(hit)];
-  const bool one_instance =
-      (Bits8(_mm256_cmpeq_epi32(LoadInt8(rh.hit.instID[0]), _mm256_set1_epi32(static_cast<int>(g)))) &
-       hit) == hit;
+  const bool one_instance = (Bits8(_mm256_cmpeq_epi32(LoadInt8(rh.hit.instID[0]),
+                                                      _mm256_set1_epi32(static_cast<int>(g)))) &
+                             hit) == hit;
   if (one_instance) {
     if (table[g].flat) return;
     const float* rec = table[g].mesh->face_records;
     for (unsigned b = hit; b; b &= b - 1) {
       const int i = __builtin_ctz(b);
-      _mm_prefetch(reinterpret_cast<const char*>(rec + MeshRecord::kRecord * size_t{rh.hit.primID[i]}),
-                   _MM_HINT_T0);
+      _mm_prefetch(
+          reinterpret_cast<const char*>(rec + MeshRecord::kRecord * size_t{rh.hit.primID[i]}),
+          _MM_HINT_T0);
     }
     return;
   }
@@ -646,7 +649,8 @@ void TraceDepth8(RTCScene scene, const RayGen& gen, const TileGrid& grid, int be
         alignas(32) float za[8];
         _mm256_store_ps(za, z);
         for (int i = 0; i < 8; ++i) {
-          if ((slot.in_tile >> i) & 1) depth[p0 + static_cast<size_t>(i / 4) * width + i % 4] = za[i];
+          if ((slot.in_tile >> i) & 1)
+            depth[p0 + static_cast<size_t>(i / 4) * width + i % 4] = za[i];
         }
       },
       table);

@@ -56,7 +56,7 @@ void TraceAmodal8(RTCScene scene, const RayGen& gen, const TileGrid& grid, int b
 // per step: the same results.
 void FillKnownHits8(const uint16_t* inst_row, const uint16_t* part_row, uint16_t* hit_row, int u0,
                     int u1, uint16_t id);
-void CountHitRow8(const uint16_t* row, int n, uint8_t* mask_row, int num_parts,
-                  int64_t* part_count, int* count, int* first, int* last);
+void CountHitRow8(const uint16_t* row, int n, uint8_t* mask_row, int num_parts, int64_t* part_count,
+                  int* count, int* first, int* last);
 
 }  // namespace rbpsim::renderer

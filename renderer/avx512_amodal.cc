@@ -32,9 +32,9 @@ uint16_t AmodalCull::Want16(int u, int v, uint16_t in_tile, float* tnear_out) co
   // Lane i is pixel (u + i, v): one row's span, and one load of depths and
   // one of ids (a 4 x 4 block took four of each, and its masked 16-bit loads
   // were slow here).
-  const __m512i lane_u = _mm512_add_epi32(
-      _mm512_set1_epi32(u),
-      _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15));
+  const __m512i lane_u =
+      _mm512_add_epi32(_mm512_set1_epi32(u),
+                       _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15));
   const __mmask16 hull =
       _mm512_mask_cmpge_epi32_mask(in_tile, lane_u, _mm512_set1_epi32(span_lo[v - by0])) &
       _mm512_cmple_epi32_mask(lane_u, _mm512_set1_epi32(span_hi[v - by0]));
@@ -72,10 +72,9 @@ uint16_t AmodalCull::Want16(int u, int v, uint16_t in_tile, float* tnear_out) co
   if (on_support) {
     for (int q = 0; q < num_planes; ++q) {
       // Signed distance of the frame's point d * (dx, dy, 1) from plane q.
-      const __m512 nd = _mm512_add_ps(
-          _mm512_add_ps(_mm512_mul_ps(_mm512_set1_ps(plane[q][0]), dx),
-                        _mm512_mul_ps(_mm512_set1_ps(plane[q][1]), dy)),
-          _mm512_set1_ps(plane[q][2]));
+      const __m512 nd = _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(_mm512_set1_ps(plane[q][0]), dx),
+                                                    _mm512_mul_ps(_mm512_set1_ps(plane[q][1]), dy)),
+                                      _mm512_set1_ps(plane[q][2]));
       const __m512 dist = _mm512_sub_ps(_mm512_mul_ps(nd, d), _mm512_set1_ps(plane[q][3]));
       const __m512 tol = _mm512_add_ps(_mm512_mul_ps(d, _mm512_set1_ps(kOnPlaneRelative)),
                                        _mm512_set1_ps(kOnPlaneAbsolute));
@@ -149,8 +148,8 @@ void FillKnownHits16(const uint16_t* inst_row, const uint16_t* part_row, uint16_
     const __mmask32 eq = _mm512_cmpeq_epi16_mask(_mm512_loadu_si512(inst_row + u), id_v);
     if (!eq) continue;
     const __m512i value = part_row ? _mm512_loadu_si512(part_row + u) : one;
-    _mm512_storeu_si512(hit_row + u, _mm512_mask_blend_epi16(eq, _mm512_loadu_si512(hit_row + u),
-                                                             value));
+    _mm512_storeu_si512(hit_row + u,
+                        _mm512_mask_blend_epi16(eq, _mm512_loadu_si512(hit_row + u), value));
   }
   if (u < u1) {
     const __mmask32 range = (__mmask32{1} << (u1 - u)) - 1;

@@ -97,9 +97,9 @@ void CameraPlaneHalf(const InstanceInfo& info, __m512d n0, __m512d n1, __m512d n
                                        _mm512_mul_pd(_mm512_set1_pd(m[3 + j]), n1)),
                          _mm512_mul_pd(_mm512_set1_pd(m[6 + j]), n2));
   }
-  const __m512d no = _mm512_add_pd(
-      _mm512_add_pd(_mm512_mul_pd(n0, _mm512_set1_pd(o[0])), _mm512_mul_pd(n1, _mm512_set1_pd(o[1]))),
-      _mm512_mul_pd(n2, _mm512_set1_pd(o[2])));
+  const __m512d no = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(n0, _mm512_set1_pd(o[0])),
+                                                 _mm512_mul_pd(n1, _mm512_set1_pd(o[1]))),
+                                   _mm512_mul_pd(n2, _mm512_set1_pd(o[2])));
   *c = _mm512_sub_pd(k, no);
 }
 
@@ -122,17 +122,15 @@ __m512d NocsHalf(const InstanceInfo& info, int r, __m512d t, __m512d x, __m512d 
   const __m512d dm = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(_mm512_set1_pd(m[3 * r]), x),
                                                  _mm512_mul_pd(_mm512_set1_pd(m[3 * r + 1]), y)),
                                    _mm512_set1_pd(m[3 * r + 2]));
-  return _mm512_add_pd(
-      _mm512_add_pd(_mm512_set1_pd(info.camera_in_mesh[r]), _mm512_mul_pd(t, dm)),
-      _mm512_set1_pd(0.5));
+  return _mm512_add_pd(_mm512_add_pd(_mm512_set1_pd(info.camera_in_mesh[r]), _mm512_mul_pd(t, dm)),
+                       _mm512_set1_pd(0.5));
 }
 
 // The face ids of the lanes m (whose hits lie on instance `info`) after the
 // tie rule: the lanes whose Embree barycentrics may lie within the tie
 // distance of an edge (MayTie's test on 16 lanes) are resolved one by one
 // (ResolveTie, portable_shading.cc: the same code on every path).
-__m512i ResolveTies16(const InstanceInfo& info, __mmask16 m, const RTCRayHit16& rh,
-                      __m512i prim) {
+__m512i ResolveTies16(const InstanceInfo& info, __mmask16 m, const RTCRayHit16& rh, __m512i prim) {
   if (info.mesh->one_plane) return prim;
   const __m512i prim16 = _mm512_slli_epi32(prim, 4);
   auto height = [&](int k) {
@@ -143,9 +141,9 @@ __m512i ResolveTies16(const InstanceInfo& info, __mmask16 m, const RTCRayHit16& 
   };
   const __m512 u = _mm512_load_ps(rh.hit.u), v = _mm512_load_ps(rh.hit.v);
   const __m512 w = _mm512_sub_ps(_mm512_sub_ps(_mm512_set1_ps(1.0f), u), v);
-  const __m512 d = _mm512_min_ps(
-      _mm512_min_ps(_mm512_mul_ps(w, height(0)), _mm512_mul_ps(u, height(1))),
-      _mm512_mul_ps(v, height(2)));
+  const __m512 d =
+      _mm512_min_ps(_mm512_min_ps(_mm512_mul_ps(w, height(0)), _mm512_mul_ps(u, height(1))),
+                    _mm512_mul_ps(v, height(2)));
   const __mmask16 tie = _mm512_mask_cmp_ps_mask(
       m, d, _mm512_set1_ps(static_cast<float>(kTiePreTestMargin * info.tie_epsilon)), _CMP_LE_OQ);
   if (!tie) return prim;
@@ -207,7 +205,8 @@ void ShadeGeometry16(const InstanceInfo& info, __mmask16 m, __m512i prim16, __m5
   if (!nocs) return;
   for (int r = 0; r < 3; ++r) {
     nocs[r] = _mm512_mask_mov_ps(
-        nocs[r], m, Floats(NocsHalf(info, r, t[0], x[0], y[0]), NocsHalf(info, r, t[1], x[1], y[1])));
+        nocs[r], m,
+        Floats(NocsHalf(info, r, t[0], x[0], y[0]), NocsHalf(info, r, t[1], x[1], y[1])));
   }
 }
 
@@ -311,8 +310,8 @@ void StorePacket16(const PacketTargets& t, int px, int py, __mmask16 in_tile, __
 }
 
 // Depth only: z of the hit (hit_geometry.h) where hit, else 0.
-void StoreDepth16(float* depth, int width, int px, int py, __mmask16 in_tile,
-                  const RTCRayHit16& rh, const InstanceInfo* table) {
+void StoreDepth16(float* depth, int width, int px, int py, __mmask16 in_tile, const RTCRayHit16& rh,
+                  const InstanceInfo* table) {
   const __m512i invalid = _mm512_set1_epi32(static_cast<int>(RTC_INVALID_GEOMETRY_ID));
   const __mmask16 hit =
       in_tile & _mm512_cmpneq_epi32_mask(_mm512_load_si512(rh.hit.geomID), invalid);
@@ -397,8 +396,8 @@ void ShadePacket16(const PacketTargets& t, int px, int py, __mmask16 in_tile, co
     const float* rec = mesh.face_records;
     const __m512i faces16 = _mm512_slli_epi32(ResolveTies16(info, m, rh, prim), 4);
     auto field = [&](int k) {
-      return _mm512_mask_i32gather_ps(zero, m, _mm512_add_epi32(faces16, _mm512_set1_epi32(k)),
-                                      rec, 4);
+      return _mm512_mask_i32gather_ps(zero, m, _mm512_add_epi32(faces16, _mm512_set1_epi32(k)), rec,
+                                      4);
     };
     __m512 fx, fy, fz;
     ShadeGeometry16(info, m, faces16, dx, dy, tfar, &fx, &fy, &fz, &z,
@@ -441,8 +440,8 @@ void ShadePacket16(const PacketTargets& t, int px, int py, __mmask16 in_tile, co
           // by lane ++counts[label] made each pixel wait for the previous
           // pixel's store to the same counter.
           for (int p = 0; p < mesh.num_parts; ++p) {
-            counts[p] += __builtin_popcount(
-                _mm512_mask_cmpeq_epi32_mask(m, part, _mm512_set1_epi32(p + 1)));
+            counts[p] +=
+                __builtin_popcount(_mm512_mask_cmpeq_epi32_mask(m, part, _mm512_set1_epi32(p + 1)));
           }
         } else {
           alignas(64) int labels[16];
@@ -667,11 +666,12 @@ void RenderTiles16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int 
 
 void TraceDepth16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int begin, int end,
                   const InstanceInfo* table, float* depth, int width) {
-  TraceTiles16(scene, gen, grid, begin, end,
-               [&](int px, int py, const int* in_tile, const int*, const RTCRayHit16& rh) {
-                 StoreDepth16(depth, width, px, py, InTileMask16(in_tile), rh, table);
-               },
-               table);
+  TraceTiles16(
+      scene, gen, grid, begin, end,
+      [&](int px, int py, const int* in_tile, const int*, const RTCRayHit16& rh) {
+        StoreDepth16(depth, width, px, py, InTileMask16(in_tile), rh, table);
+      },
+      table);
 }
 
 int64_t TraceBare16(RTCScene scene, const RayGen& gen, const TileGrid& grid, int begin, int end) {

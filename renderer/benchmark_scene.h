@@ -50,15 +50,15 @@ struct RaycasterBenchmarkResult {
   int64_t rays = 0;         ///< primary rays per frame (W * H)
   double hit_rate = 0.0;    ///< fraction of primary rays that hit
   size_t triangles = 0;     ///< object triangles in the frame
-  Timing bare;   ///< bare rtcIntersect16/8 loop over the same tiles, nothing written
-  Timing depth;  ///< RenderInto(DepthOnly)
-  Timing all;    ///< RenderInto(all outputs, incl. amodal masks and stats of 6 objects)
+  Timing bare;              ///< bare rtcIntersect16/8 loop over the same tiles, nothing written
+  Timing depth;             ///< RenderInto(DepthOnly)
+  Timing all;               ///< RenderInto(all outputs, incl. amodal masks and stats of 6 objects)
   int64_t amodal_box_pixels = 0;  ///< pixels of the 6 amodal boxes (upper bound of extra rays)
   /// FrameDigest of the last depth-only and all-outputs frames: a change in
   /// the renderer that should not change frames must keep both.
   uint64_t depth_digest = 0;
   uint64_t all_digest = 0;
-  Timing rebuild;           ///< UpdateMeshVertices of one ~10k-triangle mesh
+  Timing rebuild;  ///< UpdateMeshVertices of one ~10k-triangle mesh
   size_t rebuild_triangles = 0;
 
   double Mrays(double ms) const { return ms > 0 ? rays / (ms * 1e3) : 0.0; }

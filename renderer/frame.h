@@ -61,13 +61,14 @@ struct ObjectStats {
 /// One rendered frame. Images are {H, W} (or {H, W, 3}), row-major, pixel
 /// (u, v) = (column, row); outputs that were not requested are empty.
 struct Frame {
-  DepthImage depth;          ///< float32 z in metres (not ray length), 0 = no hit
-  LabelImage instance_ids;   ///< uint16 ObjectInstance::instance_id, 0 = no object
-  LabelImage category_ids;   ///< uint16 ObjectInstance::category_id, 0 = no object
-  LabelImage part_ids;       ///< uint16 face part label + 1, 0 = none (only when a mesh has parts)
-  Image<float> nocs;         ///< float32 x3, NOCS coordinate (p_in_mesh + 0.5), 0 off objects
-  Image<float> normals;      ///< float32 x3, unit face normal in the camera frame, facing the camera
-  Image<float> incidence;    ///< float32 radians in [0, pi/2]: angle between normal and -ray, 0 = no hit
+  DepthImage depth;         ///< float32 z in metres (not ray length), 0 = no hit
+  LabelImage instance_ids;  ///< uint16 ObjectInstance::instance_id, 0 = no object
+  LabelImage category_ids;  ///< uint16 ObjectInstance::category_id, 0 = no object
+  LabelImage part_ids;      ///< uint16 face part label + 1, 0 = none (only when a mesh has parts)
+  Image<float> nocs;        ///< float32 x3, NOCS coordinate (p_in_mesh + 0.5), 0 off objects
+  Image<float> normals;     ///< float32 x3, unit face normal in the camera frame, facing the camera
+  Image<float>
+      incidence;  ///< float32 radians in [0, pi/2]: angle between normal and -ray, 0 = no hit
   std::vector<ObjectStats> objects;
 };
 

@@ -105,24 +105,23 @@ void Raycaster::Impl::RenderN(const RenderScene& scene, const Camera& camera,
               return;
             }
           }
-          TraceTiles<N>(top.scene, gen, grid, r.begin(), r.end(), AllPixels(),
-                        [&](int px, int py, const int* in_tile, const int*, const RayHit& rh) {
-                          for (int i = 0; i < N; ++i) {
-                            if (!in_tile[i]) continue;
-                            float z = 0.0f;
-                            if (rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID) {
-                              const InstanceInfo& info = info_table[rh.hit.instID[0][i]];
-                              const unsigned prim =
-                                  HitFace(info, rh.hit.primID[i], rh.hit.u[i], rh.hit.v[i],
-                                          rh.ray.dir_x[i], rh.ray.dir_y[i], rh.ray.tfar[i]);
-                              RefineHit(info,
-                                        info.mesh->face_records + MeshRecord::kRecord * size_t{prim},
-                                        rh.ray.dir_x[i], rh.ray.dir_y[i], rh.ray.tfar[i], &z,
-                                        nullptr);
-                            }
-                            depth[static_cast<size_t>(py + i / kW) * w + px + i % kW] = z;
-                          }
-                        }, 0xFFFFFFFFu, single_rays);
+          TraceTiles<N>(
+              top.scene, gen, grid, r.begin(), r.end(), AllPixels(),
+              [&](int px, int py, const int* in_tile, const int*, const RayHit& rh) {
+                for (int i = 0; i < N; ++i) {
+                  if (!in_tile[i]) continue;
+                  float z = 0.0f;
+                  if (rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID) {
+                    const InstanceInfo& info = info_table[rh.hit.instID[0][i]];
+                    const unsigned prim = HitFace(info, rh.hit.primID[i], rh.hit.u[i], rh.hit.v[i],
+                                                  rh.ray.dir_x[i], rh.ray.dir_y[i], rh.ray.tfar[i]);
+                    RefineHit(info, info.mesh->face_records + MeshRecord::kRecord * size_t{prim},
+                              rh.ray.dir_x[i], rh.ray.dir_y[i], rh.ray.tfar[i], &z, nullptr);
+                  }
+                  depth[static_cast<size_t>(py + i / kW) * w + px + i % kW] = z;
+                }
+              },
+              0xFFFFFFFFu, single_rays);
         } else if (staged && N == 16) {
           RenderTiles16(top.scene, gen, grid, r.begin(), r.end(), targets, info_table,
                         stats ? &local : nullptr, part_offset.data());
@@ -130,11 +129,13 @@ void Raycaster::Impl::RenderN(const RenderScene& scene, const Camera& camera,
           RenderTiles8(top.scene, gen, grid, r.begin(), r.end(), targets, info_table,
                        stats ? &local : nullptr, part_offset.data());
         } else {
-          TraceTiles<N>(top.scene, gen, grid, r.begin(), r.end(), AllPixels(),
-                        [&](int px, int py, const int* in_tile, const int*, const RayHit& rh) {
-                          ShadePacketPortable<N>(targets, px, py, in_tile, rh, info_table,
-                                                 stats ? &local : nullptr, part_offset.data());
-                        }, 0xFFFFFFFFu, single_rays);
+          TraceTiles<N>(
+              top.scene, gen, grid, r.begin(), r.end(), AllPixels(),
+              [&](int px, int py, const int* in_tile, const int*, const RayHit& rh) {
+                ShadePacketPortable<N>(targets, px, py, in_tile, rh, info_table,
+                                       stats ? &local : nullptr, part_offset.data());
+              },
+              0xFFFFFFFFu, single_rays);
         }
         if (stats) {
           std::lock_guard<std::mutex> lock(merge);
@@ -166,30 +167,32 @@ int64_t Raycaster::Impl::TraceBareN(const RenderScene& scene, const Camera& came
   const TileGrid grid{0, 0, camera.width, camera.height, options.tile_size};
   const bool single_rays = packet_width == 1;
   std::atomic<int64_t> total{0};
-  tbb::parallel_for(
-      tbb::blocked_range<int>(0, grid.count()), [&](const tbb::blocked_range<int>& r) {
-        FlushDenormalsScope ftz;
-        if constexpr (N == 16) {
-          if (avx512) {
-            total += TraceBare16(top.scene, gen, grid, r.begin(), r.end());
-            return;
-          }
-        }
-        if constexpr (N == 8) {
-          if (avx2) {
-            total += TraceBare8(top.scene, gen, grid, r.begin(), r.end());
-            return;
-          }
-        }
-        int64_t hits = 0;
-        TraceTiles<N>(top.scene, gen, grid, r.begin(), r.end(), AllPixels(),
-                      [&hits](int, int, const int* in_tile, const int*, const RayHit& rh) {
-                        for (int i = 0; i < N; ++i) {
-                          hits += in_tile[i] && rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID;
+  tbb::parallel_for(tbb::blocked_range<int>(0, grid.count()),
+                    [&](const tbb::blocked_range<int>& r) {
+                      FlushDenormalsScope ftz;
+                      if constexpr (N == 16) {
+                        if (avx512) {
+                          total += TraceBare16(top.scene, gen, grid, r.begin(), r.end());
+                          return;
                         }
-                      }, 0xFFFFFFFFu, single_rays);
-        total += hits;
-      });
+                      }
+                      if constexpr (N == 8) {
+                        if (avx2) {
+                          total += TraceBare8(top.scene, gen, grid, r.begin(), r.end());
+                          return;
+                        }
+                      }
+                      int64_t hits = 0;
+                      TraceTiles<N>(
+                          top.scene, gen, grid, r.begin(), r.end(), AllPixels(),
+                          [&hits](int, int, const int* in_tile, const int*, const RayHit& rh) {
+                            for (int i = 0; i < N; ++i) {
+                              hits += in_tile[i] && rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID;
+                            }
+                          },
+                          0xFFFFFFFFu, single_rays);
+                      total += hits;
+                    });
   return total.load();
 }
 

@@ -201,11 +201,11 @@ void TraceAmodalPacked(RTCScene scene, const RayGen& gen, const TileGrid& grid, 
       for (int i = 0; i < slot.lanes; ++i) {
         uint16_t label = 0;
         if (rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID) {
-          label = face_parts ? face_parts[HitFace(info, rh.hit.primID[i], rh.hit.u[i], rh.hit.v[i],
-                                                  rh.ray.dir_x[i], rh.ray.dir_y[i],
-                                                  rh.ray.tfar[i])] +
-                                   1
-                             : 1;
+          label = face_parts
+                      ? face_parts[HitFace(info, rh.hit.primID[i], rh.hit.u[i], rh.hit.v[i],
+                                           rh.ray.dir_x[i], rh.ray.dir_y[i], rh.ray.tfar[i])] +
+                            1
+                      : 1;
         }
         hits[static_cast<size_t>(slot.v[i] - by0) * bw + (slot.u[i] - bx0)] = label;
       }

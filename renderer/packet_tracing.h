@@ -121,7 +121,7 @@ struct TileGrid {
 // Stegun 4.4.46), Horner coefficients from the highest power. Shared by the
 // SSE and AVX-512 shading so that both evaluate the same operations.
 constexpr int kAcosPolyTerms = 8;
-constexpr float kAcosPoly[kAcosPolyTerms] = {-0.0012624911f, 0.0066700901f, -0.0170881256f,
+constexpr float kAcosPoly[kAcosPolyTerms] = {-0.0012624911f, 0.0066700901f,  -0.0170881256f,
                                              0.0308918810f,  -0.0501743046f, 0.0889789874f,
                                              -0.2145988016f, 1.5707963050f};
 

@@ -191,7 +191,8 @@ bool ShadeFlatPacket(const PacketTargets& t, int px, int py, const int* in_tile,
   const unsigned first = rh.hit.instID[0][0];
   bool flat = first != RTC_INVALID_GEOMETRY_ID && info_table[first].flat;
   for (int i = 0; i < N && flat; ++i) {
-    flat = in_tile[i] && rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID && rh.hit.instID[0][i] == first;
+    flat =
+        in_tile[i] && rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID && rh.hit.instID[0][i] == first;
   }
   if (!flat) return false;
   const Vec3f& n = info_table[first].flat_normal;
@@ -244,9 +245,9 @@ bool OnOneObject(const int* in_tile, const typename Packet<N>::RayHit& rh,
 
 // A packet wholly on one object (OnOneObject).
 template <int N>
-void ShadeObjectPacket(const PacketTargets& t, int px, int py,
-                       const typename Packet<N>::RayHit& rh, const InstanceInfo& info,
-                       VisibleStats* local, const size_t* part_offset, ShadedPacket<N>* s) {
+void ShadeObjectPacket(const PacketTargets& t, int px, int py, const typename Packet<N>::RayHit& rh,
+                       const InstanceInfo& info, VisibleStats* local, const size_t* part_offset,
+                       ShadedPacket<N>* s) {
   constexpr int kW = Packet<N>::kW;
   const MeshRecord& mesh = *info.mesh;
   const uint16_t* face_parts = mesh.num_parts ? mesh.parts.data() : nullptr;
@@ -255,8 +256,8 @@ void ShadeObjectPacket(const PacketTargets& t, int px, int py,
   for (int i = 0; i < N; ++i) {
     s->inst[i] = info.instance_id;
     s->cat[i] = info.category_id;
-    const unsigned prim = HitFace(info, rh.hit.primID[i], rh.hit.u[i], rh.hit.v[i],
-                                  rh.ray.dir_x[i], rh.ray.dir_y[i], rh.ray.tfar[i]);
+    const unsigned prim = HitFace(info, rh.hit.primID[i], rh.hit.u[i], rh.hit.v[i], rh.ray.dir_x[i],
+                                  rh.ray.dir_y[i], rh.ray.tfar[i]);
     s->part[i] = face_parts ? static_cast<uint16_t>(face_parts[prim] + 1) : 0;
     float nocs_i[3] = {0.0f, 0.0f, 0.0f};
     RefineHit(info, FaceRecord(mesh, prim), rh.ray.dir_x[i], rh.ray.dir_y[i], rh.ray.tfar[i],
@@ -296,8 +297,8 @@ void ShadeMixedPacket(const PacketTargets& t, int px, int py, const int* in_tile
     if (!in_tile[i] || rh.hit.geomID[i] == RTC_INVALID_GEOMETRY_ID) continue;
     const InstanceInfo& info = info_table[rh.hit.instID[0][i]];
     const MeshRecord& mesh = *info.mesh;
-    const unsigned prim = HitFace(info, rh.hit.primID[i], rh.hit.u[i], rh.hit.v[i],
-                                  rh.ray.dir_x[i], rh.ray.dir_y[i], rh.ray.tfar[i]);
+    const unsigned prim = HitFace(info, rh.hit.primID[i], rh.hit.u[i], rh.hit.v[i], rh.ray.dir_x[i],
+                                  rh.ray.dir_y[i], rh.ray.tfar[i]);
     float nocs_i[3];
     const bool object = info.object_index >= 0;
     RefineHit(info, FaceRecord(mesh, prim), rh.ray.dir_x[i], rh.ray.dir_y[i], rh.ray.tfar[i],
@@ -389,7 +390,8 @@ void ShadePacketPortable(const PacketTargets& t, int px, int py, const int* in_t
   } else {
     ShadeMixedPacket<N>(t, px, py, in_tile, rh, info_table, local, part_offset, &s);
   }
-  if (t.normals) NormalizeAndIncidence<N>(rh.ray.dir_x, rh.ray.dir_y, s.hitf, s.nx, s.ny, s.nz, s.inc);
+  if (t.normals)
+    NormalizeAndIncidence<N>(rh.ray.dir_x, rh.ray.dir_y, s.hitf, s.nx, s.ny, s.nz, s.inc);
   StorePacket<N>(t, px, py, in_tile, s);
 }
 

@@ -91,8 +91,7 @@ void SetHitTerms(InstanceInfo* info) {
     info->camera_in_mesh[r] = -((m[3 * r] * t0 + m[3 * r + 1] * t1) + m[3 * r + 2] * t2);
   }
   if (info->mesh->one_plane) {
-    CameraPlane(*info, info->mesh->face_records, info->plane_in_camera,
-                info->plane_in_camera + 3);
+    CameraPlane(*info, info->mesh->face_records, info->plane_in_camera, info->plane_in_camera + 3);
   }
   const double* o = info->camera_in_mesh;
   info->tie_epsilon = kTieRelative * (std::sqrt((o[0] * o[0] + o[1] * o[1]) + o[2] * o[2]) +
@@ -151,8 +150,8 @@ void MeshRecord::RecomputeNormalsAndBounds() {
   }
   one_plane = num_faces > 0;
   for (size_t f = 1; f < num_faces && one_plane; ++f) {
-    one_plane = std::memcmp(face_records + kRecordNormal, face_records + kRecord * f + kRecordNormal,
-                            3 * sizeof(float)) == 0 &&
+    one_plane = std::memcmp(face_records + kRecordNormal,
+                            face_records + kRecord * f + kRecordNormal, 3 * sizeof(float)) == 0 &&
                 std::memcmp(face_records + kRecordPlaneOffset,
                             face_records + kRecord * f + kRecordPlaneOffset, sizeof(double)) == 0;
   }
@@ -240,7 +239,8 @@ void RaycasterOptions::ApplyEnvironment() {
       if (embree_isa.empty()) embree_isa = value;
     } else {
       ThrowInputError(
-          "RBPSIM_RAYCASTER: '{}' is not packet_width=1|4|8|16, avx512=0|1, avx2=0|1 or embree_isa=ISA "
+          "RBPSIM_RAYCASTER: '{}' is not packet_width=1|4|8|16, avx512=0|1, avx2=0|1 or "
+          "embree_isa=ISA "
           "(in '{}')",
           item, text);
     }
@@ -532,14 +532,15 @@ bool Raycaster::UsesAvx512Shading() const { return impl_->avx512; }
 bool Raycaster::UsesAvx2Shading() const { return impl_->avx2; }
 
 std::string Raycaster::Description() const {
-  return fmt::format("embree {}.{}.{}{}, packets {} ({}), mesh build {}{}", RTC_VERSION_MAJOR,
-                     RTC_VERSION_MINOR, RTC_VERSION_PATCH,
-                     impl_->options.embree_isa.empty() ? "" : " max_isa " + impl_->options.embree_isa,
-                     impl_->packet_width, impl_->avx512 ? "avx512 shading"
-                     : impl_->avx2 ? "avx2 shading"
-                                   : "portable shading",
-                     Name(impl_->options.mesh_build_quality),
-                     impl_->options.robust ? ", robust" : "");
+  return fmt::format(
+      "embree {}.{}.{}{}, packets {} ({}), mesh build {}{}", RTC_VERSION_MAJOR, RTC_VERSION_MINOR,
+      RTC_VERSION_PATCH,
+      impl_->options.embree_isa.empty() ? "" : " max_isa " + impl_->options.embree_isa,
+      impl_->packet_width,
+      impl_->avx512 ? "avx512 shading"
+      : impl_->avx2 ? "avx2 shading"
+                    : "portable shading",
+      Name(impl_->options.mesh_build_quality), impl_->options.robust ? ", robust" : "");
 }
 
 }  // namespace rbpsim::renderer

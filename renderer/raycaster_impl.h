@@ -112,7 +112,7 @@ struct InstanceInfo {
   bool flat = false;       // support plane: one normal for every face
   Vec3f flat_normal = Vec3f::Zero();
   float flat_inv_length = 0.0f;  // 1 / |flat_normal| as the shading computes it
-  Mat3f linear;  // camera_from_mesh linear part (R * scale)
+  Mat3f linear;                  // camera_from_mesh linear part (R * scale)
   Vec3f translation;
   // The hit formula's per-instance terms (hit_geometry.h), in double from
   // the float transform Embree was given: mesh_from_camera = linear^-1
@@ -138,8 +138,8 @@ struct Raycaster::Impl {
   RaycasterOptions options;
   RTCDevice device = nullptr;
   int packet_width = 16;  // 16, 8, 4, or 1 (4-wide rows traced ray by ray)
-  bool avx512 = false;  // 16-wide packets set up and shaded in AVX-512 registers
-  bool avx2 = false;    // 8-wide packets set up and shaded in AVX2 registers
+  bool avx512 = false;    // 16-wide packets set up and shaded in AVX-512 registers
+  bool avx2 = false;      // 8-wide packets set up and shaded in AVX2 registers
   std::vector<std::unique_ptr<MeshRecord>> meshes;  // user meshes
   MeshRecord quad, box, cylinder;                   // support prototypes
   size_t stored_triangles = 0;

@@ -50,9 +50,8 @@ void RendererSection(const BenchContext& context, BenchTable* table) {
     const int n = limit.threads();
     const renderer::RaycasterBenchmarkResult r =
         renderer::RunRaycasterBenchmark(options, MakeRendererBenchScene);
-    const std::string scene =
-        fmt::format("{}x{} rays, {} tris, hit {:.1f}%, {}", 640, 480, r.triangles,
-                    100.0 * r.hit_rate, r.description);
+    const std::string scene = fmt::format("{}x{} rays, {} tris, hit {:.1f}%, {}", 640, 480,
+                                          r.triangles, 100.0 * r.hit_rate, r.description);
     auto rows = [&](const std::string& figure, const renderer::Timing& t, const std::string& note) {
       table->Add("renderer", figure, n, t.wall_ms, "ms/frame", note);
       table->Add("renderer", figure, n, r.Mrays(t.wall_ms), "Mrays/s",

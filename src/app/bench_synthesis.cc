@@ -17,9 +17,9 @@
 #include "app/bench.h"
 #include "core/cpu_time.h"
 #include "core/log.h"
-#include "dataset/render_job.h"
 #include "dataset/bop_writer.h"
 #include "dataset/nocs_writer.h"
+#include "dataset/render_job.h"
 #include "renderer/raycaster.h"
 #include "scene/synthesis.h"
 
@@ -140,7 +140,8 @@ void SuiteRows(const std::string& name, const scene::Suite& suite, const BenchCo
   row("main render", s.render_ms, "all outputs, amodal masks, stats");
   row("sensor model", s.sensor_ms, suite.sensor.model.Describe());
   for (size_t j = 0; j < s.sensor_stage_ms.size(); ++j) {
-    row("  sensor: " + suite.sensor.model.stage(j).Name(), s.sensor_stage_ms[j], "stage of the above");
+    row("  sensor: " + suite.sensor.model.stage(j).Name(), s.sensor_stage_ms[j],
+        "stage of the above");
   }
   row("detector model", s.detector_ms, "segmentation errors");
   row("ground truth", s.truth_ms, "per-object truth");

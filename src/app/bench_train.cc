@@ -22,12 +22,12 @@ void TrainSection(const BenchContext& context, BenchTable* table) {
   for (auto [stage, reference] : {std::pair{1, false}, {2, false}, {1, true}}) {
     const TrainBenchResult r =
         MeasureTraining("scenes/train.yaml", stage, 32, steps, context.threads, reference);
-    table->Add("train",
-               fmt::format("stage {} step B=32 cpu preset{}", stage,
-                           reference ? " (reference 3D-GCN)" : ""),
-               r.threads, r.step_s, "s",
-               fmt::format("median of {} (min {:.3f}); forward + backward + Ranger", steps,
-                           r.step_s_min));
+    table->Add(
+        "train",
+        fmt::format("stage {} step B=32 cpu preset{}", stage,
+                    reference ? " (reference 3D-GCN)" : ""),
+        r.threads, r.step_s, "s",
+        fmt::format("median of {} (min {:.3f}); forward + backward + Ranger", steps, r.step_s_min));
     if (reference) continue;  // the source's rate and the fastest step are the trainer's path
     if (stage == 1) {
       samples_per_s = r.samples_per_s;
@@ -43,8 +43,9 @@ void TrainSection(const BenchContext& context, BenchTable* table) {
   // Issue 15: the source should deliver twice what the fastest step consumes.
   const double consumed = 32 / fastest_step_s;
   table->Add("train", "source / fastest step's demand", context.threads, samples_per_s / consumed,
-             "x", fmt::format("fastest step {:.3f} s consumes {:.1f} samples/s (target >= 2)",
-                              fastest_step_s, consumed));
+             "x",
+             fmt::format("fastest step {:.3f} s consumes {:.1f} samples/s (target >= 2)",
+                         fastest_step_s, consumed));
   // The same in CPU time (process CPU clock): what a shared host does not
   // distort, and what counts when source and trainer share the cores.
   table->Add("train", "source / fastest step's demand (cpu)", context.threads,

@@ -92,7 +92,8 @@ void ForceRaycasterPath(const std::string& spec) {
 }
 
 void RunBench(const BenchOptions& options) {
-  if (options.repeats < 1) ThrowInputError("bench: --repeats must be >= 1 (got {})", options.repeats);
+  if (options.repeats < 1)
+    ThrowInputError("bench: --repeats must be >= 1 (got {})", options.repeats);
   const BenchSections sections = Sections();
   if (options.list) {
     for (const BenchSection& s : sections) fmt::print("{:<10} {}\n", s.name, s.what);

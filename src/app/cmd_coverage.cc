@@ -11,14 +11,13 @@
 // behind on error).
 
 #include <fmt/format.h>
-
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <chrono>
-#include <tuple>
 #include <memory>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "app/commands.h"
@@ -43,12 +42,12 @@ constexpr uint64_t kReferenceStream = 0xc07e'0001;
 
 struct CoverageOptions {
   std::string train, test, out;
-  std::string aug = "all";   ///< none | linear | nonlinear | all
-  int references = 256;      ///< K per category and augmentation (README: convergence)
-  int tests = 32;            ///< M per category and test group
-  int dense_points = 8192;   ///< surface samples per shape (tree)
-  int query_points = 1024;   ///< samples used as queries
-  int64_t seed = -1;         ///< -1: the test suite's seed
+  std::string aug = "all";  ///< none | linear | nonlinear | all
+  int references = 256;     ///< K per category and augmentation (README: convergence)
+  int tests = 32;           ///< M per category and test group
+  int dense_points = 8192;  ///< surface samples per shape (tree)
+  int query_points = 1024;  ///< samples used as queries
+  int64_t seed = -1;        ///< -1: the test suite's seed
   std::string categories = "all";
   // Accuracy against coverage and breaking points.
   harness::EstimatorOptions estimator;  ///< name empty: no accuracy study
@@ -108,14 +107,16 @@ void RunCoverage(CoverageOptions o) {
   }
   if (o.references < 1 || o.references > 100000)
     ThrowInputError("--references must be in [1, 100000], got {}", o.references);
-  if (o.tests < 1 || o.tests > 100000) ThrowInputError("--tests must be in [1, 100000], got {}", o.tests);
+  if (o.tests < 1 || o.tests > 100000)
+    ThrowInputError("--tests must be in [1, 100000], got {}", o.tests);
   coverage::SamplingOptions sampling;
   sampling.dense_points = o.dense_points;
   sampling.query_points = o.query_points;
   sampling.screen_points = std::min(32, o.query_points);
   sampling.prefixes = Prefixes(o.references);
   sampling.floor_shapes = std::min(8, o.tests);
-  if (o.dense_points > 1000000) ThrowInputError("--points must be at most 1000000, got {}", o.dense_points);
+  if (o.dense_points > 1000000)
+    ThrowInputError("--points must be at most 1000000, got {}", o.dense_points);
   try {
     sampling.Check();
   } catch (const InputError& e) {
@@ -147,7 +148,8 @@ void RunCoverage(CoverageOptions o) {
   const scene::Suite test = scene::LoadSuite(o.test);
   std::vector<coverage::BreakingAxis> breaking_axes;
   for (const std::string& name : o.axes) {
-    for (const std::string& a : name == "all" ? coverage::SweepAxisNames(test) : std::vector<std::string>{name})
+    for (const std::string& a :
+         name == "all" ? coverage::SweepAxisNames(test) : std::vector<std::string>{name})
       for (coverage::BreakingAxis& b : coverage::BreakingAxesFor(train, test, a, o.tolerance))
         breaking_axes.push_back(std::move(b));
   }
@@ -171,7 +173,7 @@ void RunCoverage(CoverageOptions o) {
   // object's own shape (compared with the references in the loop below).
   coverage::AccuracyRun acc;
   std::vector<eval::Record> records;
-  std::vector<size_t> detected;  // indices into records
+  std::vector<size_t> detected;                      // indices into records
   std::vector<coverage::ShapeSample> object_shapes;  // per detected record
   const bool accuracy = study && !o.no_accuracy;
   if (accuracy) {
@@ -193,16 +195,20 @@ void RunCoverage(CoverageOptions o) {
     acc.metric = o.metric;
     acc.records = static_cast<int>(records.size());
     acc.trend_options = topt;
-    fmt::print("accuracy: {} evaluated {} objects of {} ({} detected) in {:.1f} s; shapes sampled in {:.1f} s\n",
-               o.estimator.name, records.size(), o.test, detected.size(), acc.eval_s, acc.shapes_s);
+    fmt::print(
+        "accuracy: {} evaluated {} objects of {} ({} detected) in {:.1f} s; shapes sampled in "
+        "{:.1f} s\n",
+        o.estimator.name, records.size(), o.test, detected.size(), acc.eval_s, acc.shapes_s);
     std::fflush(stdout);
   }
   // Pools the per-category entries of one augmentation into "all".
   auto add_entry = [&](coverage::AccuracyEntry e) {
     e.trend = coverage::FitTrend(e.chamfer, e.pass, e.frame, topt);
-    fmt::print("accuracy: aug {:9s} {:7s} {} objects, pass {:.1f}%, slope per 0.01 CD {:.2f} [{:.2f}, {:.2f}]\n",
-               e.aug, e.category, e.trend.n, 100.0 * e.trend.passes / std::max(1, e.trend.n),
-               0.01 * e.trend.fit.slope, 0.01 * e.trend.slope_lo, 0.01 * e.trend.slope_hi);
+    fmt::print(
+        "accuracy: aug {:9s} {:7s} {} objects, pass {:.1f}%, slope per 0.01 CD {:.2f} [{:.2f}, "
+        "{:.2f}]\n",
+        e.aug, e.category, e.trend.n, 100.0 * e.trend.passes / std::max(1, e.trend.n),
+        0.01 * e.trend.fit.slope, 0.01 * e.trend.slope_lo, 0.01 * e.trend.slope_hi);
     acc.entries.push_back(std::move(e));
   };
 
@@ -217,19 +223,21 @@ void RunCoverage(CoverageOptions o) {
   for (const Category c : categories) {
     // Test shapes: every distinct distribution of the test cells.
     auto t0 = std::chrono::steady_clock::now();
-    const std::vector<coverage::ShapeGroup> groups = coverage::TestShapeGroups(test, c, test_meshes);
+    const std::vector<coverage::ShapeGroup> groups =
+        coverage::TestShapeGroups(test, c, test_meshes);
     std::vector<std::vector<coverage::ShapeSample>> tests, floors;
     for (const coverage::ShapeGroup& g : groups) {
       tests.push_back(coverage::DrawShapes(g.distribution, c, seed, g.stream, o.tests, sampling));
-      floors.push_back(coverage::DrawShapes(g.distribution, c, seed, g.stream, sampling.floor_shapes, sampling,
+      floors.push_back(coverage::DrawShapes(g.distribution, c, seed, g.stream,
+                                            sampling.floor_shapes, sampling,
                                             coverage::kSecondSurfaceKey));
     }
     t_tests += Seconds(t0);
     for (const shapes::DeformMode aug : augs) {
       t0 = std::chrono::steady_clock::now();
       const std::vector<coverage::ShapeSample> refs =
-          coverage::DrawShapes(coverage::TrainDistribution(train, aug, train_meshes), c, seed, kReferenceStream,
-                               o.references, sampling);
+          coverage::DrawShapes(coverage::TrainDistribution(train, aug, train_meshes), c, seed,
+                               kReferenceStream, o.references, sampling);
       t_refs += Seconds(t0);
       if (accuracy) {
         t0 = std::chrono::steady_clock::now();
@@ -266,9 +274,10 @@ void RunCoverage(CoverageOptions o) {
         const double dt = Seconds(t0);
         t_search += dt;
         double mmd = 0;
-        for (const double d : e.result.chamfer) mmd += d / static_cast<double>(e.result.chamfer.size());
-        fmt::print("{:7s} aug {:9s} {:40s} MMD {:.4f}  floor {:.4f}  ({:.1f} s)\n", CategoryName(c), e.aug,
-                   e.group_label, mmd, e.result.sampling_floor, dt);
+        for (const double d : e.result.chamfer)
+          mmd += d / static_cast<double>(e.result.chamfer.size());
+        fmt::print("{:7s} aug {:9s} {:40s} MMD {:.4f}  floor {:.4f}  ({:.1f} s)\n", CategoryName(c),
+                   e.aug, e.group_label, mmd, e.result.sampling_floor, dt);
         std::fflush(stdout);
         run.shapes.push_back(std::move(e));
       }
@@ -282,8 +291,10 @@ void RunCoverage(CoverageOptions o) {
             all.emplace_back(run.shapes[i].result.chamfer[j], i, static_cast<int>(j));
         std::sort(all.begin(), all.end());
         if (!all.empty()) {
-          const coverage::ShapeDistribution train_d = coverage::TrainDistribution(train, aug, train_meshes);
-          for (const auto& [pick, why] : {std::pair{all.back(), "worst covered"}, std::pair{all[all.size() / 2], "median"}}) {
+          const coverage::ShapeDistribution train_d =
+              coverage::TrainDistribution(train, aug, train_meshes);
+          for (const auto& [pick, why] :
+               {std::pair{all.back(), "worst covered"}, std::pair{all[all.size() / 2], "median"}}) {
             const auto [cd, i, j] = pick;
             const coverage::ShapeEntry& e = run.shapes[i];
             const size_t g = i - (run.shapes.size() - groups.size());
@@ -317,8 +328,10 @@ void RunCoverage(CoverageOptions o) {
         const coverage::AccuracyEntry& e = acc.entries[i];
         if (e.aug != all.aug) continue;
         all.chamfer.insert(all.chamfer.end(), e.chamfer.begin(), e.chamfer.end());
-        all.rotation_deg.insert(all.rotation_deg.end(), e.rotation_deg.begin(), e.rotation_deg.end());
-        all.translation_cm.insert(all.translation_cm.end(), e.translation_cm.begin(), e.translation_cm.end());
+        all.rotation_deg.insert(all.rotation_deg.end(), e.rotation_deg.begin(),
+                                e.rotation_deg.end());
+        all.translation_cm.insert(all.translation_cm.end(), e.translation_cm.begin(),
+                                  e.translation_cm.end());
         all.pass.insert(all.pass.end(), e.pass.begin(), e.pass.end());
         all.frame.insert(all.frame.end(), e.frame.begin(), e.frame.end());
         all.undetected += e.undetected;
@@ -336,27 +349,35 @@ void RunCoverage(CoverageOptions o) {
       const auto tb = std::chrono::steady_clock::now();
       const scene::Suite s = coverage::BreakingSuite(test, axis, value, batch, bopt.batch);
       std::vector<eval::Record> r = harness::EvaluateSuite(s, *estimator, loop).records;
-      fmt::print("breaking {:26s} value {:<8.4g} batch {:2d}: {} objects ({:.1f} s)\n", axis.label, value, batch,
-                 r.size(), Seconds(tb));
+      fmt::print("breaking {:26s} value {:<8.4g} batch {:2d}: {} objects ({:.1f} s)\n", axis.label,
+                 value, batch, r.size(), Seconds(tb));
       std::fflush(stdout);
       return r;
     };
     coverage::BreakingPoint bp = coverage::FindBreakingPoint(axis, bopt, evaluate);
     const double dt = Seconds(t0);
-    fmt::print("breaking {:26s} baseline {:.1f} target {:.1f}: {} [{}, {}] after {} frames, {} rounds ({}; {:.0f} s)\n",
-               axis.label, bp.baseline.metric, bp.target, bp.found ? fmt::format("{:.4g}", bp.estimate) : "none",
-               bp.lo, bp.hi, bp.frames, bp.rounds.size(), bp.stop, dt);
+    fmt::print(
+        "breaking {:26s} baseline {:.1f} target {:.1f}: {} [{}, {}] after {} frames, {} rounds "
+        "({}; {:.0f} s)\n",
+        axis.label, bp.baseline.metric, bp.target,
+        bp.found ? fmt::format("{:.4g}", bp.estimate) : "none", bp.lo, bp.hi, bp.frames,
+        bp.rounds.size(), bp.stop, dt);
     std::fflush(stdout);
     t_breaking.emplace_back(axis.label, dt);
     run.breaking_points.push_back(std::move(bp));
   }
   run.estimator = o.estimator.name;
   for (const shapes::DeformMode aug : augs)
-    run.conditions.push_back({coverage::AugmentationName(aug), coverage::CompareConditions(train, test, aug)});
-  run.timing_s = {{"reference_shapes", t_refs}, {"test_shapes", t_tests}, {"nearest_search", t_search},
-                  {"examples", t_examples}, {"threads", Globals().threads}};
+    run.conditions.push_back(
+        {coverage::AugmentationName(aug), coverage::CompareConditions(train, test, aug)});
+  run.timing_s = {{"reference_shapes", t_refs},
+                  {"test_shapes", t_tests},
+                  {"nearest_search", t_search},
+                  {"examples", t_examples},
+                  {"threads", Globals().threads}};
   if (run.accuracy)
-    run.timing_s["accuracy"] = {{"eval", run.accuracy->eval_s}, {"object_shapes", run.accuracy->shapes_s},
+    run.timing_s["accuracy"] = {{"eval", run.accuracy->eval_s},
+                                {"object_shapes", run.accuracy->shapes_s},
                                 {"nearest_search", run.accuracy->search_s}};
   for (const auto& [label, dt] : t_breaking) run.timing_s["breaking_points"][label] = dt;
   run.timing_s["total"] = Seconds(t_start);
@@ -367,15 +388,18 @@ void RunCoverage(CoverageOptions o) {
   int flagged = 0;
   for (const auto& a : run.conditions)
     for (const auto& f : a.factors) flagged += f.Flagged();
-  fmt::print("wrote {}/coverage.json and coverage.html ({} shape comparisons, {} flagged condition cells, "
-             "{:.1f} s)\n", o.out, run.shapes.size(), flagged, Seconds(t_start));
+  fmt::print(
+      "wrote {}/coverage.json and coverage.html ({} shape comparisons, {} flagged condition cells, "
+      "{:.1f} s)\n",
+      o.out, run.shapes.size(), flagged, Seconds(t_start));
 }
 
 }  // namespace
 
 void AddCoverageCommand(CLI::App& app) {
   auto options = std::make_shared<CoverageOptions>();
-  options->estimator.name.clear();  // EstimatorOptions defaults to the oracle; no study unless asked
+  options->estimator.name
+      .clear();  // EstimatorOptions defaults to the oracle; no study unless asked
   CLI::App* cmd = app.add_subcommand(
       "coverage", "How well a training augmentation covers a test suite's shapes and conditions");
   cmd->add_option("--train", options->train, "Training suite (YAML; required)");
@@ -385,7 +409,8 @@ void AddCoverageCommand(CLI::App& app) {
                   "nonlinear (A1; A2 for laptops) or all (each of the three)")
       ->capture_default_str();
   cmd->add_option("--out", options->out, "Output folder (replaced atomically)")->required();
-  cmd->add_option("--references", options->references, "K: training shapes per category and augmentation")
+  cmd->add_option("--references", options->references,
+                  "K: training shapes per category and augmentation")
       ->capture_default_str();
   cmd->add_option("--tests", options->tests, "M: test shapes per category and test shape group")
       ->capture_default_str();
@@ -395,28 +420,39 @@ void AddCoverageCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--seed", options->seed, "Seed (default: the test suite's)");
   cmd->add_option("--category", options->categories, "One category, or all")->capture_default_str();
-  cmd->add_option("--estimator", options->estimator.name,
-                  "Accuracy against coverage and breaking points with this estimator: oracle, icp or rbp:PATH");
-  cmd->add_option("--priors", options->estimator.priors, "Shape priors folder (icp)")->capture_default_str();
-  cmd->add_option("--rbp-preset", options->estimator.rbp_preset, "Network preset of an rbp:PATH checkpoint")
+  cmd->add_option(
+      "--estimator", options->estimator.name,
+      "Accuracy against coverage and breaking points with this estimator: oracle, icp or rbp:PATH");
+  cmd->add_option("--priors", options->estimator.priors, "Shape priors folder (icp)")
       ->capture_default_str();
-  cmd->add_option("--eval-frames", options->eval_frames, "Accuracy study: the first N test frames (0 = all)")
+  cmd->add_option("--rbp-preset", options->estimator.rbp_preset,
+                  "Network preset of an rbp:PATH checkpoint")
+      ->capture_default_str();
+  cmd->add_option("--eval-frames", options->eval_frames,
+                  "Accuracy study: the first N test frames (0 = all)")
       ->capture_default_str();
   cmd->add_flag("--no-accuracy", options->no_accuracy, "With --estimator: breaking points only");
-  cmd->add_option("--metric", options->metric, "Metric of the accuracy study and the breaking points (10deg5cm, IoU50, ...)")
+  cmd->add_option("--metric", options->metric,
+                  "Metric of the accuracy study and the breaking points (10deg5cm, IoU50, ...)")
       ->capture_default_str();
-  cmd->add_option("--drop", options->drop, "Breaking point: points below the in-range value")->capture_default_str();
-  cmd->add_option("--axis", options->axes, "Breaking point on this sweep axis of the test suite (repeatable; all = every axis)");
+  cmd->add_option("--drop", options->drop, "Breaking point: points below the in-range value")
+      ->capture_default_str();
+  cmd->add_option(
+      "--axis", options->axes,
+      "Breaking point on this sweep axis of the test suite (repeatable; all = every axis)");
   cmd->add_option("--tolerance", options->tolerance,
                   "Breaking point: stop when its interval is this share of the searched range wide")
       ->capture_default_str();
-  cmd->add_option("--batch", options->breaking.batch, "Breaking point: frames added at a time")->capture_default_str();
+  cmd->add_option("--batch", options->breaking.batch, "Breaking point: frames added at a time")
+      ->capture_default_str();
   cmd->add_option("--baseline-batches", options->breaking.baseline_batches,
                   "Breaking point: batches of the in-range baseline before the search")
       ->capture_default_str();
-  cmd->add_option("--max-frames", options->breaking.max_frames, "Breaking point: frame budget per axis")
+  cmd->add_option("--max-frames", options->breaking.max_frames,
+                  "Breaking point: frame budget per axis")
       ->capture_default_str();
-  cmd->add_option("--bootstrap", options->bootstrap, "Bootstrap resamples (trend band, breaking-point intervals)")
+  cmd->add_option("--bootstrap", options->bootstrap,
+                  "Bootstrap resamples (trend band, breaking-point intervals)")
       ->capture_default_str();
   cmd->add_flag("!--no-examples", options->examples, "Leave out the rendered example shapes");
   cmd->add_option("--html-from", options->html_from,

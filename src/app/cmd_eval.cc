@@ -101,10 +101,9 @@ void AddEvalCommand(CLI::App& app) {
   cmd->add_option("--shard", o->shard,
                   "Evaluate shard I/N (frames k with k mod N = I-1) into a folder for merge");
   cmd->add_option_function<int>(
-         "--examples",
-         [o](int n) { o->loop.examples.fixed = o->loop.examples.worst = n; },
-         "Example frames in the report: the first N frames and the N worst objects by rotation "
-         "and by translation error (suites only; 0 = none; default 3)");
+      "--examples", [o](int n) { o->loop.examples.fixed = o->loop.examples.worst = n; },
+      "Example frames in the report: the first N frames and the N worst objects by rotation "
+      "and by translation error (suites only; 0 = none; default 3)");
   cmd->add_option("--exec-timeout", o->estimator.exec_timeout_s,
                   "exec: seconds to wait for each answer")
       ->capture_default_str();

@@ -39,7 +39,8 @@ std::string BlasBackend() {
 }  // namespace
 
 void AddInfoCommand(CLI::App& app) {
-  CLI::App* cmd = app.add_subcommand("info", "Print the build configuration, threads and BLAS backend");
+  CLI::App* cmd =
+      app.add_subcommand("info", "Print the build configuration, threads and BLAS backend");
   cmd->callback([] {
     ThreadLimit limit(Globals().threads);
     fmt::print("rbpsim {}\n", RBPSIM_VERSION);

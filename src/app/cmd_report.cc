@@ -21,7 +21,7 @@ struct ReportOptions {
   std::string run;
   std::string out;  ///< empty = <run>/index.html
   report::HtmlReportOptions html;
-  int64_t window = 250;  ///< train runs: steps per summary row
+  int64_t window = 250;              ///< train runs: steps per summary row
   std::vector<std::string> compare;  ///< eval folders side by side (first = reference)
   report::CompareOptions compare_stats;
 };

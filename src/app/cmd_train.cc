@@ -3,7 +3,6 @@
 // shared/design/rbp_pose_reference.md §6).
 
 #include <fmt/format.h>
-
 #include <unistd.h>
 
 #include <algorithm>
@@ -42,8 +41,8 @@ struct TrainCliOptions {
   int64_t val_every = 50;
   int val_size = 32;
   std::string init;
-  std::string ablation;  ///< E1..E7
-  std::string face;      ///< override: none | dvpb | sprv
+  std::string ablation;   ///< E1..E7
+  std::string face;       ///< override: none | dvpb | sprv
   std::string shape_aug;  ///< empty: the ablation row's, else nonlinear
   bool no_consistency = false;
   bool predict_uncertainty = false;
@@ -106,7 +105,8 @@ void RunTrain(TrainCliOptions o) {
   t.augment.shape = shapes::ParseDeformMode(aug);
   if (o.stage == 2 && o.init.empty() && !o.resume &&
       !fs::exists(fs::path(o.out) / "checkpoint.pt")) {
-    spdlog::warn("train: stage 2 without --init starts from random weights (pass the stage-1 model.ckpt)");
+    spdlog::warn(
+        "train: stage 2 without --init starts from random weights (pass the stage-1 model.ckpt)");
   }
 
   scene::Suite suite = scene::LoadSuite(o.suite);
@@ -139,17 +139,21 @@ void RunTrain(TrainCliOptions o) {
 
   SceneSampleSource source(suite, 0, 1024);
   pose::Trainer trainer(t, std::move(prior_data), &source, std::move(validation));
-  spdlog::info("train: stage {} preset {} {} iters batch {} on {}, {} threads -> {}{}", t.stage, o.preset, t.iters,
-               t.batch_size, source.Describe(), t.threads, o.out, resume ? " (resume)" : "");
+  spdlog::info("train: stage {} preset {} {} iters batch {} on {}, {} threads -> {}{}", t.stage,
+               o.preset, t.iters, t.batch_size, source.Describe(), t.threads, o.out,
+               resume ? " (resume)" : "");
   g_stop.store(false);
   std::signal(SIGINT, OnStopSignal);
   std::signal(SIGTERM, OnStopSignal);
   const pose::TrainSummary s = trainer.Run(o.out, resume, &g_stop);
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
-  fmt::print("{} steps {}..{} ({:.3f} s/step incl. data wait; source {:.1f} samples/s), last loss {:.4f}{}\n",
-             s.interrupted ? "interrupted after" : "trained", s.first_iter, s.last_iter, s.mean_step_s,
-             s.samples_per_s_source, s.last.total, s.interrupted ? " — checkpoint written, rerun with --resume" : "");
+  fmt::print(
+      "{} steps {}..{} ({:.3f} s/step incl. data wait; source {:.1f} samples/s), last loss "
+      "{:.4f}{}\n",
+      s.interrupted ? "interrupted after" : "trained", s.first_iter, s.last_iter, s.mean_step_s,
+      s.samples_per_s_source, s.last.total,
+      s.interrupted ? " — checkpoint written, rerun with --resume" : "");
 }
 
 }  // namespace
@@ -212,37 +216,54 @@ TrainBenchResult MeasureTraining(const std::string& suite_path, int stage, int b
 
 void AddTrainCommand(CLI::App& app) {
   auto o = std::make_shared<TrainCliOptions>();
-  CLI::App* cmd = app.add_subcommand("train", "Train RBP-Pose (two stages) on on-the-fly synthetic data, resumable");
-  cmd->add_option("--suite", o->suite, "Scene suite YAML (scenes/train.yaml)")->required()->check(CLI::ExistingFile);
+  CLI::App* cmd = app.add_subcommand(
+      "train", "Train RBP-Pose (two stages) on on-the-fly synthetic data, resumable");
+  cmd->add_option("--suite", o->suite, "Scene suite YAML (scenes/train.yaml)")
+      ->required()
+      ->check(CLI::ExistingFile);
   cmd->add_option("--preset", o->preset, "Network preset: cpu or paper")->capture_default_str();
   cmd->add_option("--stage", o->stage, "1: pose + shape losses; 2: + SPRV and consistency")
       ->capture_default_str()
       ->check(CLI::IsMember({1, 2}));
-  cmd->add_option("--iters", o->iters, "Steps of this stage")->capture_default_str()->check(CLI::PositiveNumber);
-  cmd->add_option("--out", o->out, "Output folder (checkpoint.pt, model.ckpt, log.csv)")->required();
+  cmd->add_option("--iters", o->iters, "Steps of this stage")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--out", o->out, "Output folder (checkpoint.pt, model.ckpt, log.csv)")
+      ->required();
   cmd->add_flag("--resume", o->resume,
                 "Continue the run in --out from its checkpoint (bit-exact); implied when --out "
                 "holds checkpoint.pt, so a requeued job resumes with the same command line");
-  cmd->add_option("--batch", o->batch, "Batch size")->capture_default_str()->check(CLI::Range(2, 4096));
-  cmd->add_option("--seed", o->seed, "Training seed (augmentation, pooling, dropout, init)")->capture_default_str();
+  cmd->add_option("--batch", o->batch, "Batch size")
+      ->capture_default_str()
+      ->check(CLI::Range(2, 4096));
+  cmd->add_option("--seed", o->seed, "Training seed (augmentation, pooling, dropout, init)")
+      ->capture_default_str();
   cmd->add_option("--checkpoint-every", o->checkpoint_every, "Checkpoint every K steps")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   cmd->add_option("--val-every", o->val_every, "Validation errors every K steps")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  cmd->add_option("--val-size", o->val_size, "Validation samples")->capture_default_str()->check(CLI::Range(1, 4096));
-  cmd->add_option("--warmup", o->warmup, "Warm-up steps (released: 1000)")->capture_default_str()->check(CLI::NonNegativeNumber);
+  cmd->add_option("--val-size", o->val_size, "Validation samples")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 4096));
+  cmd->add_option("--warmup", o->warmup, "Warm-up steps (released: 1000)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   // A short CPU schedule (thousands of steps, not the released 225k) can take a higher peak.
   cmd->add_option("--lr", o->lr, "Peak learning rate (released: 1e-4)")
       ->capture_default_str()
       ->check(CLI::Range(1e-7, 1.0));
   cmd->add_option("--init", o->init, "Stage 2: the stage-1 model.ckpt (face branch re-initialised)")
       ->check(CLI::ExistingFile);
-  cmd->add_option("--ablation", o->ablation, "Paper Tab. 3 row E1..E7 (face branch, consistency, shape aug.)");
+  cmd->add_option("--ablation", o->ablation,
+                  "Paper Tab. 3 row E1..E7 (face branch, consistency, shape aug.)");
   cmd->add_option("--face", o->face, "Override the face branch: none, dvpb, sprv");
-  cmd->add_option("--shape-aug", o->shape_aug, "Shape augmentation: none, linear, nonlinear (default: nonlinear, or the --ablation row's)");
-  cmd->add_flag("--no-consistency", o->no_consistency, "Stage 2 without the consistency loss (Eq. 6)");
+  cmd->add_option(
+      "--shape-aug", o->shape_aug,
+      "Shape augmentation: none, linear, nonlinear (default: nonlinear, or the --ablation row's)");
+  cmd->add_flag("--no-consistency", o->no_consistency,
+                "Stage 2 without the consistency loss (Eq. 6)");
   cmd->add_flag("--predict-uncertainty", o->predict_uncertainty,
                 "Eq. 5 with the vote heads' log-variance (the released code zeroes it)");
   cmd->add_option("--priors", o->priors, "Shape priors folder")->capture_default_str();

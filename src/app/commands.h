@@ -13,7 +13,7 @@ namespace rbpsim::app {
 
 /// Options every command shares, filled before any callback runs.
 struct GlobalOptions {
-  int threads = 2;                ///< worker threads for TBB and LibTorch (0 = all cores)
+  int threads = 2;  ///< worker threads for TBB and LibTorch (0 = all cores)
   std::string log_level = "info";
   int exit_code = 0;  ///< main returns it when no exception escaped (regress: 1 = gate failed)
 };
@@ -29,16 +29,16 @@ inline Shard ParseShardFlag(const std::string& text) {
 }
 
 void AddInfoCommand(CLI::App& app);
-void AddShapesCommand(CLI::App& app);  // cmd_shapes.cc (RBPSIM_HAVE_SHAPES)
-void AddPriorsCommand(CLI::App& app);  // cmd_priors.cc (RBPSIM_HAVE_SHAPES)
-void AddRenderCommand(CLI::App& app);  // cmd_render.cc (RBPSIM_HAVE_SCENE)
-void AddPoseNetCommand(CLI::App& app);  // cmd_pose_net.cc (RBPSIM_HAVE_POSE)
-void AddEvalCommand(CLI::App& app);    // cmd_eval.cc (RBPSIM_HAVE_EVAL)
-void AddMergeCommand(CLI::App& app);   // cmd_merge.cc (RBPSIM_HAVE_EVAL)
-void AddReportCommand(CLI::App& app);  // cmd_report.cc (RBPSIM_HAVE_REPORT)
-void AddRegressCommand(CLI::App& app);  // cmd_regress.cc (RBPSIM_HAVE_REGRESS)
+void AddShapesCommand(CLI::App& app);    // cmd_shapes.cc (RBPSIM_HAVE_SHAPES)
+void AddPriorsCommand(CLI::App& app);    // cmd_priors.cc (RBPSIM_HAVE_SHAPES)
+void AddRenderCommand(CLI::App& app);    // cmd_render.cc (RBPSIM_HAVE_SCENE)
+void AddPoseNetCommand(CLI::App& app);   // cmd_pose_net.cc (RBPSIM_HAVE_POSE)
+void AddEvalCommand(CLI::App& app);      // cmd_eval.cc (RBPSIM_HAVE_EVAL)
+void AddMergeCommand(CLI::App& app);     // cmd_merge.cc (RBPSIM_HAVE_EVAL)
+void AddReportCommand(CLI::App& app);    // cmd_report.cc (RBPSIM_HAVE_REPORT)
+void AddRegressCommand(CLI::App& app);   // cmd_regress.cc (RBPSIM_HAVE_REGRESS)
 void AddCoverageCommand(CLI::App& app);  // cmd_coverage.cc (RBPSIM_HAVE_COVERAGE)
-void AddTrainCommand(CLI::App& app);   // cmd_train.cc (RBPSIM_HAVE_TRAIN)
-void AddBenchCommand(CLI::App& app);  // cmd_bench.cc: one section per module
+void AddTrainCommand(CLI::App& app);     // cmd_train.cc (RBPSIM_HAVE_TRAIN)
+void AddBenchCommand(CLI::App& app);     // cmd_bench.cc: one section per module
 
 }  // namespace rbpsim::app

@@ -1,7 +1,6 @@
 // rbpsim: one binary, one subcommand per job (architecture.md, "The CLI").
 
 #include <CLI/CLI.hpp>
-
 #include <cstdio>
 #include <exception>
 
@@ -22,11 +21,13 @@ GlobalOptions& Globals() {
 int main(int argc, char** argv) {
   using namespace rbpsim;
   RetainFreedHeapMemory();
-  CLI::App app{"rbpsim: synthetic-data validation harness for category-level 9-DoF pose estimation"};
+  CLI::App app{
+      "rbpsim: synthetic-data validation harness for category-level 9-DoF pose estimation"};
   app.require_subcommand(1);
   app.fallthrough();
   auto& globals = app::Globals();
-  app.add_option("--threads", globals.threads, "Worker threads (0 = all cores)")->capture_default_str();
+  app.add_option("--threads", globals.threads, "Worker threads (0 = all cores)")
+      ->capture_default_str();
   app.add_option("--log-level", globals.log_level, "trace, debug, info, warn, error, off")
       ->capture_default_str();
   app.parse_complete_callback([&globals] { SetupLogging(globals.log_level); });

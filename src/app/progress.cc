@@ -23,9 +23,9 @@ void Progress::Update(int done, int total, int skipped) {
   if (tty_) {
     if (std::chrono::duration<double>(now - last_).count() < 0.1 && done != total) return;
     const int width = 30, fill = total ? width * done / total : width;
-    std::fprintf(stderr, "\r[%s%s] %d/%d %s  %.1f %s/s  ETA %.0fs ",
-                 std::string(fill, '=').c_str(), std::string(width - fill, ' ').c_str(), done,
-                 total, unit_.c_str(), rate, unit_.c_str(), eta);
+    std::fprintf(stderr, "\r[%s%s] %d/%d %s  %.1f %s/s  ETA %.0fs ", std::string(fill, '=').c_str(),
+                 std::string(width - fill, ' ').c_str(), done, total, unit_.c_str(), rate,
+                 unit_.c_str(), eta);
     if (done == total) std::fprintf(stderr, "\n");
   } else {
     const bool step = total >= 10 && done % (total / 10) == 0;

@@ -26,7 +26,8 @@ Points3f SurfacePoints(const TriangleMesh& mesh, int n, Rng& rng) {
   }
   for (int i = 0; i < n; ++i) {
     const double r = rng.Uniform() * total;
-    const size_t f = std::min<size_t>(std::lower_bound(cum.begin(), cum.end(), r) - cum.begin(), cum.size() - 1);
+    const size_t f =
+        std::min<size_t>(std::lower_bound(cum.begin(), cum.end(), r) - cum.begin(), cum.size() - 1);
     const Vec3i& t = mesh.faces[f];
     double u = rng.Uniform(), v = rng.Uniform();
     if (u + v > 1) {
@@ -34,21 +35,26 @@ Points3f SurfacePoints(const TriangleMesh& mesh, int n, Rng& rng) {
       v = 1 - v;
     }
     const Vec3f a = mesh.vertices[t[0]], b = mesh.vertices[t[1]], c = mesh.vertices[t[2]];
-    out.row(i) = (a + static_cast<float>(u) * (b - a) + static_cast<float>(v) * (c - a)).transpose();
+    out.row(i) =
+        (a + static_cast<float>(u) * (b - a) + static_cast<float>(v) * (c - a)).transpose();
   }
   return out;
 }
 
 }  // namespace
 
-SceneSampleSource::SceneSampleSource(scene::Suite suite, int64_t first_frame, int model_points, int chunk_frames)
-    : synth_(std::move(suite)), model_points_(model_points), chunk_frames_(std::max(1, chunk_frames)),
+SceneSampleSource::SceneSampleSource(scene::Suite suite, int64_t first_frame, int model_points,
+                                     int chunk_frames)
+    : synth_(std::move(suite)),
+      model_points_(model_points),
+      chunk_frames_(std::max(1, chunk_frames)),
       next_frame_(first_frame) {
   if (synth_.NumFrames() < 1) ThrowInputError("{}: suite has no frames", synth_.suite().path);
 }
 
 std::string SceneSampleSource::Describe() const {
-  return fmt::format("suite {} ({}, seed {})", synth_.suite().name, synth_.suite().path, synth_.suite().seed);
+  return fmt::format("suite {} ({}, seed {})", synth_.suite().name, synth_.suite().path,
+                     synth_.suite().seed);
 }
 
 std::vector<pose::TrainSample> SceneSampleSource::FrameSamples(int64_t frame) const {
@@ -61,7 +67,8 @@ std::vector<pose::TrainSample> SceneSampleSource::FrameSamples(int64_t frame) co
     for (const scene::SceneObject& so : obs.scene.objects) {
       if (so.instance_id != o.instance) continue;
       s.articulation = so.shape.articulation;
-      Rng rng = Rng::Derive(synth_.suite().seed, {static_cast<uint64_t>(k), static_cast<uint64_t>(o.instance), kModelStream});
+      Rng rng = Rng::Derive(synth_.suite().seed, {static_cast<uint64_t>(k),
+                                                  static_cast<uint64_t>(o.instance), kModelStream});
       s.model = SurfacePoints(so.shape.mesh, model_points_, rng);
     }
     s.object = std::move(o);

@@ -54,10 +54,10 @@ struct TrainBenchResult {
   double samples_per_s = 0;  ///< scene source incl. model points, threads as set
   double frames_per_s = 0;
   double source_cpu_s_per_sample = 0;  ///< process CPU time per sample (robust to a shared host)
-  double step_s = 0;         ///< median forward + backward + step
+  double step_s = 0;                   ///< median forward + backward + step
   double step_s_min = 0;
   double step_cpu_s_min = 0;  ///< process CPU time of the cheapest step
-  int threads = 0;           ///< the workers both ran on (TBB and LibTorch intra-op)
+  int threads = 0;            ///< the workers both ran on (TBB and LibTorch intra-op)
 };
 /// Times `steps` trainer steps of `stage` at `batch` and the scene source's data
 /// rate (after one warm-up chunk, as the first step is not timed either), both on

@@ -15,7 +15,7 @@ struct Camera {
   double fy = 577.5;
   double cx = 319.5;  ///< principal point, pixels
   double cy = 239.5;
-  int width = 640;    ///< image size, pixels
+  int width = 640;  ///< image size, pixels
   int height = 480;
 
   /// REAL275: fx 591.0125, fy 590.16775, cx 322.525, cy 244.11084, 640x480.

@@ -33,18 +33,18 @@ namespace internal {
 
 }  // namespace rbpsim
 
-#define RBPSIM_CHECK(cond)                                                         \
-  do {                                                                             \
+#define RBPSIM_CHECK(cond)                                                                       \
+  do {                                                                                           \
     if (!(cond)) ::rbpsim::internal::CheckFailed(__FILE__, __LINE__, "CHECK(" #cond ") failed"); \
   } while (0)
 
-#define RBPSIM_CHECK_OP_IMPL(a, b, op)                                                      \
-  do {                                                                                      \
-    const auto& rbpsim_a_ = (a);                                                            \
-    const auto& rbpsim_b_ = (b);                                                            \
-    if (!(rbpsim_a_ op rbpsim_b_))                                                          \
-      ::rbpsim::internal::CheckFailed(                                                      \
-          __FILE__, __LINE__,                                                               \
+#define RBPSIM_CHECK_OP_IMPL(a, b, op)                                                         \
+  do {                                                                                         \
+    const auto& rbpsim_a_ = (a);                                                               \
+    const auto& rbpsim_b_ = (b);                                                               \
+    if (!(rbpsim_a_ op rbpsim_b_))                                                             \
+      ::rbpsim::internal::CheckFailed(                                                         \
+          __FILE__, __LINE__,                                                                  \
           fmt::format("CHECK({} " #op " {}) failed: {} vs {}", #a, #b, rbpsim_a_, rbpsim_b_)); \
   } while (0)
 

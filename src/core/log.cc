@@ -11,7 +11,8 @@ namespace rbpsim {
 void SetupLogging(const std::string& level) {
   const auto parsed = spdlog::level::from_str(level);
   if (parsed == spdlog::level::off && level != "off") {
-    ThrowInputError("--log-level: unknown level \"{}\" (trace, debug, info, warn, error, off)", level);
+    ThrowInputError("--log-level: unknown level \"{}\" (trace, debug, info, warn, error, off)",
+                    level);
   }
   // Logs go to stderr so that JSON printed on stdout stays machine-readable.
   auto logger = spdlog::stderr_color_mt("rbpsim");

@@ -20,10 +20,10 @@ struct ObjectSample {
   int frame = -1;     ///< frame index within its suite or dataset
   int instance = -1;  ///< instance id within the frame (1-based, as in masks)
   Category category = Category::kBottle;
-  Points3f points;    ///< {N,3} observed points, metres, camera frame
+  Points3f points;  ///< {N,3} observed points, metres, camera frame
   /// Ground truth, when known: pose of the NOCS frame in the camera and metric size.
   std::optional<Box9D> gt;
-  Points3f nocs;      ///< {N,3} per-point NOCS coordinates in [0,1]^3 (empty when unknown)
+  Points3f nocs;               ///< {N,3} per-point NOCS coordinates in [0,1]^3 (empty when unknown)
   bool handle_visible = true;  ///< mugs only: is the handle visible in this view
   /// Factor values of the sweep cell this object belongs to ("noise_level" -> "0.5",
   /// "family" -> "heldout"); numbers are written with fmt's shortest round-trip form.

@@ -1,8 +1,8 @@
 #include "core/pose.h"
 
-#include <Eigen/SVD>
 #include <fmt/format.h>
 
+#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 
@@ -23,9 +23,9 @@ Mat4d Pose::Matrix() const {
 }
 
 std::string Pose::ToString() const {
-  return fmt::format("Pose(R=[{}, {}, {}, {}, {}, {}, {}, {}, {}], t=[{}, {}, {}])", R(0, 0), R(0, 1),
-                     R(0, 2), R(1, 0), R(1, 1), R(1, 2), R(2, 0), R(2, 1), R(2, 2), t.x(), t.y(),
-                     t.z());
+  return fmt::format("Pose(R=[{}, {}, {}, {}, {}, {}, {}, {}, {}], t=[{}, {}, {}])", R(0, 0),
+                     R(0, 1), R(0, 2), R(1, 0), R(1, 1), R(1, 2), R(2, 0), R(2, 1), R(2, 2), t.x(),
+                     t.y(), t.z());
 }
 
 Eigen::Matrix<double, 3, 8> Box9D::CornersInCamera() const {
@@ -34,8 +34,8 @@ Eigen::Matrix<double, 3, 8> Box9D::CornersInCamera() const {
   for (double sx : {1.0, -1.0})
     for (double sy : {1.0, -1.0})
       for (double sz : {1.0, -1.0})
-        corners.col(k++) = camera_from_object * Vec3d(0.5 * sx * size.x(), 0.5 * sy * size.y(),
-                                                      0.5 * sz * size.z());
+        corners.col(k++) = camera_from_object *
+                           Vec3d(0.5 * sx * size.x(), 0.5 * sy * size.y(), 0.5 * sz * size.z());
   return corners;
 }
 

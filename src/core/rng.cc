@@ -11,7 +11,6 @@ inline uint64_t Rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
 
 }  // namespace
 
-
 Rng::Rng(uint64_t seed) {
   // Seed the four state words with successive SplitMix64 outputs (the
   // initialisation the xoshiro authors recommend); never all zero.

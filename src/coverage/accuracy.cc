@@ -41,7 +41,8 @@ std::vector<ShapeSample> RecordShapes(const scene::Suite& suite,
   std::map<int, std::vector<size_t>> by_frame;
   for (size_t i = 0; i < records.size(); ++i) {
     if (records[i].frame < 0 || records[i].frame >= suite.NumFrames())
-      ThrowInputError("accuracy: record {} has frame {}, not a frame of suite {}", i, records[i].frame, suite.path);
+      ThrowInputError("accuracy: record {} has frame {}, not a frame of suite {}", i,
+                      records[i].frame, suite.path);
     by_frame[records[i].frame].push_back(i);
   }
   std::vector<std::pair<int, std::vector<size_t>>> frames(by_frame.begin(), by_frame.end());
@@ -55,8 +56,8 @@ std::vector<ShapeSample> RecordShapes(const scene::Suite& suite,
       for (const scene::SceneObject& o : scene.objects)
         if (o.instance_id == r.instance) object = &o;
       if (!object || object->shape.category != r.category)
-        ThrowInputError("accuracy: record {} (frame {}, instance {}) is not an object of suite {}", i, r.frame,
-                        r.instance, suite.path);
+        ThrowInputError("accuracy: record {} (frame {}, instance {}) is not an object of suite {}",
+                        i, r.frame, r.instance, suite.path);
       const shapes::ShapeInstance& shape = object->shape;
       Rng rng = Rng::Derive(seed, {kObjectSurfaceKey, static_cast<uint64_t>(r.frame),
                                    static_cast<uint64_t>(r.instance)});

@@ -46,13 +46,18 @@ std::vector<std::string> SweepAxisNames(const scene::Suite& test) {
 std::vector<BreakingAxis> BreakingAxesFor(const scene::Suite& train, const scene::Suite& test,
                                           const std::string& name, double tolerance_share) {
   if (!(tolerance_share > 0 && tolerance_share <= 1))
-    ThrowInputError("--tolerance must be in (0, 1] (a share of the searched range), got {}", tolerance_share);
+    ThrowInputError("--tolerance must be in (0, 1] (a share of the searched range), got {}",
+                    tolerance_share);
   const scene::SweepAxis* axis = FindAxis(test, name);
   if (!axis) ThrowInputError("--axis {}: {} has no such sweep axis", name, test.path);
-  if (name == "noise_level") return {Numeric(name, "x", train.sensor.level, axis->numbers, tolerance_share)};
-  if (name == "mask_error") return {Numeric(name, "x", train.segmentation.level, axis->numbers, tolerance_share)};
+  if (name == "noise_level")
+    return {Numeric(name, "x", train.sensor.level, axis->numbers, tolerance_share)};
+  if (name == "mask_error")
+    return {Numeric(name, "x", train.segmentation.level, axis->numbers, tolerance_share)};
   if (name == "deform_strength") {
-    const double s = train.objects.deformation.mode == scene::DeformMode::kNone ? 0.0 : train.objects.deformation.strength;
+    const double s = train.objects.deformation.mode == scene::DeformMode::kNone
+                         ? 0.0
+                         : train.objects.deformation.strength;
     return {Numeric(name, "x", s, axis->numbers, tolerance_share)};
   }
   if (name == "occlusion") {
@@ -98,8 +103,8 @@ std::vector<BreakingAxis> BreakingAxesFor(const scene::Suite& train, const scene
   ThrowInputError("--axis {}: no breaking-point search is defined for this axis", name);
 }
 
-scene::Suite BreakingSuite(const scene::Suite& test, const BreakingAxis& axis, double value, int batch,
-                           int frames) {
+scene::Suite BreakingSuite(const scene::Suite& test, const BreakingAxis& axis, double value,
+                           int batch, int frames) {
   scene::Suite s = test;
   s.axes.clear();
   s.sweep_mode = scene::SweepMode::kEach;

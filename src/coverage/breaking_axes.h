@@ -4,13 +4,14 @@
 // one-cell suite that evaluates a value.
 //
 //   axis             parameter x                      inside (baseline)          end
-//   noise_level      sensor level                     training level             2 x the test's largest
-//   mask_error       segmentation level               training level             2 x the test's largest
-//   deform_strength  A1 strength (A2 for laptops)     training strength          2 x the test's largest
-//   occlusion        visib_fract window centre        centre of the training     0.1
+//   noise_level      sensor level                     training level             2 x the test's
+//   largest mask_error       segmentation level               training level             2 x the
+//   test's largest deform_strength  A1 strength (A2 for laptops)     training strength          2 x
+//   the test's largest occlusion        visib_fract window centre        centre of the training 0.1
 //                    (window x +- 0.1, occluder       occluders' visib range
 //                    in every frame)
-//   lid_angle_deg    opening window centre (x +- 15°), 90°                       170° ("opening") and
+//   lid_angle_deg    opening window centre (x +- 15°), 90°                       170° ("opening")
+//   and
 //                    laptops only                                                10° ("closing")
 //   family           train -> heldout (categorical)   the training family        heldout
 // The first values searched are the test suite's own values of the axis
@@ -37,7 +38,7 @@ std::vector<std::string> SweepAxisNames(const scene::Suite& test);
 /// frames, and batch `batch`'s seed (the same for every value: common random
 /// numbers). The suite name names the value and batch, so that records of
 /// different batches are different images.
-scene::Suite BreakingSuite(const scene::Suite& test, const BreakingAxis& axis, double value, int batch,
-                           int frames);
+scene::Suite BreakingSuite(const scene::Suite& test, const BreakingAxis& axis, double value,
+                           int batch, int frames);
 
 }  // namespace rbpsim::coverage

@@ -25,7 +25,8 @@ struct ValueData {
   std::vector<int> all;  // 0..images-1
 
   void Add(std::vector<eval::Record> batch) {
-    records.insert(records.end(), std::make_move_iterator(batch.begin()), std::make_move_iterator(batch.end()));
+    records.insert(records.end(), std::make_move_iterator(batch.begin()),
+                   std::make_move_iterator(batch.end()));
     ++batches;
     images = eval::MatchImages(records);
     calc = std::make_unique<eval::ReportedApCalculator>(images);
@@ -44,7 +45,8 @@ double RankQuantile(std::vector<double> v, double q) {
 
 // First crossing of `target` walking outward: t = harshness (|x - inside|),
 // sorted ascending, m = metric; (0, base) is the start. kInf when none.
-double Crossing(double base, double target, const std::vector<double>& t, const std::vector<double>& m) {
+double Crossing(double base, double target, const std::vector<double>& t,
+                const std::vector<double>& m) {
   double t_prev = 0.0, m_prev = base;
   if (m_prev <= target) return 0.0;
   for (size_t i = 0; i < t.size(); ++i) {
@@ -59,12 +61,16 @@ double Crossing(double base, double target, const std::vector<double>& t, const 
 
 void BreakingOptions::Check() const {
   ReportedMetricIndex(metric);
-  if (!(drop > 0 && drop < 100)) ThrowInputError("--drop must be in (0, 100) points (got {})", drop);
+  if (!(drop > 0 && drop < 100))
+    ThrowInputError("--drop must be in (0, 100) points (got {})", drop);
   if (batch < 1) ThrowInputError("--batch must be >= 1 (got {})", batch);
-  if (baseline_batches < 1) ThrowInputError("baseline batches must be >= 1 (got {})", baseline_batches);
-  if (max_frames < batch) ThrowInputError("--max-frames must be >= --batch (got {} < {})", max_frames, batch);
+  if (baseline_batches < 1)
+    ThrowInputError("baseline batches must be >= 1 (got {})", baseline_batches);
+  if (max_frames < batch)
+    ThrowInputError("--max-frames must be >= --batch (got {} < {})", max_frames, batch);
   if (bootstrap < 10) ThrowInputError("--bootstrap must be >= 10 (got {})", bootstrap);
-  if (!(confidence > 0 && confidence < 1)) ThrowInputError("--confidence must be in (0, 1) (got {})", confidence);
+  if (!(confidence > 0 && confidence < 1))
+    ThrowInputError("--confidence must be in (0, 1) (got {})", confidence);
 }
 
 int ReportedMetricIndex(const std::string& name) {
@@ -103,17 +109,19 @@ BreakingPoint FindBreakingPoint(const BreakingAxis& axis, const BreakingOptions&
     v->value = x;
     ValueData& ref = *v;
     values.push_back(std::move(v));
-    std::sort(values.begin(), values.end(), [&](const auto& a, const auto& b) { return harsh(a->value) < harsh(b->value); });
+    std::sort(values.begin(), values.end(),
+              [&](const auto& a, const auto& b) { return harsh(a->value) < harsh(b->value); });
     return ref;
   };
 
   for (int b = 0; b < options.baseline_batches; ++b) add_batch(base);
   std::vector<double> grid = axis.categorical ? std::vector<double>{axis.end} : axis.grid;
-  if (!axis.categorical && std::find(grid.begin(), grid.end(), axis.end) == grid.end()) grid.push_back(axis.end);
+  if (!axis.categorical && std::find(grid.begin(), grid.end(), axis.end) == grid.end())
+    grid.push_back(axis.end);
   for (const double x : grid) {
     if (!axis.categorical && (harsh(x) <= 0 || harsh(x) > span))
-      ThrowInputError("breaking point {}: grid value {} is not between inside {} and end {}", axis.label, x,
-                      axis.inside, axis.end);
+      ThrowInputError("breaking point {}: grid value {} is not between inside {} and end {}",
+                      axis.label, x, axis.inside, axis.end);
     add_batch(value_at(x));
   }
 
@@ -149,13 +157,14 @@ BreakingPoint FindBreakingPoint(const BreakingAxis& axis, const BreakingOptions&
       boot_c.push_back(Crossing(bm0, bm0 - options.drop, t, bm));
       boot_drop_end.push_back(bm0 - bm.back());
     }
-    bp.baseline = {axis.inside, base.batches * options.batch, static_cast<int>(base.records.size()), m0,
-                   RankQuantile(boot_base, tail), RankQuantile(boot_base, 1 - tail)};
+    bp.baseline = {
+        axis.inside, base.batches * options.batch,  static_cast<int>(base.records.size()),
+        m0,          RankQuantile(boot_base, tail), RankQuantile(boot_base, 1 - tail)};
     bp.points.clear();
     for (size_t i = 0; i < values.size(); ++i)
       bp.points.push_back({values[i]->value, values[i]->batches * options.batch,
-                           static_cast<int>(values[i]->records.size()), m[i], RankQuantile(boot_m[i], tail),
-                           RankQuantile(boot_m[i], 1 - tail)});
+                           static_cast<int>(values[i]->records.size()), m[i],
+                           RankQuantile(boot_m[i], tail), RankQuantile(boot_m[i], 1 - tail)});
     bp.target = target;
     bp.found = std::isfinite(c);
     const double c_lo = RankQuantile(boot_c, tail), c_hi = RankQuantile(boot_c, 1 - tail);
@@ -182,7 +191,8 @@ BreakingPoint FindBreakingPoint(const BreakingAxis& axis, const BreakingOptions&
         bp.stop = "interval of the drop excludes the threshold";
         break;
       }
-    } else if (bp.found && std::isfinite(c_hi) && c_hi - c_lo <= axis.tolerance && t[bi] - t_lo <= axis.tolerance) {
+    } else if (bp.found && std::isfinite(c_hi) && c_hi - c_lo <= axis.tolerance &&
+               t[bi] - t_lo <= axis.tolerance) {
       bp.stop = "interval within tolerance";
       break;
     }
@@ -223,8 +233,9 @@ BreakingPoint FindBreakingPoint(const BreakingAxis& axis, const BreakingOptions&
       add_batch(*v);
     }
     // A new value the budget left unevaluated has no frames: drop it.
-    values.erase(std::remove_if(values.begin(), values.end(), [](const auto& v) { return v->batches == 0; }),
-                 values.end());
+    values.erase(
+        std::remove_if(values.begin(), values.end(), [](const auto& v) { return v->batches == 0; }),
+        values.end());
   }
   return bp;
 }

@@ -45,11 +45,11 @@ struct BreakingAxis {
   std::string name;   ///< suite axis ("noise_level", ...)
   std::string label;  ///< for people, e.g. "lid_angle_deg (opening)"
   std::string unit;
-  double inside = 0.0;  ///< baseline value (inside the training support)
-  double end = 1.0;     ///< harshest value searched
-  std::vector<double> grid;  ///< first values evaluated (harsher than inside)
-  double tolerance = 0.1;    ///< interval width at which to stop (x units)
-  bool categorical = false;  ///< two values: inside (0) and end (1)
+  double inside = 0.0;                  ///< baseline value (inside the training support)
+  double end = 1.0;                     ///< harshest value searched
+  std::vector<double> grid;             ///< first values evaluated (harsher than inside)
+  double tolerance = 0.1;               ///< interval width at which to stop (x units)
+  bool categorical = false;             ///< two values: inside (0) and end (1)
   std::string inside_label, end_label;  ///< categorical: the names of the two values
 };
 
@@ -61,7 +61,7 @@ struct BreakingOptions {
   int max_frames = 640;             ///< per axis, baseline included
   int bootstrap = 1000;
   double confidence = 0.95;
-  uint64_t seed = 1;  ///< the bootstrap's
+  uint64_t seed = 1;   ///< the bootstrap's
   void Check() const;  ///< InputError naming the bad field
 };
 

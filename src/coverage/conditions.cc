@@ -62,10 +62,11 @@ Support Classify(const std::vector<Interval>& support, const std::vector<Interva
 
 void FactorCoverage::Add(const std::string& label, const std::vector<Interval>& ask) {
   for (FactorCell& c : cells) {
-    const bool same = c.ask.size() == ask.size() &&
-                      std::equal(c.ask.begin(), c.ask.end(), ask.begin(), [](const Interval& x, const Interval& y) {
-                        return x.lo == y.lo && x.hi == y.hi;
-                      });
+    const bool same =
+        c.ask.size() == ask.size() && std::equal(c.ask.begin(), c.ask.end(), ask.begin(),
+                                                 [](const Interval& x, const Interval& y) {
+                                                   return x.lo == y.lo && x.hi == y.hi;
+                                                 });
     if (same) {
       c.cells.push_back(label);
       return;
@@ -75,8 +76,9 @@ void FactorCoverage::Add(const std::string& label, const std::vector<Interval>& 
 }
 
 int FactorCoverage::Flagged() const {
-  return static_cast<int>(std::count_if(cells.begin(), cells.end(),
-                                        [](const FactorCell& c) { return c.status != Support::kInside; }));
+  return static_cast<int>(std::count_if(cells.begin(), cells.end(), [](const FactorCell& c) {
+    return c.status != Support::kInside;
+  }));
 }
 
 }  // namespace rbpsim::coverage

@@ -49,7 +49,7 @@ struct CoverageRun {
   std::vector<ShapeEntry> shapes;
   std::vector<AugmentationConditions> conditions;
   std::vector<ExamplePair> examples;
-  std::optional<AccuracyRun> accuracy;        ///< with --estimator
+  std::optional<AccuracyRun> accuracy;         ///< with --estimator
   std::vector<BreakingPoint> breaking_points;  ///< with --axis
   std::string estimator;                       ///< for breaking points
   nlohmann::json timing_s = nlohmann::json::object();

@@ -1,9 +1,8 @@
 #include "coverage/point_set.h"
 
-#include <nanoflann.hpp>
-
 #include <algorithm>
 #include <cmath>
+#include <nanoflann.hpp>
 #include <vector>
 
 #include "core/error.h"
@@ -49,7 +48,9 @@ namespace {
 struct Cloud {
   const Points3f* points;
   size_t kdtree_get_point_count() const { return static_cast<size_t>(points->rows()); }
-  float kdtree_get_pt(size_t i, size_t dim) const { return (*points)(static_cast<Eigen::Index>(i), dim); }
+  float kdtree_get_pt(size_t i, size_t dim) const {
+    return (*points)(static_cast<Eigen::Index>(i), dim);
+  }
   template <class BBox>
   bool kdtree_get_bbox(BBox&) const {
     return false;

@@ -11,7 +11,8 @@
 namespace rbpsim::coverage {
 
 Image<uint8_t> RenderPreview(const TriangleMesh& mesh_nocs, const PreviewOptions& options) {
-  if (options.size < 8 || options.size > 2048) ThrowInputError("preview size must be in [8, 2048] (got {})", options.size);
+  if (options.size < 8 || options.size > 2048)
+    ThrowInputError("preview size must be in [8, 2048] (got {})", options.size);
   renderer::Raycaster raycaster;
   const renderer::MeshId mesh = raycaster.AddMesh(mesh_nocs);
   // A camera 1.6 NOCS units away with a field of view of 2 atan(0.5): the
@@ -22,7 +23,8 @@ Image<uint8_t> RenderPreview(const TriangleMesh& mesh_nocs, const PreviewOptions
   camera.fx = camera.fy = options.size;
   camera.cx = camera.cy = 0.5 * options.size - 0.5;
   const double e = options.elevation_deg * M_PI / 180, a = options.azimuth_deg * M_PI / 180;
-  const Vec3d eye = kDistance * Vec3d(std::cos(e) * std::sin(a), std::sin(e), std::cos(e) * std::cos(a));
+  const Vec3d eye =
+      kDistance * Vec3d(std::cos(e) * std::sin(a), std::sin(e), std::cos(e) * std::cos(a));
   renderer::RenderScene scene;
   scene.objects.push_back({mesh, scene::LookAt(eye, Vec3d::Zero(), 0.0).Inverse(), 1.0, 1, 1});
   const renderer::Frame frame = raycaster.Render(scene, camera);
@@ -32,13 +34,15 @@ Image<uint8_t> RenderPreview(const TriangleMesh& mesh_nocs, const PreviewOptions
   for (int v = 0; v < options.size; ++v) {
     for (int u = 0; u < options.size; ++u) {
       if (frame.instance_ids.at(u, v) == 0) continue;
-      const Vec3d n(frame.normals.at(u, v, 0), frame.normals.at(u, v, 1), frame.normals.at(u, v, 2));
+      const Vec3d n(frame.normals.at(u, v, 0), frame.normals.at(u, v, 1),
+                    frame.normals.at(u, v, 2));
       const double shade = 0.35 + 0.65 * std::max(0.0, n.dot(light));
       for (int c = 0; c < 3; ++c) {
         const double nocs = std::clamp(static_cast<double>(frame.nocs.at(u, v, c)), 0.0, 1.0);
         // Lift the NOCS colour off black so dark corners still show their shading.
         const double base = 0.2 + 0.8 * nocs;
-        rgb.at(u, v, c) = static_cast<uint8_t>(std::lround(255 * std::clamp(base * shade, 0.0, 1.0)));
+        rgb.at(u, v, c) =
+            static_cast<uint8_t>(std::lround(255 * std::clamp(base * shade, 0.0, 1.0)));
       }
     }
   }

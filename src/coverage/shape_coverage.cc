@@ -66,9 +66,8 @@ std::vector<ShapeSample> DrawShapes(const ShapeDistribution& d, Category categor
                                      static_cast<uint64_t>(j), surface_key});
     Vec3f lo, hi;
     shape.mesh.Bounds(&lo, &hi);
-    const double opening = shape.articulation.valid
-                               ? shape.articulation.opening_angle / kDeg
-                               : std::numeric_limits<double>::quiet_NaN();
+    const double opening = shape.articulation.valid ? shape.articulation.opening_angle / kDeg
+                                                    : std::numeric_limits<double>::quiet_NaN();
     slots[static_cast<size_t>(j)] =
         ShapeSample{PointSet(SampleSurface(shape.mesh, options.dense_points, surface)),
                     (hi - lo).cast<double>(), opening};
@@ -131,7 +130,8 @@ Nearest NearestByChamfer(const ShapeSample& test, const std::vector<ShapeSample>
     }
     std::vector<size_t> order(block.size());
     std::iota(order.begin(), order.end(), 0);
-    std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return bound[a] < bound[b]; });
+    std::stable_sort(order.begin(), order.end(),
+                     [&](size_t a, size_t b) { return bound[a] < bound[b]; });
     for (const size_t i : order) {
       if (bound[i] >= best.chamfer) break;  // sorted: no later candidate can win
       Partial& p = block[i];
@@ -140,8 +140,10 @@ Nearest NearestByChamfer(const ShapeSample& test, const std::vector<ShapeSample>
       bool abandoned = false;
       while (p.done < std::max(nt, nr)) {
         const int next = p.done + kChunk;
-        if (p.done < nt) p.sum_test += ref.points.SumNearest(test.points.points(), p.done, std::min(next, nt));
-        if (p.done < nr) p.sum_ref += test.points.SumNearest(ref.points.points(), p.done, std::min(next, nr));
+        if (p.done < nt)
+          p.sum_test += ref.points.SumNearest(test.points.points(), p.done, std::min(next, nt));
+        if (p.done < nr)
+          p.sum_ref += test.points.SumNearest(ref.points.points(), p.done, std::min(next, nr));
         p.done = next;
         if (Value(p, nt, nr) >= best.chamfer) {
           abandoned = true;
@@ -170,9 +172,11 @@ CategoryCoverage CompareShapes(Category category, const std::vector<ShapeSample>
   out.references = static_cast<int>(refs.size());
   const size_t n = tests.size();
   std::vector<Nearest> nearest(n);
-  tbb::parallel_for(size_t{0}, n, [&](size_t i) { nearest[i] = NearestByChamfer(tests[i], refs, options); });
+  tbb::parallel_for(size_t{0}, n,
+                    [&](size_t i) { nearest[i] = NearestByChamfer(tests[i], refs, options); });
   out.prefixes = options.prefixes;
-  if (out.prefixes.empty() || out.prefixes.back() != out.references) out.prefixes.push_back(out.references);
+  if (out.prefixes.empty() || out.prefixes.back() != out.references)
+    out.prefixes.push_back(out.references);
   out.mmd_at_prefix.assign(out.prefixes.size(), 0.0);
   for (size_t i = 0; i < n; ++i) {
     out.chamfer.push_back(nearest[i].chamfer);
@@ -192,7 +196,8 @@ CategoryCoverage CompareShapes(Category category, const std::vector<ShapeSample>
   double floor = 0.0;
   for (size_t i = 0; i < floor_samples.size(); ++i)
     floor += Chamfer(tests[i].points, floor_samples[i].points, options.query_points);
-  out.sampling_floor = floor_samples.empty() ? 0.0 : floor / static_cast<double>(floor_samples.size());
+  out.sampling_floor =
+      floor_samples.empty() ? 0.0 : floor / static_cast<double>(floor_samples.size());
   return out;
 }
 
@@ -203,7 +208,8 @@ std::vector<double> ShareWithin(const std::vector<double>& values,
   std::vector<double> out;
   for (const double t : thresholds) {
     const auto k = std::upper_bound(sorted.begin(), sorted.end(), t) - sorted.begin();
-    out.push_back(sorted.empty() ? 0.0 : static_cast<double>(k) / static_cast<double>(sorted.size()));
+    out.push_back(sorted.empty() ? 0.0
+                                 : static_cast<double>(k) / static_cast<double>(sorted.size()));
   }
   return out;
 }

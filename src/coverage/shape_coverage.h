@@ -60,9 +60,9 @@ struct SamplingOptions {
 
 /// One shape reduced to what coverage needs.
 struct ShapeSample {
-  PointSet points;        ///< SamplingOptions::dense_points, NOCS frame
-  Vec3d extents;          ///< NOCS bbox extents (|extents| = 1)
-  double opening_deg;     ///< laptops: opening angle; NaN otherwise
+  PointSet points;     ///< SamplingOptions::dense_points, NOCS frame
+  Vec3d extents;       ///< NOCS bbox extents (|extents| = 1)
+  double opening_deg;  ///< laptops: opening angle; NaN otherwise
 };
 
 /// Shape j of `category` from `d` (see the randomness note above).
@@ -91,13 +91,13 @@ Nearest NearestByChamfer(const ShapeSample& test, const std::vector<ShapeSample>
 struct CategoryCoverage {
   Category category = Category::kBottle;
   int references = 0;
-  std::vector<double> chamfer;      ///< per test shape: CD to the nearest reference
-  std::vector<int> nearest;         ///< its index among the references
-  std::vector<double> box_ratio;    ///< per test shape: smallest BoxRatio to a reference
-  std::vector<double> lid_gap_deg;  ///< laptops: |opening - nearest reference opening|
-  std::vector<int> prefixes;        ///< convergence in K: reference counts ...
+  std::vector<double> chamfer;        ///< per test shape: CD to the nearest reference
+  std::vector<int> nearest;           ///< its index among the references
+  std::vector<double> box_ratio;      ///< per test shape: smallest BoxRatio to a reference
+  std::vector<double> lid_gap_deg;    ///< laptops: |opening - nearest reference opening|
+  std::vector<int> prefixes;          ///< convergence in K: reference counts ...
   std::vector<double> mmd_at_prefix;  ///< ... and the MMD over the test shapes at each
-  double sampling_floor = 0.0;  ///< mean CD between two samplings of the first test shapes
+  double sampling_floor = 0.0;        ///< mean CD between two samplings of the first test shapes
 };
 
 /// Compares `tests` with `refs` (both drawn with `options`); `floor_samples`

@@ -60,7 +60,8 @@ shapes::DeformMode ParseAugmentation(const std::string& text) {
   if (s == "none") return shapes::DeformMode::kNone;
   if (s == "linear") return shapes::DeformMode::kLinear;
   if (s == "nonlinear") return shapes::DeformMode::kNonLinear;
-  ThrowInputError("--aug: unknown augmentation \"{}\" (expected none, linear, nonlinear or all)", text);
+  ThrowInputError("--aug: unknown augmentation \"{}\" (expected none, linear, nonlinear or all)",
+                  text);
 }
 
 const char* AugmentationName(shapes::DeformMode mode) {
@@ -95,7 +96,8 @@ ShapeDistribution TrainDistribution(const scene::Suite& train, shapes::DeformMod
   d.deform = strength > 0 ? aug : shapes::DeformMode::kNone;
   d.deform_options = scene::DeformationOptionsFor(strength);
   if (train.objects.deformation.has_lid_angle)
-    d.lid_angle_deg = {train.objects.deformation.lid_angle_deg.lo, train.objects.deformation.lid_angle_deg.hi};
+    d.lid_angle_deg = {train.objects.deformation.lid_angle_deg.lo,
+                       train.objects.deformation.lid_angle_deg.hi};
   d.triangles = train.objects.triangles;
   return d;
 }
@@ -111,8 +113,9 @@ std::string CellLabel(const scene::CellSpec& cell) {
 
 std::vector<ShapeGroup> TestShapeGroups(const scene::Suite& test, Category category,
                                         const std::vector<shapes::ShapeInstance>& meshes) {
-  const bool own_meshes = std::any_of(meshes.begin(), meshes.end(),
-                                      [&](const shapes::ShapeInstance& m) { return m.category == category; });
+  const bool own_meshes =
+      std::any_of(meshes.begin(), meshes.end(),
+                  [&](const shapes::ShapeInstance& m) { return m.category == category; });
   std::vector<ShapeGroup> groups;
   for (int i = 0; i < test.NumCells(); ++i) {
     const scene::CellSpec cell = test.Cell(i);
@@ -133,7 +136,8 @@ std::vector<ShapeGroup> TestShapeGroups(const scene::Suite& test, Category categ
       label += fmt::format(", lid {}-{} deg", Num(d.lid_angle_deg.lo), Num(d.lid_angle_deg.hi));
     }
     key += fmt::format(";triangles={}", test.objects.triangles);
-    auto it = std::find_if(groups.begin(), groups.end(), [&](const ShapeGroup& g) { return g.key == key; });
+    auto it = std::find_if(groups.begin(), groups.end(),
+                           [&](const ShapeGroup& g) { return g.key == key; });
     if (it != groups.end()) {
       it->cells.push_back(CellLabel(cell));
       continue;
@@ -186,26 +190,49 @@ std::vector<FactorCoverage> CompareConditions(const scene::Suite& train, const s
   std::vector<FactorCoverage> out;
   const scene::CellSpec train_cell = train.Cell(0);
 
-  FactorCoverage noise{"noise_level", "x", {{SensorLevel(train.sensor), SensorLevel(train.sensor)}}, {}, ""};
-  noise.note = fmt::format("sensor level; training model {}, test model {}{}", train.sensor.model.Describe(),
-                           test.sensor.model.Describe(),
+  FactorCoverage noise{
+      "noise_level", "x", {{SensorLevel(train.sensor), SensorLevel(train.sensor)}}, {}, ""};
+  noise.note = fmt::format("sensor level; training model {}, test model {}{}",
+                           train.sensor.model.Describe(), test.sensor.model.Describe(),
                            train.sensor.model.Describe() == test.sensor.model.Describe()
                                ? ""
                                : " (different models: levels are not comparable)");
-  FactorCoverage visib{"visib_fract", "", VisibSupport(train.occluders), {},
+  FactorCoverage visib{"visib_fract",
+                       "",
+                       VisibSupport(train.occluders),
+                       {},
                        "target visible fraction of occluded objects (1 = no occluder)"};
   const MaskMagnitudes tm = Mask(train.segmentation.options, train.segmentation.level);
-  FactorCoverage dilate{"mask.dilate_px", "px", {tm.dilate}, {}, "detector mask offset range (level x dilate_px)"};
-  FactorCoverage jitter{"mask.jitter_px", "px", {{tm.jitter, tm.jitter}}, {}, "boundary jitter std (level x jitter_px)"};
-  FactorCoverage bleed_bg{"mask.bleed_background_px", "px", {{tm.bleed_background, tm.bleed_background}}, {},
+  FactorCoverage dilate{
+      "mask.dilate_px", "px", {tm.dilate}, {}, "detector mask offset range (level x dilate_px)"};
+  FactorCoverage jitter{"mask.jitter_px",
+                        "px",
+                        {{tm.jitter, tm.jitter}},
+                        {},
+                        "boundary jitter std (level x jitter_px)"};
+  FactorCoverage bleed_bg{"mask.bleed_background_px",
+                          "px",
+                          {{tm.bleed_background, tm.bleed_background}},
+                          {},
                           "growth into the background"};
-  FactorCoverage bleed_behind{"mask.bleed_behind_px", "px", {{tm.bleed_behind, tm.bleed_behind}}, {},
+  FactorCoverage bleed_behind{"mask.bleed_behind_px",
+                              "px",
+                              {{tm.bleed_behind, tm.bleed_behind}},
+                              {},
                               "growth into objects behind"};
-  FactorCoverage miss{"mask.miss_prob", "", {{tm.miss, tm.miss}}, {}, "missed-detection probability"};
-  FactorCoverage distance{"camera_distance", "m",
-                          {{train.camera_pose.distance_m.lo, train.camera_pose.distance_m.hi}}, {}, ""};
-  FactorCoverage elevation{"camera_elevation", "deg",
-                           {{train.camera_pose.elevation_deg.lo, train.camera_pose.elevation_deg.hi}}, {}, ""};
+  FactorCoverage miss{
+      "mask.miss_prob", "", {{tm.miss, tm.miss}}, {}, "missed-detection probability"};
+  FactorCoverage distance{"camera_distance",
+                          "m",
+                          {{train.camera_pose.distance_m.lo, train.camera_pose.distance_m.hi}},
+                          {},
+                          ""};
+  FactorCoverage elevation{
+      "camera_elevation",
+      "deg",
+      {{train.camera_pose.elevation_deg.lo, train.camera_pose.elevation_deg.hi}},
+      {},
+      ""};
   const bool train_meshes = !train.objects.meshes.empty();
   const bool test_meshes = !test.objects.meshes.empty();
   scene::DeformationSpec train_deform = train_cell.deformation;
@@ -213,22 +240,36 @@ std::vector<FactorCoverage> CompareConditions(const scene::Suite& train, const s
                       : aug == shapes::DeformMode::kNonLinear ? scene::DeformMode::kNonLinear
                                                               : scene::DeformMode::kNone;
   const Interval train_opening = OpeningRange(train_cell.family, train_deform, train_meshes);
-  FactorCoverage lid{"lid_angle_deg", "deg", {train_opening}, {},
-                     "laptop opening angle: family range, widened by A2 when the augmentation is nonlinear"};
+  FactorCoverage lid{
+      "lid_angle_deg",
+      "deg",
+      {train_opening},
+      {},
+      "laptop opening angle: family range, widened by A2 when the augmentation is nonlinear"};
   const double s_train = train_deform.strength;
   auto strength_support = [&](shapes::DeformMode m) {
     return std::vector<Interval>{{0.0, (aug == m && s_train > 0) ? s_train : 0.0}};
   };
-  FactorCoverage linear{"deform_strength.linear", "x", strength_support(shapes::DeformMode::kLinear), {},
+  FactorCoverage linear{"deform_strength.linear",
+                        "x",
+                        strength_support(shapes::DeformMode::kLinear),
+                        {},
                         "FS-Net linear scaling; strength 1 = the training ranges"};
-  FactorCoverage nonlinear{"deform_strength.nonlinear", "x", strength_support(shapes::DeformMode::kNonLinear),
-                           {}, "A1 (A2 for laptops); strength 1 = the training ranges"};
+  FactorCoverage nonlinear{"deform_strength.nonlinear",
+                           "x",
+                           strength_support(shapes::DeformMode::kNonLinear),
+                           {},
+                           "A1 (A2 for laptops); strength 1 = the training ranges"};
   auto family_value = [](const std::string& f, bool meshes) {
-    const double v = meshes ? 2.0 : (shapes::ParseFamily(f) == shapes::Family::kHeldOut ? 1.0 : 0.0);
+    const double v =
+        meshes ? 2.0 : (shapes::ParseFamily(f) == shapes::Family::kHeldOut ? 1.0 : 0.0);
     return std::vector<Interval>{{v, v}};
   };
-  FactorCoverage family{"family", "0 train, 1 heldout, 2 files", family_value(train.objects.family, train_meshes),
-                        {}, "shape source"};
+  FactorCoverage family{"family",
+                        "0 train, 1 heldout, 2 files",
+                        family_value(train.objects.family, train_meshes),
+                        {},
+                        "shape source"};
 
   for (int i = 0; i < test.NumCells(); ++i) {
     const scene::CellSpec c = test.Cell(i);
@@ -252,8 +293,8 @@ std::vector<FactorCoverage> CompareConditions(const scene::Suite& train, const s
   const std::string all = "all cells";
   distance.Add(all, {{test.camera_pose.distance_m.lo, test.camera_pose.distance_m.hi}});
   elevation.Add(all, {{test.camera_pose.elevation_deg.lo, test.camera_pose.elevation_deg.hi}});
-  for (FactorCoverage* f : {&noise, &visib, &dilate, &jitter, &bleed_bg, &bleed_behind, &miss, &distance,
-                            &elevation, &lid, &linear, &nonlinear, &family})
+  for (FactorCoverage* f : {&noise, &visib, &dilate, &jitter, &bleed_bg, &bleed_behind, &miss,
+                            &distance, &elevation, &lid, &linear, &nonlinear, &family})
     out.push_back(std::move(*f));
   return out;
 }

@@ -34,7 +34,8 @@ double Sigmoid(double eta) {
 double LogisticFit::operator()(double x) const { return Sigmoid(intercept + slope * x); }
 
 LogisticFit FitLogistic(const std::vector<double>& x, const std::vector<int>& y, double ridge) {
-  if (x.size() != y.size() || x.empty()) ThrowInputError("logistic fit: need as many outcomes as covariates (>= 1)");
+  if (x.size() != y.size() || x.empty())
+    ThrowInputError("logistic fit: need as many outcomes as covariates (>= 1)");
   const double n = static_cast<double>(x.size());
   const double mean = std::accumulate(x.begin(), x.end(), 0.0) / n;
   double var = 0.0;
@@ -44,7 +45,8 @@ LogisticFit FitLogistic(const std::vector<double>& x, const std::vector<int>& y,
   const double sd = constant ? 1.0 : std::sqrt(var);
   std::vector<double> z(x.size());
   for (size_t i = 0; i < x.size(); ++i) {
-    if (y[i] != 0 && y[i] != 1) ThrowInputError("logistic fit: outcomes must be 0 or 1 (got {})", y[i]);
+    if (y[i] != 0 && y[i] != 1)
+      ThrowInputError("logistic fit: outcomes must be 0 or 1 (got {})", y[i]);
     z[i] = constant ? 0.0 : (x[i] - mean) / sd;
   }
   // Newton on the strictly concave penalised likelihood, halving steps that do
@@ -86,7 +88,8 @@ LogisticFit FitLogistic(const std::vector<double>& x, const std::vector<int>& y,
 
 void TrendOptions::Check() const {
   if (bootstrap < 1) ThrowInputError("bootstrap resamples must be >= 1 (got {})", bootstrap);
-  if (!(confidence > 0 && confidence < 1)) ThrowInputError("confidence must be in (0, 1) (got {})", confidence);
+  if (!(confidence > 0 && confidence < 1))
+    ThrowInputError("confidence must be in (0, 1) (got {})", confidence);
   if (bins < 1) ThrowInputError("bins must be >= 1 (got {})", bins);
   if (grid < 2) ThrowInputError("grid must be >= 2 (got {})", grid);
 }
@@ -100,12 +103,12 @@ double Quantile(std::vector<double> v, double q) {
   return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
 }
 
-Trend FitTrend(const std::vector<double>& x, const std::vector<int>& y, const std::vector<int64_t>& clusters,
-               const TrendOptions& options) {
+Trend FitTrend(const std::vector<double>& x, const std::vector<int>& y,
+               const std::vector<int64_t>& clusters, const TrendOptions& options) {
   options.Check();
   if (x.empty() || x.size() != y.size() || x.size() != clusters.size())
-    ThrowInputError("trend: need one outcome and one cluster per covariate (got {}, {}, {})", x.size(), y.size(),
-                    clusters.size());
+    ThrowInputError("trend: need one outcome and one cluster per covariate (got {}, {}, {})",
+                    x.size(), y.size(), clusters.size());
   Trend t;
   t.n = static_cast<int>(x.size());
   t.passes = std::accumulate(y.begin(), y.end(), 0);
@@ -136,7 +139,8 @@ Trend FitTrend(const std::vector<double>& x, const std::vector<int>& y, const st
     bx.clear();
     by.clear();
     for (size_t k = 0; k < members.size(); ++k) {
-      const auto& m = members[static_cast<size_t>(rng.UniformInt(0, static_cast<int64_t>(members.size()) - 1))];
+      const auto& m =
+          members[static_cast<size_t>(rng.UniformInt(0, static_cast<int64_t>(members.size()) - 1))];
       for (const int i : m) {
         bx.push_back(x[static_cast<size_t>(i)]);
         by.push_back(y[static_cast<size_t>(i)]);
@@ -149,9 +153,9 @@ Trend FitTrend(const std::vector<double>& x, const std::vector<int>& y, const st
   const double tail = 0.5 * (1 - options.confidence);
   t.slope_lo = Quantile(slopes, tail);
   t.slope_hi = Quantile(slopes, 1 - tail);
-  t.share_slope_negative =
-      static_cast<double>(std::count_if(slopes.begin(), slopes.end(), [](double s) { return s < 0; })) /
-      static_cast<double>(slopes.size());
+  t.share_slope_negative = static_cast<double>(std::count_if(slopes.begin(), slopes.end(),
+                                                             [](double s) { return s < 0; })) /
+                           static_cast<double>(slopes.size());
   for (auto& c : curves) {
     t.band_lo.push_back(Quantile(c, tail));
     t.band_hi.push_back(Quantile(c, 1 - tail));

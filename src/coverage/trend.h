@@ -31,7 +31,8 @@ struct LogisticFit {
 /// Maximum penalised likelihood fit. `ridge` is the penalty on the coefficients
 /// of the standardised covariate ((x - mean) / sd), in units of log-likelihood
 /// per coefficient squared. Needs x.size() == y.size() >= 1 and y_i in {0, 1}.
-LogisticFit FitLogistic(const std::vector<double>& x, const std::vector<int>& y, double ridge = 1e-3);
+LogisticFit FitLogistic(const std::vector<double>& x, const std::vector<int>& y,
+                        double ridge = 1e-3);
 
 struct TrendOptions {
   int bootstrap = 1000;      ///< cluster resamples
@@ -62,8 +63,8 @@ struct Trend {
 /// The fit, its cluster-bootstrap band and the Wilson bins. `clusters[i]` is
 /// the cluster id of observation i (any integers). Deterministic for a seed.
 /// Throws InputError for mismatched sizes or an empty sample.
-Trend FitTrend(const std::vector<double>& x, const std::vector<int>& y, const std::vector<int64_t>& clusters,
-               const TrendOptions& options = {});
+Trend FitTrend(const std::vector<double>& x, const std::vector<int>& y,
+               const std::vector<int64_t>& clusters, const TrendOptions& options = {});
 
 /// q-quantile (numpy's linear interpolation) of `v` (copied, sorted); NaN when empty.
 double Quantile(std::vector<double> v, double q);

@@ -97,8 +97,9 @@ std::string EncodeRows(const uint8_t* samples, int w, int h, int channels, int b
     }
   }
   z_stream zs{};
-  RBPSIM_CHECK_EQ(deflateInit2(&zs, level, Z_DEFLATED, 15, 8, level == 0 ? Z_DEFAULT_STRATEGY : strategy),
-                  Z_OK);
+  RBPSIM_CHECK_EQ(
+      deflateInit2(&zs, level, Z_DEFLATED, 15, 8, level == 0 ? Z_DEFAULT_STRATEGY : strategy),
+      Z_OK);
   std::string compressed(deflateBound(&zs, raw.size()), '\0');
   zs.next_in = reinterpret_cast<Bytef*>(raw.data());
   zs.avail_in = static_cast<uInt>(raw.size());

@@ -120,8 +120,8 @@ DatasetFrame BopReader::Read(const std::string& scene, int im_id) const {
       if (models.contains(obj)) {
         const json& m = models.at(obj);
         const std::string model = fmt::format("{}: obj_id {}", models_path.string(), obj);
-        box.size = PositiveSize(Vec3d(m.at("size_x"), m.at("size_y"), m.at("size_z")), model) /
-                   1000.0;
+        box.size =
+            PositiveSize(Vec3d(m.at("size_x"), m.at("size_y"), m.at("size_z")), model) / 1000.0;
         const Vec3d lo(m.at("min_x"), m.at("min_y"), m.at("min_z"));
         if (!lo.allFinite()) ThrowInputError("{}: min_x/y/z must be finite", model);
         centre = lo / 1000.0 + 0.5 * box.size;
@@ -139,8 +139,8 @@ DatasetFrame BopReader::Read(const std::string& scene, int im_id) const {
       if (i < infos.size()) o.visib_fract = infos[i].at("visib_fract").get<double>();
       if (has_extras) {
         const json& e = extras[i];
-        const std::string extra = fmt::format("{}: image {} object {}",
-                                              extras_path.string(), im_id, i);
+        const std::string extra =
+            fmt::format("{}: image {} object {}", extras_path.string(), im_id, i);
         o.category = CategoryAt(e.at("category_id").get<int>(), extra);
         box.size = PositiveSize(Vec3(e.at("size"), extra + " size"), extra + " size");
         o.scale = e.at("scale").get<double>();

@@ -62,7 +62,8 @@ class StringIStream : public Imf::IStream {
   uint64_t pos_ = 0;
 };
 
-void CheckChannels(const fs::path& path, const std::vector<std::string>& channels, int image_channels) {
+void CheckChannels(const fs::path& path, const std::vector<std::string>& channels,
+                   int image_channels) {
   if (channels.empty()) ThrowInputError("{}: no EXR channel names given", path.string());
   if (static_cast<int>(channels.size()) != image_channels) {
     ThrowInputError("{}: {} channel names for an image of {} channels", path.string(),
@@ -80,7 +81,8 @@ void WriteExr(const fs::path& path, const Image<float>& image,
               const std::vector<std::string>& channels) {
   CheckChannels(path, channels, image.channels);
   if (image.width <= 0 || image.height <= 0) {
-    ThrowInputError("{}: cannot write an empty {}x{} EXR", path.string(), image.width, image.height);
+    ThrowInputError("{}: cannot write an empty {}x{} EXR", path.string(), image.width,
+                    image.height);
   }
   StringOStream stream;
   try {
@@ -123,7 +125,8 @@ void CheckChannelList(const std::string& bytes, size_t pos, size_t end, const fs
       return;
     }
     pos = name_end + 1 + 16;  // pixel type, pLinear + reserved, x and y sampling
-    if (pos > end) ThrowInputError("{}: EXR channel list runs past its declared size", path.string());
+    if (pos > end)
+      ThrowInputError("{}: EXR channel list runs past its declared size", path.string());
   }
 }
 
@@ -141,13 +144,30 @@ void CheckPreview(const std::string& bytes, size_t pos, size_t end, const fs::pa
 // declaring 272 bytes; OpenEXR read 16 and went on inside its value), so their
 // declared size must be the size of their value.
 int FixedAttributeSize(const std::string& type) {
-  static const std::map<std::string, int> kSizes = {
-      {"box2i", 16}, {"box2f", 16}, {"v2i", 8},         {"v2f", 8},     {"v2d", 16},
-      {"v3i", 12},   {"v3f", 12},   {"v3d", 24},        {"m33f", 36},   {"m33d", 72},
-      {"m44f", 64},  {"m44d", 128}, {"float", 4},       {"double", 8},  {"int", 4},
-      {"compression", 1}, {"lineOrder", 1}, {"envmap", 1}, {"deepImageState", 1},
-      {"chromaticities", 32}, {"keycode", 28}, {"timecode", 8}, {"rational", 8},
-      {"tiledesc", 9}};
+  static const std::map<std::string, int> kSizes = {{"box2i", 16},
+                                                    {"box2f", 16},
+                                                    {"v2i", 8},
+                                                    {"v2f", 8},
+                                                    {"v2d", 16},
+                                                    {"v3i", 12},
+                                                    {"v3f", 12},
+                                                    {"v3d", 24},
+                                                    {"m33f", 36},
+                                                    {"m33d", 72},
+                                                    {"m44f", 64},
+                                                    {"m44d", 128},
+                                                    {"float", 4},
+                                                    {"double", 8},
+                                                    {"int", 4},
+                                                    {"compression", 1},
+                                                    {"lineOrder", 1},
+                                                    {"envmap", 1},
+                                                    {"deepImageState", 1},
+                                                    {"chromaticities", 32},
+                                                    {"keycode", 28},
+                                                    {"timecode", 8},
+                                                    {"rational", 8},
+                                                    {"tiledesc", 9}};
   const auto it = kSizes.find(type);
   return it == kSizes.end() ? 0 : it->second;
 }
@@ -256,11 +276,11 @@ Image<float> ReadExr(const fs::path& path, const std::vector<std::string>& chann
       // positive origin), and forming it by pointer arithmetic is undefined
       // behaviour (UBSan pointer-overflow, found by fuzz_exr with min.x < 0:
       // fuzz/regression/exr/negative_window_origin).
-      const uintptr_t origin = static_cast<uintptr_t>(
-          static_cast<int64_t>(window.min.x) * static_cast<int64_t>(xs) +
-          static_cast<int64_t>(window.min.y) * static_cast<int64_t>(ys));
-      char* base = reinterpret_cast<char*>(
-          reinterpret_cast<uintptr_t>(image.data.data() + c) - origin);
+      const uintptr_t origin =
+          static_cast<uintptr_t>(static_cast<int64_t>(window.min.x) * static_cast<int64_t>(xs) +
+                                 static_cast<int64_t>(window.min.y) * static_cast<int64_t>(ys));
+      char* base =
+          reinterpret_cast<char*>(reinterpret_cast<uintptr_t>(image.data.data() + c) - origin);
       buffer.insert(channels[c], Imf::Slice(Imf::FLOAT, base, xs, ys));
     }
     file.setFrameBuffer(buffer);
@@ -271,9 +291,7 @@ Image<float> ReadExr(const fs::path& path, const std::vector<std::string>& chann
   }
 }
 
-void WriteDepthExr(const fs::path& path, const DepthImage& depth) {
-  WriteExr(path, depth, {"Z"});
-}
+void WriteDepthExr(const fs::path& path, const DepthImage& depth) { WriteExr(path, depth, {"Z"}); }
 DepthImage ReadDepthExr(const fs::path& path) { return ReadExr(path, {"Z"}); }
 
 void WriteNocsExr(const fs::path& path, const Image<float>& nocs) {
@@ -286,14 +304,16 @@ void WriteLabelPng16(const fs::path& path, const LabelImage& labels, int level) 
     ThrowInputError("{}: label PNG needs a non-empty 1-channel image ({}x{}x{})", path.string(),
                     labels.width, labels.height, labels.channels);
   }
-  if (level < 0 || level > 9) ThrowInputError("{}: PNG level must be 0-9 (got {})", path.string(), level);
+  if (level < 0 || level > 9)
+    ThrowInputError("{}: PNG level must be 0-9 (got {})", path.string(), level);
   const cv::Mat mat(labels.height, labels.width, CV_16UC1,
                     const_cast<uint16_t*>(labels.data.data()));
   std::vector<uchar> bytes;
   if (!cv::imencode(".png", mat, bytes, {cv::IMWRITE_PNG_COMPRESSION, level})) {
     ThrowInputError("{}: PNG encoding failed", path.string());
   }
-  WriteFileAtomic(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+  WriteFileAtomic(path,
+                  std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
 }
 
 void CheckPngHeader(const std::string& bytes, const std::string& what) {
@@ -314,8 +334,7 @@ void CheckPngHeader(const std::string& bytes, const std::string& what) {
 LabelImage ReadLabelPng16(const fs::path& path) {
   const std::string bytes = ReadFile(path);
   CheckPngHeader(bytes, path.string());
-  const cv::Mat raw(1, static_cast<int>(bytes.size()), CV_8UC1,
-                    const_cast<char*>(bytes.data()));
+  const cv::Mat raw(1, static_cast<int>(bytes.size()), CV_8UC1, const_cast<char*>(bytes.data()));
   cv::Mat mat;
   try {
     mat = cv::imdecode(raw, cv::IMREAD_UNCHANGED);

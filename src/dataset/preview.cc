@@ -14,8 +14,7 @@ void CheckSameSize(const DepthImage& depth, const LabelImage& ids) {
   if (depth.width != ids.width || depth.height != ids.height || depth.channels != 1 ||
       ids.channels != 1) {
     ThrowInputError("preview: depth {}x{}x{} and ids {}x{}x{} must be same-size single-channel",
-                    depth.width, depth.height, depth.channels, ids.width, ids.height,
-                    ids.channels);
+                    depth.width, depth.height, depth.channels, ids.width, ids.height, ids.channels);
   }
 }
 
@@ -76,12 +75,36 @@ void IdColour(uint16_t id, uint8_t rgb[3]) {
   const double p = val * (1 - s), q = val * (1 - s * f), t = val * (1 - s * (1 - f));
   double r, g, b;
   switch (sector % 6) {
-    case 0: r = val; g = t; b = p; break;
-    case 1: r = q; g = val; b = p; break;
-    case 2: r = p; g = val; b = t; break;
-    case 3: r = p; g = q; b = val; break;
-    case 4: r = t; g = p; b = val; break;
-    default: r = val; g = p; b = q; break;
+    case 0:
+      r = val;
+      g = t;
+      b = p;
+      break;
+    case 1:
+      r = q;
+      g = val;
+      b = p;
+      break;
+    case 2:
+      r = p;
+      g = val;
+      b = t;
+      break;
+    case 3:
+      r = p;
+      g = q;
+      b = val;
+      break;
+    case 4:
+      r = t;
+      g = p;
+      b = val;
+      break;
+    default:
+      r = val;
+      g = p;
+      b = q;
+      break;
   }
   rgb[0] = static_cast<uint8_t>(std::lround(255 * r));
   rgb[1] = static_cast<uint8_t>(std::lround(255 * g));
@@ -97,17 +120,16 @@ Image<uint8_t> InstancePreview(const DepthImage& depth, const LabelImage& ids) {
     for (int u = 0; u < depth.width; ++u) {
       const float z = depth.at(u, v);
       // Near = bright grey, far = dark grey, no hit = black.
-      const float grey = z > 0.0f ? (hi > lo ? 230.0f - 170.0f * (z - lo) / (hi - lo) : 200.0f)
-                                  : 0.0f;
+      const float grey =
+          z > 0.0f ? (hi > lo ? 230.0f - 170.0f * (z - lo) / (hi - lo) : 200.0f) : 0.0f;
       const uint16_t id = ids.at(u, v);
       if (id == 0) {
         for (int k = 0; k < 3; ++k) out.at(u, v, k) = static_cast<uint8_t>(std::lround(grey));
         continue;
       }
-      const bool edge = (u > 0 && ids.at(u - 1, v) != id) ||
-                        (u + 1 < ids.width && ids.at(u + 1, v) != id) ||
-                        (v > 0 && ids.at(u, v - 1) != id) ||
-                        (v + 1 < ids.height && ids.at(u, v + 1) != id);
+      const bool edge =
+          (u > 0 && ids.at(u - 1, v) != id) || (u + 1 < ids.width && ids.at(u + 1, v) != id) ||
+          (v > 0 && ids.at(u, v - 1) != id) || (v + 1 < ids.height && ids.at(u, v + 1) != id);
       uint8_t c[3];
       IdColour(id, c);
       for (int k = 0; k < 3; ++k) {
@@ -133,7 +155,8 @@ void WritePreviewPng(const fs::path& path, const Image<uint8_t>& rgb) {
   }
   std::vector<uchar> bytes;
   if (!cv::imencode(".png", bgr, bytes)) ThrowInputError("{}: PNG encoding failed", path.string());
-  WriteFileAtomic(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+  WriteFileAtomic(path,
+                  std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
 }
 
 }  // namespace rbpsim::dataset

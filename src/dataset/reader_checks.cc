@@ -29,8 +29,7 @@ template void CheckImageMatchesCamera(const Image<uint8_t>&, const Camera&, int,
                                       const std::string&);
 template void CheckImageMatchesCamera(const Image<uint16_t>&, const Camera&, int,
                                       const std::string&);
-template void CheckImageMatchesCamera(const Image<float>&, const Camera&, int,
-                                      const std::string&);
+template void CheckImageMatchesCamera(const Image<float>&, const Camera&, int, const std::string&);
 
 void CheckCamera(const Camera& camera, const std::string& where) {
   try {

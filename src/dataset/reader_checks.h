@@ -4,10 +4,9 @@
 // so a hostile or broken file is an InputError naming it (exit 2), never a
 // read past a buffer.
 
+#include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
-
-#include <nlohmann/json.hpp>
 
 #include "core/camera.h"
 #include "core/category.h"

@@ -56,8 +56,10 @@ std::unique_ptr<PoseEstimator> MakeEstimator(const EstimatorOptions& o) {
   }
   if (o.name.rfind("exec:", 0) == 0)
     return std::make_unique<ExecEstimator>(ExecOptions{o.name.substr(5), o.exec_timeout_s});
-  ThrowInputError("--estimator {}: unknown (use oracle, icp, rbp:PATH, torchscript:PATH or "
-                  "exec:COMMAND)", o.name);
+  ThrowInputError(
+      "--estimator {}: unknown (use oracle, icp, rbp:PATH, torchscript:PATH or "
+      "exec:COMMAND)",
+      o.name);
 }
 
 }  // namespace rbpsim::harness

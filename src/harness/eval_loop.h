@@ -36,9 +36,9 @@ namespace rbpsim::harness {
 /// estimator, frames, timing; the commit is filled in by WriteEvalFolder).
 struct EvalRun {
   std::vector<eval::Record> records;
-  report::RunInfo info;  ///< info.num_frames: the frames evaluated (this shard's)
-  Shard shard;           ///< which frames of the frame set were evaluated
-  int frames_total = 0;  ///< frames in the frame set (all shards)
+  report::RunInfo info;                ///< info.num_frames: the frames evaluated (this shard's)
+  Shard shard;                         ///< which frames of the frame set were evaluated
+  int frames_total = 0;                ///< frames in the frame set (all shards)
   std::vector<ExampleFrame> examples;  ///< suite runs: the report's example frames
 };
 

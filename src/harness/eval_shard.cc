@@ -297,8 +297,8 @@ MergeResult MergeEvalShards(const fs::path& out, const std::vector<fs::path>& sh
     for (int i = 0; i < count && missing.size() < 8; ++i)
       if (!by_index.count(i)) missing.push_back(Shard{i, count}.ToString());
     ThrowInputError("merge: shard{} {}{} missing (got {} of {} folders)", absent > 1 ? "s" : "",
-                    fmt::join(missing, ", "), absent > missing.size() ? ", ..." : "",
-                    shards.size(), count);
+                    fmt::join(missing, ", "), absent > missing.size() ? ", ..." : "", shards.size(),
+                    count);
   }
 
   EvalRun merged;

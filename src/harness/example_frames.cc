@@ -1,14 +1,13 @@
 #include "harness/example_frames.h"
 
 #include <fmt/format.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <set>
-
-#include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
 
 #include "core/image.h"
 #ifdef RBPSIM_HARNESS_HAVE_PNG
@@ -115,9 +114,9 @@ std::vector<ExampleFrame> RenderExampleFrames(const scene::FrameSynthesizer& syn
   auto worst = [&](const char* why, auto error) {
     std::vector<const eval::Record*> sorted = predicted;
     // Largest error first; ties by (frame, instance), so the choice is deterministic.
-    std::stable_sort(sorted.begin(), sorted.end(), [&](const eval::Record* a, const eval::Record* b) {
-      return error(*a) > error(*b);
-    });
+    std::stable_sort(
+        sorted.begin(), sorted.end(),
+        [&](const eval::Record* a, const eval::Record* b) { return error(*a) > error(*b); });
     int taken = 0;
     for (const eval::Record* r : sorted) {
       if (taken >= options.worst) break;
@@ -132,22 +131,22 @@ std::vector<ExampleFrame> RenderExampleFrames(const scene::FrameSynthesizer& syn
 
   tbb::task_arena arena(std::max(options.threads, 1));
   arena.execute([&] {
-  tbb::parallel_for(size_t{0}, examples.size(), [&](size_t index) {
-    ExampleFrame& e = examples[index];
-    const scene::Observation obs = synthesizer.Synthesize(e.frame);
-    Image<uint8_t> image = ColourDepth(obs.depth);
-    // Thin boxes for every object, then the object of interest thick on top.
-    for (int pass = 0; pass < 2; ++pass)
-      for (const eval::Record& r : records) {
-        if (r.frame != e.frame) continue;
-        const bool focus = r.instance == e.instance;
-        if ((pass == 1) != focus) continue;
-        const int radius = focus ? 2 : (e.instance < 0 ? 1 : 0);
-        DrawBox(image, obs.camera, r.gt, radius, {40, 220, 70});
-        if (r.has_prediction) DrawBox(image, obs.camera, r.pred, radius, {235, 40, 40});
-      }
-    e.png = Encode(image);
-  });
+    tbb::parallel_for(size_t{0}, examples.size(), [&](size_t index) {
+      ExampleFrame& e = examples[index];
+      const scene::Observation obs = synthesizer.Synthesize(e.frame);
+      Image<uint8_t> image = ColourDepth(obs.depth);
+      // Thin boxes for every object, then the object of interest thick on top.
+      for (int pass = 0; pass < 2; ++pass)
+        for (const eval::Record& r : records) {
+          if (r.frame != e.frame) continue;
+          const bool focus = r.instance == e.instance;
+          if ((pass == 1) != focus) continue;
+          const int radius = focus ? 2 : (e.instance < 0 ? 1 : 0);
+          DrawBox(image, obs.camera, r.gt, radius, {40, 220, 70});
+          if (r.has_prediction) DrawBox(image, obs.camera, r.pred, radius, {235, 40, 40});
+        }
+      e.png = Encode(image);
+    });
   });
   return examples;
 }
@@ -159,8 +158,9 @@ void WriteExampleFrames(const fs::path& dir, const std::vector<ExampleFrame>& ex
   nlohmann::json list = nlohmann::json::array();
   for (const ExampleFrame& e : examples) {
     WriteFileAtomic(dir / e.file, e.png);
-    nlohmann::json j = {{"file", e.file}, {"frame", e.frame}, {"instance", e.instance},
-                        {"why", e.why},   {"category", nullptr}, {"rotation_deg", nullptr},
+    nlohmann::json j = {{"file", e.file},           {"frame", e.frame},
+                        {"instance", e.instance},   {"why", e.why},
+                        {"category", nullptr},      {"rotation_deg", nullptr},
                         {"translation_cm", nullptr}};
     for (const eval::Record& r : records)
       if (r.frame == e.frame && r.instance == e.instance) {

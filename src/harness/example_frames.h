@@ -32,8 +32,8 @@ struct ExampleFrame {
 };
 
 struct ExampleOptions {
-  int fixed = 3;  ///< the first frames
-  int worst = 3;  ///< objects per error kind
+  int fixed = 3;    ///< the first frames
+  int worst = 3;    ///< objects per error kind
   int threads = 1;  ///< frames synthesized in parallel
 };
 

@@ -65,7 +65,8 @@ PoseEstimate ParseExecAnswer(const std::string& line, int64_t id, const std::str
   } catch (const json::exception&) {  // parse_error, or out_of_range: "1e309"
     ThrowInputError("{}: the answer is not JSON: \"{}\"", where, Excerpt(line));
   }
-  if (!j.is_object()) ThrowInputError("{}: the answer is not a JSON object: \"{}\"", where, Excerpt(line));
+  if (!j.is_object())
+    ThrowInputError("{}: the answer is not a JSON object: \"{}\"", where, Excerpt(line));
   if (!j.contains("id") || !j["id"].is_number_integer() || j["id"].get<int64_t>() != id)
     ThrowInputError("{}: the answer must carry \"id\": {} (got \"{}\")", where, id, Excerpt(line));
   PoseEstimate e;
@@ -76,7 +77,8 @@ PoseEstimate ParseExecAnswer(const std::string& line, int64_t id, const std::str
     return e;
   }
   for (const char* key : {"R", "t", "s"})
-    if (!j.contains(key)) ThrowInputError("{}: the answer has no \"{}\" (nor \"failure\")", where, key);
+    if (!j.contains(key))
+      ThrowInputError("{}: the answer has no \"{}\" (nor \"failure\")", where, key);
   const json& R = j["R"];
   if (!R.is_array() || R.size() != 3)
     ThrowInputError("{}: \"R\" must be 3 rows of 3 numbers", where);
@@ -151,8 +153,8 @@ struct ExecEstimator::Impl {
   }
 
   [[noreturn]] void TimedOut(const std::string& where) {
-    Fail(fmt::format("{}: no answer within {} s (--exec-timeout); the estimator was killed",
-                     where, options.timeout_s));
+    Fail(fmt::format("{}: no answer within {} s (--exec-timeout); the estimator was killed", where,
+                     options.timeout_s));
   }
 
   int Remaining(Clock::time_point deadline) const {
@@ -219,8 +221,8 @@ ExecEstimator::ExecEstimator(const ExecOptions& options) : impl_(std::make_uniqu
   posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP);
   posix_spawnattr_setpgroup(&attr, 0);
   const char* argv[] = {"sh", "-c", options.command.c_str(), nullptr};
-  const int rc = posix_spawn(&impl_->pid, "/bin/sh", &actions, &attr,
-                             const_cast<char* const*>(argv), environ);
+  const int rc =
+      posix_spawn(&impl_->pid, "/bin/sh", &actions, &attr, const_cast<char* const*>(argv), environ);
   posix_spawnattr_destroy(&attr);
   posix_spawn_file_actions_destroy(&actions);
   close(in[0]);

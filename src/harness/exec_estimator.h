@@ -28,8 +28,8 @@
 namespace rbpsim::harness {
 
 struct ExecOptions {
-  std::string command;     ///< passed to /bin/sh -c
-  double timeout_s = 60;   ///< per request (write + answer)
+  std::string command;    ///< passed to /bin/sh -c
+  double timeout_s = 60;  ///< per request (write + answer)
 };
 
 class ExecEstimator : public PoseEstimator {

@@ -1,13 +1,12 @@
 #include "pose/checkpoint.h"
 
-#include <new>
-
 #include <caffe2/serialize/inline_container.h>
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <torch/csrc/jit/serialization/import_read.h>
 #include <torch/csrc/jit/serialization/pickle.h>
 
+#include <new>
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
@@ -96,9 +95,10 @@ LoadReport LoadOfficialStateDict(PoseNet9D& net, const std::string& path, bool s
         "{}",
         path, e.what_without_backtrace());
   } catch (const std::bad_alloc&) {  // a record size beyond memory in the zip directory
-    ThrowInputError("{}: cannot read as a torch.save zip archive: it declares more data than "
-                    "fits in memory (corrupt file?)",
-                    path);
+    ThrowInputError(
+        "{}: cannot read as a torch.save zip archive: it declares more data than "
+        "fits in memory (corrupt file?)",
+        path);
   }
 
   auto state = NamedState(net);
@@ -208,9 +208,10 @@ c10::IValue ReadPickle(const std::string& path) {
   } catch (const std::bad_alloc&) {
     // LibTorch's unpickler allocates a string's declared length before reading
     // it (found by fuzz_checkpoint: a length of 2^31 - 1 in a 120 kB file).
-    ThrowInputError("{}: not a readable rbpsim checkpoint: it declares more data than fits in "
-                    "memory (corrupt file?)",
-                    path);
+    ThrowInputError(
+        "{}: not a readable rbpsim checkpoint: it declares more data than fits in "
+        "memory (corrupt file?)",
+        path);
   }
 }
 
@@ -235,8 +236,7 @@ Checkpoint FromPickleUnchecked(const c10::IValue& root, const std::string& path,
 // The pickle is outside input: a header that is not a string, "tensors" that is
 // not a dict or an entry that is not a tensor makes LibTorch's IValue accessors
 // throw c10::Error, which must be an InputError naming the file (issue 16).
-Checkpoint FromPickle(const c10::IValue& root, const std::string& path,
-                      const NetConfig* expected) {
+Checkpoint FromPickle(const c10::IValue& root, const std::string& path, const NetConfig* expected) {
   try {
     return FromPickleUnchecked(root, path, expected);
   } catch (const c10::Error& e) {

@@ -85,7 +85,8 @@ PoseNetOutputs FastPoseNet::Infer(const torch::Tensor& points, const torch::Tens
   const auto t0 = Clock::now();
   const auto mean = points.mean(1, /*keepdim=*/true);
   const auto centred = (points - mean).contiguous();
-  const EncoderLevels lv = net_->pcl_encoder_obs->Encode(centred, obj_id, subsets, GcnPath::kInference);
+  const EncoderLevels lv =
+      net_->pcl_encoder_obs->Encode(centred, obj_id, subsets, GcnPath::kInference);
   const auto t1 = Clock::now();
 
   // Layer 1 of all three heads: [B·N, 3·H1].

@@ -54,9 +54,9 @@ void CheckPoints(const torch::Tensor& vertices, const torch::Tensor& neighbors) 
   RBPSIM_CHECK_EQ(vertices.size(2), 3);
   RBPSIM_CHECK_EQ(neighbors.dim(), 3);
   // double: the gradient tests run the reference path in double as well.
-  RBPSIM_CHECK((vertices.scalar_type() == torch::kFloat ||
-                vertices.scalar_type() == torch::kDouble) &&
-               neighbors.scalar_type() == torch::kLong);
+  RBPSIM_CHECK(
+      (vertices.scalar_type() == torch::kFloat || vertices.scalar_type() == torch::kDouble) &&
+      neighbors.scalar_type() == torch::kLong);
 }
 
 GcnShape ShapeOf(const torch::Tensor& neighbors, int supports, int channels) {
@@ -214,17 +214,23 @@ EncoderLevels PclEncoderImpl::Encode(const torch::Tensor& vertices, const torch:
   };
   auto surface = [&](const torch::Tensor& n, const torch::Tensor& v) {
     switch (path) {
-      case GcnPath::kInference: return conv_0->ForwardFused(n, v);
-      case GcnPath::kTrain: return conv_0->ForwardTrain(n, v);
-      default: return conv_0->forward(n, v);
+      case GcnPath::kInference:
+        return conv_0->ForwardFused(n, v);
+      case GcnPath::kTrain:
+        return conv_0->ForwardTrain(n, v);
+      default:
+        return conv_0->forward(n, v);
     }
   };
   auto layer = [&](ConvLayer& conv, const torch::Tensor& n, const torch::Tensor& v,
                    const torch::Tensor& f) {
     switch (path) {
-      case GcnPath::kInference: return conv->ForwardFused(n, v, f);
-      case GcnPath::kTrain: return conv->ForwardTrain(n, v, f);
-      default: return conv->forward(n, v, f);
+      case GcnPath::kInference:
+        return conv->ForwardFused(n, v, f);
+      case GcnPath::kTrain:
+        return conv->ForwardTrain(n, v, f);
+      default:
+        return conv->forward(n, v, f);
     }
   };
   const bool fused_pool = path == GcnPath::kTrain;
@@ -238,12 +244,13 @@ EncoderLevels PclEncoderImpl::Encode(const torch::Tensor& vertices, const torch:
   const auto nbr0 = NeighborIndex(vertices, config.neighbor_num);
   out.fm0 = torch::relu(surface(nbr0, vertices));
   out.fm1 = bn_relu(bn1, layer(conv_1, nbr0, vertices, out.fm0));
-  const Pooled p1 = PoolLayer(vertices, out.fm1, subsets.level1, config.pool_neighbors, nbr0, fused_pool);
+  const Pooled p1 =
+      PoolLayer(vertices, out.fm1, subsets.level1, config.pool_neighbors, nbr0, fused_pool);
   const auto nbr1 = NeighborIndex(p1.vertices, pooled_k(p1.vertices));
   out.fm2 = bn_relu(bn2, layer(conv_2, nbr1, p1.vertices, p1.features));
   out.fm3 = bn_relu(bn3, layer(conv_3, nbr1, p1.vertices, out.fm2));
-  const Pooled p2 = PoolLayer(p1.vertices, out.fm3, subsets.level2, config.pool_neighbors, nbr1,
-                               fused_pool);
+  const Pooled p2 =
+      PoolLayer(p1.vertices, out.fm3, subsets.level2, config.pool_neighbors, nbr1, fused_pool);
   const auto nbr2 = NeighborIndex(p2.vertices, pooled_k(p2.vertices));
   out.fm4 = layer(conv_4, nbr2, p2.vertices, p2.features);
   out.global = std::get<0>(out.fm4.max(1));

@@ -244,7 +244,8 @@ LossTerms ComputeLosses(const PoseNetOutputs& out, const LossTargets& gt,
     add("sprv_data", o.lambda_sprv, ((data * fw).sum(1) / 6).mean());
     if (o.face == FaceMode::kSprv) {
       // Eq. 5's regulariser keeps the residuals small; released as a plain L1 (no σ').
-      const auto reg = FaceL1(out.face_shift_delta, torch::zeros_like(out.face_shift_delta), gt.mask);
+      const auto reg =
+          FaceL1(out.face_shift_delta, torch::zeros_like(out.face_shift_delta), gt.mask);
       add("sprv_reg", o.lambda_sprv * o.lambda0, kSqrt2 * ((reg * fw).sum(1) / 6).mean());
     }
     add("point_mask", o.lambda_sprv * o.w_mask, (out.point_mask_conf - gt.mask).abs().mean());

@@ -35,7 +35,7 @@ std::string FaceModeName(FaceMode mode);
 
 struct LossOptions {
   double lambda_pose = 8.0, lambda_shape = 10.0, lambda_sprv = 3.0, lambda_con = 1.0;  ///< Eq. 9
-  double lambda0 = 0.01;            ///< Eq. 5 weight of the SPRV regulariser (paper Sec. 4)
+  double lambda0 = 0.01;  ///< Eq. 5 weight of the SPRV regulariser (paper Sec. 4)
   /// Weight of the log σ term of Eq. 5's data term (released balance_weight_uncertainty_shift;
   /// matters only when the network predicts the log-variance).
   double uncertainty_balance = 0.01;

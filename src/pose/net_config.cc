@@ -115,7 +115,8 @@ void Read(const nlohmann::json& v, const char* key, int& out) {
 template <size_t N>
 void Read(const nlohmann::json& v, const char* key, std::array<int, N>& out) {
   if (!v.is_array() || v.size() != N)
-    ThrowInputError("network config: \"{}\" must be a list of {} integers, got {}", key, N, v.dump());
+    ThrowInputError("network config: \"{}\" must be a list of {} integers, got {}", key, N,
+                    v.dump());
   for (size_t i = 0; i < N; ++i) Read(v[i], key, out[i]);
 }
 

@@ -328,7 +328,8 @@ class Parser {
                        kMaxTensorDims));
     std::vector<int64_t> v;
     for (const auto& item : tuple->items) {
-      if (item->kind != Value::kInt) Fail(fmt::format("bad tensor record: {} holds a non-int", what));
+      if (item->kind != Value::kInt)
+        Fail(fmt::format("bad tensor record: {} holds a non-int", what));
       v.push_back(item->i);
     }
     return v;
@@ -387,8 +388,8 @@ class Parser {
 void Flatten(const Value* d, const std::string& prefix, int depth, std::set<const Value*>& seen,
              std::vector<std::pair<std::string, PickledTensor>>& out, const std::string& where) {
   if (!seen.insert(d).second) {
-    ThrowInputError("{}: checkpoint pickle: the dict at \"{}\" is reached twice (a cycle?)",
-                    where, prefix);
+    ThrowInputError("{}: checkpoint pickle: the dict at \"{}\" is reached twice (a cycle?)", where,
+                    prefix);
   }
   if (depth > kMaxDictDepth) {
     ThrowInputError("{}: checkpoint pickle: dicts nested deeper than {} at \"{}\"", where,

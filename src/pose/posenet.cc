@@ -201,8 +201,8 @@ PoseNetOutputs PoseNet9DImpl::Forward(const PoseNetInputs& in, const ForwardOpti
   // prior_nocs_size = 'mean'; use_rectify_normal = 0; detach_prior_shift = 0.
   out.face_shift_prior =
       options.face_hypotheses
-          ? FaceShiftFromDistance(FaceDistanceFromNocs(out.nocs_pred, in.mean_shape),
-                                  out.p_green_R, out.p_red_R)
+          ? FaceShiftFromDistance(FaceDistanceFromNocs(out.nocs_pred, in.mean_shape), out.p_green_R,
+                                  out.p_red_R)
           : torch::zeros({B, N, 18}, points.options());
   const FaceReconOutput face = face_recon->forward(torch::cat({out.feat_obs, seman}, 2), obs.global,
                                                    centred, out.face_shift_prior);

@@ -38,7 +38,7 @@ struct ForwardOptions {
   /// Keep the vote heads' 4th channel as the Laplacian log-variance of Eq. 5; the
   /// released code zeroes it (predict_uncertainty = 0).
   bool predict_uncertainty = false;
-  bool fused = false;         ///< fused 3D-GCN kernels (no autograd through the encoder)
+  bool fused = false;  ///< fused 3D-GCN kernels (no autograd through the encoder)
   /// Fused 3D-GCN kernels with hand-written backward (pose/gcn3d_autograd.h): the
   /// reference modules' values and gradients, several times faster (the trainer's default).
   bool fused_grad = false;

@@ -53,7 +53,8 @@ TorchscriptEstimator::TorchscriptEstimator(const TorchscriptOptions& options)
   impl_->module.eval();
   if (!impl_->module.find_method("forward"))
     ThrowInputError("{}: the TorchScript module has no forward method", options.path);
-  for (Category c : kAllCategories) impl_->priors[CategoryId(c)] = ToTensor(options.priors[CategoryId(c)]);
+  for (Category c : kAllCategories)
+    impl_->priors[CategoryId(c)] = ToTensor(options.priors[CategoryId(c)]);
 }
 
 TorchscriptEstimator::~TorchscriptEstimator() = default;
@@ -65,9 +66,8 @@ std::vector<PoseEstimate> TorchscriptEstimator::Estimate(const std::vector<Objec
   std::vector<PoseEstimate> result(batch.size());
   for (size_t i = 0; i < batch.size(); ++i) {
     const ObjectSample& s = batch[i];
-    const std::string where =
-        fmt::format("{}: frame {} instance {} ({})", impl_->options.path, s.frame, s.instance,
-                    CategoryName(s.category));
+    const std::string where = fmt::format("{}: frame {} instance {} ({})", impl_->options.path,
+                                          s.frame, s.instance, CategoryName(s.category));
     std::vector<torch::jit::IValue> inputs = {
         ToTensor(s.points), torch::tensor(static_cast<int64_t>(CategoryId(s.category))),
         impl_->priors[CategoryId(s.category)]};

@@ -42,7 +42,8 @@ double MedianLatency(const std::vector<eval::Record>& records) {
 // proportions from their Wilson intervals.
 eval::Interval NewcombeDifference(int64_t x1, int64_t n1, int64_t x2, int64_t n2, double conf) {
   const double p1 = n1 ? double(x1) / n1 : 0, p2 = n2 ? double(x2) / n2 : 0;
-  const eval::Interval w1 = eval::WilsonInterval(x1, n1, conf), w2 = eval::WilsonInterval(x2, n2, conf);
+  const eval::Interval w1 = eval::WilsonInterval(x1, n1, conf),
+                       w2 = eval::WilsonInterval(x2, n2, conf);
   const double d = p2 - p1;
   return {d - std::sqrt(std::pow(p2 - w2.low, 2) + std::pow(w1.high - p1, 2)),
           d + std::sqrt(std::pow(w2.high - p2, 2) + std::pow(p1 - w1.low, 2))};
@@ -60,9 +61,9 @@ struct Difference {
 };
 
 // Unpaired: independent bootstraps of both runs' images, interval of the difference.
-std::array<Difference, eval::kNumReported> UnpairedDifferences(
-    const std::vector<eval::Record>& a, const std::vector<eval::Record>& b,
-    const CompareOptions& o) {
+std::array<Difference, eval::kNumReported> UnpairedDifferences(const std::vector<eval::Record>& a,
+                                                               const std::vector<eval::Record>& b,
+                                                               const CompareOptions& o) {
   const auto images_a = eval::MatchImages(a), images_b = eval::MatchImages(b);
   eval::ReportedApCalculator calc_a(images_a), calc_b(images_b);
   auto all = [](size_t n) {
@@ -112,18 +113,17 @@ std::string DiffCell(const Difference& d) {
   if (!std::isfinite(d.difference)) return "<td class=\"num\">-</td>";
   // Green/red only when the interval excludes 0.
   const char* tone = d.ci.low > 0 ? "up" : (d.ci.high < 0 ? "down" : "flat");
-  std::string p = std::isfinite(d.p) ? fmt::format(", p {}", FormatValue(d.p, d.p < 0.01 ? 4 : 3)) : "";
-  return fmt::format(
-      "<td class=\"num diff {}\">{}<span class=\"ci\">{}–{}{}</span></td>", tone,
-      Signed(d.difference), Signed(d.ci.low), Signed(d.ci.high), p);
+  std::string p =
+      std::isfinite(d.p) ? fmt::format(", p {}", FormatValue(d.p, d.p < 0.01 ? 4 : 3)) : "";
+  return fmt::format("<td class=\"num diff {}\">{}<span class=\"ci\">{}–{}{}</span></td>", tone,
+                     Signed(d.difference), Signed(d.ci.low), Signed(d.ci.high), p);
 }
 
 std::string FigureCell(const Figure& f, double scale = 1.0) {
   if (!std::isfinite(f.value)) return "<td class=\"num\">-</td>";
-  std::string ci = std::isfinite(f.ci.low)
-                       ? fmt::format("<span class=\"ci\">{:.1f}–{:.1f}</span>", scale * f.ci.low,
-                                     scale * f.ci.high)
-                       : "";
+  std::string ci = std::isfinite(f.ci.low) ? fmt::format("<span class=\"ci\">{:.1f}–{:.1f}</span>",
+                                                         scale * f.ci.low, scale * f.ci.high)
+                                           : "";
   return fmt::format("<td class=\"num\">{:.1f}{}</td>", scale * f.value, ci);
 }
 
@@ -133,7 +133,8 @@ void CompareOptions::Check() const {
   if (!(confidence > 0 && confidence < 1))
     ThrowInputError("--confidence must be in (0, 1) (got {})", confidence);
   if (bootstrap < 100 || resamples < 100)
-    ThrowInputError("--bootstrap and --resamples must be >= 100 (got {}, {})", bootstrap, resamples);
+    ThrowInputError("--bootstrap and --resamples must be >= 100 (got {}, {})", bootstrap,
+                    resamples);
 }
 
 CompareResult CompareEvalFolders(const std::vector<EvalFolder>& runs, const CompareOptions& o,
@@ -185,7 +186,8 @@ CompareResult CompareEvalFolders(const std::vector<EvalFolder>& runs, const Comp
       const eval::RegressionResult r = eval::CompareRuns(runs[0].records, runs[i].records, ro);
       for (int k = 0; k < eval::kNumReported; ++k) {
         const eval::MetricComparison& m = r.metrics[k];
-        diffs[i][k] = {m.difference, m.ci, std::min(1.0, 2 * std::min(m.p_worse, m.p_better)), true};
+        diffs[i][k] = {m.difference, m.ci, std::min(1.0, 2 * std::min(m.p_worse, m.p_better)),
+                       true};
       }
     } else {
       diffs[i] = UnpairedDifferences(runs[0].records, runs[i].records, o);
@@ -201,11 +203,15 @@ CompareResult CompareEvalFolders(const std::vector<EvalFolder>& runs, const Comp
   for (size_t i = 0; i < n; ++i) {
     const auto [f, total] = counts(runs[i].records);
     const double latency = MedianLatency(runs[i].records);
-    jruns.push_back({{"dir", runs[i].dir.string()}, {"label", labels[i]},
-                     {"suite", RunString(runs[i], "suite")}, {"seed", RunString(runs[i], "seed")},
-                     {"estimator", RunString(runs[i], "estimator")}, {"objects", total},
-                     {"failures", f},
-                     {"latency_ms_median", std::isfinite(latency) ? json(latency) : json(nullptr)}});
+    jruns.push_back(
+        {{"dir", runs[i].dir.string()},
+         {"label", labels[i]},
+         {"suite", RunString(runs[i], "suite")},
+         {"seed", RunString(runs[i], "seed")},
+         {"estimator", RunString(runs[i], "estimator")},
+         {"objects", total},
+         {"failures", f},
+         {"latency_ms_median", std::isfinite(latency) ? json(latency) : json(nullptr)}});
   }
   j["runs"] = jruns;
   auto ci_json = [](const eval::Interval& c) {
@@ -218,8 +224,8 @@ CompareResult CompareEvalFolders(const std::vector<EvalFolder>& runs, const Comp
     for (size_t i = 0; i < n; ++i) {
       const Figure& f = fr ? failure[i] : figures[i][k];
       const double scale = fr ? 100.0 : 1.0;
-      values.push_back({{"value", scale * f.value},
-                        {"ci", ci_json({scale * f.ci.low, scale * f.ci.high})}});
+      values.push_back(
+          {{"value", scale * f.value}, {"ci", ci_json({scale * f.ci.low, scale * f.ci.high})}});
       if (i == 0) {
         differences.push_back(nullptr);
         continue;
@@ -241,13 +247,15 @@ CompareResult CompareEvalFolders(const std::vector<EvalFolder>& runs, const Comp
       "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
       "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n"
       "<title>rbpsim comparison</title>\n";
-  h += fmt::format("<style>{}\ntd.diff.up {{ color: #15803d; font-weight: 600; }}\n"
-                   "td.diff.down {{ color: #b91c1c; font-weight: 600; }}\n</style>\n",
-                   ReportCss());
+  h += fmt::format(
+      "<style>{}\ntd.diff.up {{ color: #15803d; font-weight: 600; }}\n"
+      "td.diff.down {{ color: #b91c1c; font-weight: 600; }}\n</style>\n",
+      ReportCss());
   h += "</head>\n<body>\n<main>\n<header>\n<h1>rbpsim comparison</h1>\n";
   h += fmt::format("<p class=\"subtitle\">{} runs; differences against <strong>{}</strong></p>\n",
                    n, Esc(labels[0]));
-  h += "</header>\n<section class=\"card\">\n<h2>Runs</h2>\n<table>\n<thead>\n<tr><th class=\"left\">"
+  h += "</header>\n<section class=\"card\">\n<h2>Runs</h2>\n<table>\n<thead>\n<tr><th "
+       "class=\"left\">"
        "run</th><th class=\"left\">folder</th><th class=\"left\">suite</th><th>seed</th>"
        "<th>objects</th><th>latency per object (median)</th><th class=\"left\">report</th></tr>\n"
        "</thead>\n<tbody>\n";
@@ -258,8 +266,7 @@ CompareResult CompareEvalFolders(const std::vector<EvalFolder>& runs, const Comp
         "<td class=\"left\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>"
         "<td class=\"num\">{}</td><td class=\"left\">{}</td></tr>\n",
         Esc(labels[i]), i == 0 ? " <em>(reference)</em>" : "", Esc(runs[i].dir.string()),
-        Esc(RunString(runs[i], "suite")), Esc(RunString(runs[i], "seed")),
-        runs[i].records.size(),
+        Esc(RunString(runs[i], "suite")), Esc(RunString(runs[i], "seed")), runs[i].records.size(),
         std::isfinite(latency) ? FormatValue(latency, 2) + " ms" : std::string("-"),
         ReportLink(runs[i].dir, out_dir));
   }

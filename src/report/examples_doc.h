@@ -14,10 +14,10 @@ namespace rbpsim::report {
 struct ExampleRef {
   std::string file;  ///< relative to the eval folder
   int frame = -1;
-  int instance = -1;  ///< -1 = the whole frame
-  std::string why;    ///< "fixed", "worst rotation", "worst translation"
-  std::string category;                 ///< empty when instance = -1
-  std::optional<double> rotation_deg;   ///< of the object, when it has a prediction
+  int instance = -1;                   ///< -1 = the whole frame
+  std::string why;                     ///< "fixed", "worst rotation", "worst translation"
+  std::string category;                ///< empty when instance = -1
+  std::optional<double> rotation_deg;  ///< of the object, when it has a prediction
   std::optional<double> translation_cm;
 };
 

@@ -78,7 +78,8 @@ class Intervals {
       by_cell_[key].push_back(r);
     }
     rows_["mean"] = eval::BootstrapApIntervals({*records}, bootstrap_);
-    for (const auto& [name, rs] : by_class) rows_[name] = eval::BootstrapApIntervals({rs}, bootstrap_);
+    for (const auto& [name, rs] : by_class)
+      rows_[name] = eval::BootstrapApIntervals({rs}, bootstrap_);
   }
   bool have() const { return have_; }
   /// A row of the accuracy table ("mean" or a class); null without records.
@@ -111,8 +112,7 @@ class Intervals {
 // "70.1–79.3" under a figure; nothing when the interval is unknown.
 std::string CiHtml(const eval::Interval& ci, double scale = 1.0) {
   if (!std::isfinite(ci.low) || !std::isfinite(ci.high)) return "";
-  return fmt::format("<span class=\"ci\">{:.1f}–{:.1f}</span>", scale * ci.low,
-                     scale * ci.high);
+  return fmt::format("<span class=\"ci\">{:.1f}–{:.1f}</span>", scale * ci.low, scale * ci.high);
 }
 
 // ---------------------------------------------------------------------------
@@ -172,8 +172,8 @@ std::string ApCell(double v, const eval::Interval* ci = nullptr) {
 // "n (p%)" with the Wilson 95 % interval of the rate under it.
 std::string RateCell(double count, double total) {
   const double rate = total > 0 ? count / total : 0.0;
-  const eval::Interval ci = eval::WilsonInterval(static_cast<int64_t>(count),
-                                                 static_cast<int64_t>(total), 0.95);
+  const eval::Interval ci =
+      eval::WilsonInterval(static_cast<int64_t>(count), static_cast<int64_t>(total), 0.95);
   return fmt::format("<td class=\"num\">{} ({}%){}</td>", Count(count), Pct(100 * rate),
                      CiHtml(ci, 100.0));
 }
@@ -345,10 +345,11 @@ std::string MetricsSection(const MetricsDoc& doc, const Intervals& intervals, bo
        "IoU 0.1, so failures lower the IoU APs but not the pose APs (as in the official "
        "evaluation). See <code>src/eval/README.md</code>.</p>\n";
   o += intervals.have()
-           ? fmt::format("<p class=\"note\">Small numbers: 95 % intervals, percentile bootstrap over "
-                         "frames ({} draws, the whole AP recomputed on each) for the APs, Wilson "
-                         "score interval for the failure rate.</p>\n",
-                         intervals.draws())
+           ? fmt::format(
+                 "<p class=\"note\">Small numbers: 95 % intervals, percentile bootstrap over "
+                 "frames ({} draws, the whole AP recomputed on each) for the APs, Wilson "
+                 "score interval for the failure rate.</p>\n",
+                 intervals.draws())
            : "<p class=\"note\">Small numbers: Wilson 95 % intervals of the failure rate; the "
              "APs' intervals need records.jsonl.</p>\n";
   o += "<h3>Errors</h3>\n" + ErrorTable(doc);
@@ -819,8 +820,8 @@ void WriteHtmlReport(const fs::path& run_dir, const fs::path& out,
   const bool have_records = fs::exists(records_path, ec);
   if (have_records) records = ReadRecordsJsonl(records_path);
   const std::vector<ExampleRef> examples = ReadExamples(run_dir);
-  const std::string html = BuildHtmlReport(
-      metrics, metrics_path.string(), have_records ? &records : nullptr, options, &examples);
+  const std::string html = BuildHtmlReport(metrics, metrics_path.string(),
+                                           have_records ? &records : nullptr, options, &examples);
   WriteFileAtomic(out, html);
 }
 

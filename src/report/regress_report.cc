@@ -183,9 +183,11 @@ bool LatencyCheck::failed() const {
 }
 
 std::string LatencyCheck::Text() const {
-  auto ms = [](double v) { return std::isfinite(v) ? fmt::format("{:.2f} ms", v) : "not recorded"; };
-  std::string s = fmt::format("latency per object (median): baseline {}, run {}", ms(baseline_ms),
-                              ms(run_ms));
+  auto ms = [](double v) {
+    return std::isfinite(v) ? fmt::format("{:.2f} ms", v) : "not recorded";
+  };
+  std::string s =
+      fmt::format("latency per object (median): baseline {}, run {}", ms(baseline_ms), ms(run_ms));
   if (std::isfinite(baseline_ms) && std::isfinite(run_ms) && baseline_ms > 0)
     s += fmt::format(" (x{:.2f})", run_ms / baseline_ms);
   if (max_ratio <= 0) return s + "; not gated (--max-latency-ratio)";

@@ -200,7 +200,8 @@ std::vector<TrainWindow> SummariseTrainLog(const TrainLog& log, int64_t window) 
 
 std::string TrainSummaryMarkdown(const std::vector<TrainWindow>& windows) {
   std::string o =
-      "| iterations | elapsed min | mean loss | median step s | val rot ° | val trans cm | val size "
+      "| iterations | elapsed min | mean loss | median step s | val rot ° | val trans cm | val "
+      "size "
       "cm |\n|---|---|---|---|---|---|---|\n";
   for (const auto& w : windows) {
     o += fmt::format("| {}–{} | {} | {} | {} | {} | {} | {} |\n", w.first_iter, w.last_iter,
@@ -221,8 +222,8 @@ std::string BuildTrainReport(const TrainLog& log, const std::string& title,
   total.push_back(Dense("per step", "#9ca3af", iter, log.Values("total")));
   total.back().opacity = 0.5;
   total.back().width = 1.0;
-  total.push_back(
-      Dense(fmt::format("{}-step mean", smooth), "#111827", iter, MovingMean(log.Values("total"), smooth)));
+  total.push_back(Dense(fmt::format("{}-step mean", smooth), "#111827", iter,
+                        MovingMean(log.Values("total"), smooth)));
   std::vector<std::string> groups;
   std::vector<std::vector<double>> group_sum;
   for (const auto& name : log.columns) {
@@ -284,9 +285,9 @@ std::string BuildTrainReport(const TrainLog& log, const std::string& title,
   o += PlotSvg({Panel("rotation error", "degrees", rot, true)}, "rotation error", wide);
   o += PlotSvg({Panel("translation and size error", "cm", cm, true)}, "translation error", wide);
   o += "</div>\n</section>\n<section>\n<h2>Schedule and speed</h2>\n<div class=\"plot\">";
-  o += PlotSvg({Panel(fmt::format("learning rate (peak {})", FormatValue(peak, 6)), "lr ÷ peak", lr,
-                      false)},
-               "learning rate", wide);
+  o += PlotSvg(
+      {Panel(fmt::format("learning rate (peak {})", FormatValue(peak, 6)), "lr ÷ peak", lr, false)},
+      "learning rate", wide);
   o += PlotSvg({Panel("seconds per step (moving mean)", "s", timing, true)}, "step time", wide);
   o += "</div>\n</section>\n<section>\n<h2>Summary</h2>\n<table>\n<thead><tr>";
   for (const char* h : {"iterations", "elapsed min", "mean loss", "median step s", "val rot °",
@@ -298,10 +299,9 @@ std::string BuildTrainReport(const TrainLog& log, const std::string& title,
         "<tr><td class=\"num\">{}–{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>"
         "<td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>"
         "<td class=\"num\">{}</td></tr>\n",
-        w.first_iter, w.last_iter, FormatValue(w.elapsed_s / 60.0, 1),
-        FormatValue(w.mean_total, 3), FormatValue(w.median_step_s, 2),
-        FormatValue(w.val_rot_deg, 1), FormatValue(w.val_trans_cm, 2),
-        FormatValue(w.val_size_cm, 2));
+        w.first_iter, w.last_iter, FormatValue(w.elapsed_s / 60.0, 1), FormatValue(w.mean_total, 3),
+        FormatValue(w.median_step_s, 2), FormatValue(w.val_rot_deg, 1),
+        FormatValue(w.val_trans_cm, 2), FormatValue(w.val_size_cm, 2));
   }
   o += "</tbody>\n</table>\n</section>\n";
   if (!options_json.empty())
@@ -323,8 +323,8 @@ std::vector<TrainWindow> WriteTrainReport(const fs::path& run_dir, const fs::pat
   fs::path name = run_dir.lexically_normal();
   if (name.filename().empty()) name = name.parent_path();  // "out/run/"
   const std::string title = name.filename().string();
-  WriteFileAtomic(out, BuildTrainReport(log, title.empty() ? run_dir.string() : title,
-                                        options_json, window));
+  WriteFileAtomic(
+      out, BuildTrainReport(log, title.empty() ? run_dir.string() : title, options_json, window));
   return SummariseTrainLog(log, window);
 }
 

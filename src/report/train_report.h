@@ -32,10 +32,10 @@ TrainLog ReadTrainLog(const fs::path& csv);
 /// One line of the summary table: a window of consecutive steps.
 struct TrainWindow {
   int64_t first_iter = 0, last_iter = 0;
-  double mean_total = 0;         ///< mean loss over the window's steps
-  double median_step_s = 0;      ///< median step time
-  double elapsed_s = 0;          ///< wall time at the window's last step (NaN if not logged)
-  double val_rot_deg = 0;        ///< the window's last validation (NaN if none)
+  double mean_total = 0;     ///< mean loss over the window's steps
+  double median_step_s = 0;  ///< median step time
+  double elapsed_s = 0;      ///< wall time at the window's last step (NaN if not logged)
+  double val_rot_deg = 0;    ///< the window's last validation (NaN if none)
   double val_trans_cm = 0, val_size_cm = 0;
 };
 

@@ -127,11 +127,12 @@ std::vector<DetectedMask> SegmentationModel::Apply(const LabelImage& instances,
     if (id > 0 && id <= 65535) {
       box = boxes[id];
       depths = object_depths[id];  // a copy: ids may repeat
-    } else {  // not an instance id (0 = background): scan for it
+    } else {                       // not an instance id (0 = background): scan for it
       for (int v = 0; v < h; ++v) {
         for (int u = 0; u < w; ++u) {
           if (instances.at(u, v) != id) continue;
-          box = {std::min(box.u0, u), std::min(box.v0, v), std::max(box.u1, u), std::max(box.v1, v)};
+          box = {std::min(box.u0, u), std::min(box.v0, v), std::max(box.u1, u),
+                 std::max(box.v1, v)};
           depths.push_back(depth.at(u, v));
         }
       }

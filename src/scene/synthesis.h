@@ -60,8 +60,8 @@ struct SynthesisProfile {
   double render_ms = 0;    ///< the main render, all outputs
   double sensor_ms = 0;    ///< the depth-sensor model
   std::vector<double> sensor_stage_ms;  ///< per stage of the sensor model (its order)
-  double detector_ms = 0;  ///< the segmentation-error model
-  double truth_ms = 0;     ///< per-object ground truth
+  double detector_ms = 0;               ///< the segmentation-error model
+  double truth_ms = 0;                  ///< per-object ground truth
   double Total() const {
     return sample_ms + place_ms + occluder_ms + render_ms + sensor_ms + detector_ms + truth_ms;
   }

@@ -28,12 +28,12 @@ bool TrianglesOverlap2D(const std::array<Eigen::Vector2d, 3>& p,
                         const std::array<Eigen::Vector2d, 3>& q, double eps) {
   auto separated_by_edges_of = [eps](const std::array<Eigen::Vector2d, 3>& a,
                                      const std::array<Eigen::Vector2d, 3>& b) {
-    const double orient = (a[1] - a[0]).x() * (a[2] - a[0]).y() -
-                          (a[1] - a[0]).y() * (a[2] - a[0]).x();
+    const double orient =
+        (a[1] - a[0]).x() * (a[2] - a[0]).y() - (a[1] - a[0]).y() * (a[2] - a[0]).x();
     for (int k = 0; k < 3; ++k) {
       const Eigen::Vector2d e = a[(k + 1) % 3] - a[k];
-      const Eigen::Vector2d inward = orient > 0 ? Eigen::Vector2d(-e.y(), e.x())
-                                                : Eigen::Vector2d(e.y(), -e.x());
+      const Eigen::Vector2d inward =
+          orient > 0 ? Eigen::Vector2d(-e.y(), e.x()) : Eigen::Vector2d(e.y(), -e.x());
       const double len = inward.norm();
       if (len == 0) return true;  // degenerate: no area to overlap
       bool all_outside = true;
@@ -157,8 +157,8 @@ int CountCoincidentFacePairs(const TriangleMesh& mesh, double tolerance) {
   for (size_t i = 0; i < mesh.faces.size(); ++i) {
     const Vec3i& f = mesh.faces[i];
     const Vec3d a = mesh.vertices[f[0]].cast<double>();
-    const Vec3d n = (mesh.vertices[f[1]].cast<double>() - a)
-                        .cross(mesh.vertices[f[2]].cast<double>() - a);
+    const Vec3d n =
+        (mesh.vertices[f[1]].cast<double>() - a).cross(mesh.vertices[f[2]].cast<double>() - a);
     if (n.norm() == 0) continue;
     int axis = 0;
     n.cwiseAbs().maxCoeff(&axis);

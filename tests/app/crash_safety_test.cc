@@ -13,7 +13,6 @@
 #include <fcntl.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 #include <signal.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -25,6 +24,7 @@
 #include <fstream>
 #include <iterator>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <sstream>
 #include <string>
@@ -167,13 +167,17 @@ std::vector<std::string> Differences(const std::map<std::string, std::string>& w
   std::vector<std::string> diff;
   for (const auto& [name, bytes] : want) {
     auto it = got.find(name);
-    if (it == got.end()) diff.push_back("missing " + name);
-    else if (!SameFile(name, bytes, it->second)) diff.push_back("differs " + name);
+    if (it == got.end())
+      diff.push_back("missing " + name);
+    else if (!SameFile(name, bytes, it->second))
+      diff.push_back("differs " + name);
   }
   for (const auto& [name, bytes] : got) {
     if (want.count(name)) continue;
-    if (IsTemporary(name) && temporaries) ++*temporaries;
-    else diff.push_back("extra " + name);
+    if (IsTemporary(name) && temporaries)
+      ++*temporaries;
+    else
+      diff.push_back("extra " + name);
   }
   return diff;
 }
@@ -192,8 +196,8 @@ class CrashSafety : public ::testing::Test {
 const std::string kSuite = "tests/app/data/crash_tiny.yaml";
 
 std::vector<std::string> RenderArgs(const fs::path& out) {
-  return {"--threads", "2", "render", "--scene", Source(kSuite), "--out", out.string(),
-          "--format", "bop,nocs,exr"};
+  return {"--threads", "2",          "render",   "--scene",     Source(kSuite),
+          "--out",     out.string(), "--format", "bop,nocs,exr"};
 }
 
 TEST_F(CrashSafety, RenderKilledAtSeededPointsResumesByteIdentical) {
@@ -206,8 +210,7 @@ TEST_F(CrashSafety, RenderKilledAtSeededPointsResumesByteIdentical) {
     std::mt19937 rng(seed);
     const size_t at = 1 + rng() % (want.size() - 1);  // files present when killed
     const fs::path out = dir_ / ("kill" + std::to_string(seed));
-    const Outcome k =
-        WaitOrKill(Spawn(RenderArgs(out)), [&] { return CountFiles(out) >= at; });
+    const Outcome k = WaitOrKill(Spawn(RenderArgs(out)), [&] { return CountFiles(out) >= at; });
     killed += k.killed;
     const size_t left = CountFiles(out);
     const Outcome rerun = RunToEnd(RenderArgs(out));
@@ -223,8 +226,8 @@ TEST_F(CrashSafety, RenderKilledAtSeededPointsResumesByteIdentical) {
 }
 
 std::vector<std::string> EvalArgs(const fs::path& out) {
-  return {"--threads", "2", "eval", "--suite", Source(kSuite), "--estimator", "oracle",
-          "--out", out.string()};
+  return {"--threads",   "2",      "eval",  "--suite",   Source(kSuite),
+          "--estimator", "oracle", "--out", out.string()};
 }
 
 TEST_F(CrashSafety, EvalKilledAtSeededPointsLeavesNoFolderOrAWholeOne) {
@@ -294,10 +297,29 @@ TEST_F(CrashSafety, EvalUnderAWriteLimitFailsCleanlyWithoutAFolder) {
 
 #ifdef RBPSIM_TEST_TRAIN
 std::vector<std::string> TrainArgs(const fs::path& out, bool resume) {
-  std::vector<std::string> a = {"--threads", "2", "train", "--suite", Source(kSuite),
-                                "--preset", "cpu", "--stage", "1", "--iters", "6",
-                                "--batch", "2", "--checkpoint-every", "2", "--val-every", "3",
-                                "--val-size", "2", "--warmup", "0", "--out", out.string()};
+  std::vector<std::string> a = {"--threads",
+                                "2",
+                                "train",
+                                "--suite",
+                                Source(kSuite),
+                                "--preset",
+                                "cpu",
+                                "--stage",
+                                "1",
+                                "--iters",
+                                "6",
+                                "--batch",
+                                "2",
+                                "--checkpoint-every",
+                                "2",
+                                "--val-every",
+                                "3",
+                                "--val-size",
+                                "2",
+                                "--warmup",
+                                "0",
+                                "--out",
+                                out.string()};
   if (resume) a.push_back("--resume");
   return a;
 }
@@ -321,8 +343,8 @@ TEST_F(CrashSafety, TrainKilledAtSeededPointsResumesBitExactly) {
     std::mt19937 rng(seed);
     const size_t rows = 2 + rng() % 4;  // log rows (steps) written when killed: 2-5 of 6
     const fs::path out = dir_ / ("kill" + std::to_string(seed));
-    const Outcome k = WaitOrKill(Spawn(TrainArgs(out, false)),
-                                 [&] { return LogRows(out / "log.csv") >= rows; });
+    const Outcome k =
+        WaitOrKill(Spawn(TrainArgs(out, false)), [&] { return LogRows(out / "log.csv") >= rows; });
     killed += k.killed;
     // Killed before the first checkpoint: nothing to resume (train refuses to
     // start over in a folder holding a run), so the folder is started afresh.

@@ -8,7 +8,6 @@
 // than the tolerances below.
 
 #include <gtest/gtest.h>
-
 #include <unistd.h>
 
 #include <Eigen/Dense>
@@ -68,11 +67,13 @@ TEST(ShippedModel, ReproducesItsRecordedPredictionsOnCiFrames) {
   frames_file >> frames;
   ASSERT_GT(frames, 0) << "expected_ci.frames holds the frame count of the recorded run";
 
-  const fs::path out = fs::temp_directory_path() / ("rbpsim_shipped_model_" + std::to_string(::getpid()));
+  const fs::path out =
+      fs::temp_directory_path() / ("rbpsim_shipped_model_" + std::to_string(::getpid()));
   fs::remove_all(out);
-  const auto r = RunRbpsim("--threads 2 eval --suite " RBPSIM_SOURCE_DIR "/scenes/ci.yaml --frames " +
-                           std::to_string(frames) + " --estimator rbp:" + (kModelDir / "model.ckpt").string() +
-                           " --out " + out.string());
+  const auto r =
+      RunRbpsim("--threads 2 eval --suite " RBPSIM_SOURCE_DIR "/scenes/ci.yaml --frames " +
+                std::to_string(frames) + " --estimator rbp:" + (kModelDir / "model.ckpt").string() +
+                " --out " + out.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
 
   const std::map<Key, Json> expected = ReadRecords(expected_path);
@@ -102,7 +103,8 @@ TEST(ShippedModel, ReproducesItsRecordedPredictionsOnCiFrames) {
   ASSERT_GT(compared, 10);
   // Tight bound for nearly all objects (the rest may sit where a depth pixel's
   // rounding flips a sensor or mask threshold on another host).
-  EXPECT_GE(close, compared * 9 / 10) << close << " of " << compared << " objects within 0.5 deg / 2 mm";
+  EXPECT_GE(close, compared * 9 / 10)
+      << close << " of " << compared << " objects within 0.5 deg / 2 mm";
   fs::remove_all(out);
 }
 

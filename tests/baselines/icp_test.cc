@@ -113,7 +113,8 @@ TEST(Icp, StableAgainstMicrometreInputChanges) {
     const ObjectSample sample = Observe(prior, mean_size.norm(), R, t, rng);
     ObjectSample moved = sample;
     for (int i = 0; i < moved.points.rows(); ++i) {
-      for (int k = 0; k < 3; ++k) moved.points(i, k) += static_cast<float>(rng.Uniform(-1e-6, 1e-6));
+      for (int k = 0; k < 3; ++k)
+        moved.points(i, k) += static_cast<float>(rng.Uniform(-1e-6, 1e-6));
     }
     const PoseEstimate a = icp.EstimateOne(sample);
     const PoseEstimate b = icp.EstimateOne(moved);
@@ -123,8 +124,9 @@ TEST(Icp, StableAgainstMicrometreInputChanges) {
     worst_deg = std::max(worst_deg, deg);
     jumps += deg > 1.0;
   }
-  std::printf("icp under 1e-6 m input changes: %d of %d estimates jumped > 1 deg, largest %.3g deg\n",
-              jumps, kTrials, worst_deg);
+  std::printf(
+      "icp under 1e-6 m input changes: %d of %d estimates jumped > 1 deg, largest %.3g deg\n",
+      jumps, kTrials, worst_deg);
   EXPECT_EQ(jumps, 0);
 }
 

@@ -1,7 +1,6 @@
 #include "core/fs.h"
 
 #include <gtest/gtest.h>
-
 #include <unistd.h>
 
 #include "core/error.h"
@@ -10,7 +9,8 @@ namespace rbpsim {
 namespace {
 
 fs::path TempRoot(const std::string& name) {
-  fs::path root = fs::temp_directory_path() / ("rbpsim_fs_test_" + std::to_string(::getpid())) / name;
+  fs::path root =
+      fs::temp_directory_path() / ("rbpsim_fs_test_" + std::to_string(::getpid())) / name;
   fs::remove_all(root);
   fs::create_directories(root);
   return root;

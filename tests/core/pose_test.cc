@@ -46,7 +46,8 @@ TEST(Pose, FromRtOrthonormalizes) {
 }
 
 TEST(Pose, RotationAngleOfKnownRotations) {
-  EXPECT_NEAR(RotationAngle(AxisAngle(Vec3d::UnitX(), M_PI / 2), Mat3d::Identity()), M_PI / 2, 1e-12);
+  EXPECT_NEAR(RotationAngle(AxisAngle(Vec3d::UnitX(), M_PI / 2), Mat3d::Identity()), M_PI / 2,
+              1e-12);
   EXPECT_NEAR(RotationAngle(AxisAngle(Vec3d::UnitY(), M_PI), Mat3d::Identity()), M_PI, 1e-7);
   EXPECT_EQ(RotationAngle(Mat3d::Identity(), Mat3d::Identity()), 0.0);
 }

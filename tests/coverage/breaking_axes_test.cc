@@ -19,9 +19,9 @@ const scene::Suite& Robustness() {
 }
 
 TEST(BreakingAxesFor, RobustnessAxesAgainstTheTrainingSuite) {
-  EXPECT_EQ(SweepAxisNames(Robustness()), (std::vector<std::string>{"noise_level", "occlusion", "family",
-                                                                     "deform_strength", "lid_angle_deg",
-                                                                     "mask_error"}));
+  EXPECT_EQ(SweepAxisNames(Robustness()),
+            (std::vector<std::string>{"noise_level", "occlusion", "family", "deform_strength",
+                                      "lid_angle_deg", "mask_error"}));
   const BreakingAxis noise = BreakingAxesFor(Train(), Robustness(), "noise_level")[0];
   EXPECT_EQ(noise.inside, 1.0);  // train.yaml's sensor level
   EXPECT_EQ(noise.end, 8.0);     // 2 x the largest test level (4)
@@ -53,7 +53,8 @@ TEST(BreakingSuite, OneCellWithTheValueAndSharedBatchSeeds) {
   EXPECT_NE(a.seed, BreakingSuite(Robustness(), noise, 3.0, 3, 8).seed);
   EXPECT_NE(a.name, b.name);  // distinct images for the AP
   // Same batch: the same scene layout, whatever the value.
-  EXPECT_EQ(scene::SampleScene(a, 0).camera_from_world.t, scene::SampleScene(b, 0).camera_from_world.t);
+  EXPECT_EQ(scene::SampleScene(a, 0).camera_from_world.t,
+            scene::SampleScene(b, 0).camera_from_world.t);
 
   const BreakingAxis occ = BreakingAxesFor(Train(), Robustness(), "occlusion")[0];
   const scene::CellSpec c = BreakingSuite(Robustness(), occ, 0.3, 0, 4).Cell(0);

@@ -19,11 +19,13 @@ constexpr int kObjects = 4;  // per frame
 // prediction (score 1), a failure is turned by 30 degrees (score 0.5), so the
 // 10deg5cm AP is exactly 100 x the share of passing objects. The pass draw
 // u ~ U(0, 1) depends on (batch, frame, object) only: common random numbers.
-std::vector<eval::Record> Frames(double x, int batch, int frames, const std::function<double(double)>& p) {
+std::vector<eval::Record> Frames(double x, int batch, int frames,
+                                 const std::function<double(double)>& p) {
   std::vector<eval::Record> out;
   for (int f = 0; f < frames; ++f) {
     for (int i = 0; i < kObjects; ++i) {
-      Rng rng = Rng::Derive(99, {static_cast<uint64_t>(batch), static_cast<uint64_t>(f), static_cast<uint64_t>(i)});
+      Rng rng = Rng::Derive(
+          99, {static_cast<uint64_t>(batch), static_cast<uint64_t>(f), static_cast<uint64_t>(i)});
       eval::Record r;
       r.suite = "synthetic#" + std::to_string(batch) + "@" + std::to_string(x);
       r.frame = f;
@@ -91,13 +93,15 @@ TEST(FindBreakingPoint, FindsALinearFallsCrossingAndStopsWhenTight) {
   for (const auto& q : bp.points) near |= std::fabs(q.value - 1.0) < 0.6;
   EXPECT_TRUE(near);
   // Deterministic.
-  const BreakingPoint again = FindBreakingPoint(axis, o, [&](double x, int b) { return Frames(x, b, o.batch, p); });
+  const BreakingPoint again =
+      FindBreakingPoint(axis, o, [&](double x, int b) { return Frames(x, b, o.batch, p); });
   EXPECT_EQ(again.estimate, bp.estimate);
   EXPECT_EQ(again.frames, bp.frames);
 }
 
 TEST(FindBreakingPoint, SearchesDownwardAxes) {
-  // visib-like: inside 0.8, harsher downward; 90 % at 0.8 falling 50 points per unit: crossing at 0.6.
+  // visib-like: inside 0.8, harsher downward; 90 % at 0.8 falling 50 points per unit: crossing at
+  // 0.6.
   const auto p = [](double v) { return std::clamp(0.9 - 0.5 * (0.8 - v), 0.0, 1.0); };
   BreakingAxis axis;
   axis.name = axis.label = "occlusion";
@@ -106,7 +110,8 @@ TEST(FindBreakingPoint, SearchesDownwardAxes) {
   axis.grid = {0.4};
   axis.tolerance = 0.15;
   const BreakingOptions o = Options();
-  const BreakingPoint bp = FindBreakingPoint(axis, o, [&](double x, int b) { return Frames(x, b, o.batch, p); });
+  const BreakingPoint bp =
+      FindBreakingPoint(axis, o, [&](double x, int b) { return Frames(x, b, o.batch, p); });
   ASSERT_TRUE(bp.found);
   EXPECT_NEAR(bp.estimate, 0.6, 0.1);
   EXPECT_LT(bp.lo, bp.hi);
@@ -121,7 +126,8 @@ TEST(FindBreakingPoint, NoFallStopsWithNoCrossing) {
   axis.end = 8;
   axis.grid = {2, 4};
   const BreakingOptions o = Options();
-  const BreakingPoint bp = FindBreakingPoint(axis, o, [&](double x, int b) { return Frames(x, b, o.batch, p); });
+  const BreakingPoint bp =
+      FindBreakingPoint(axis, o, [&](double x, int b) { return Frames(x, b, o.batch, p); });
   EXPECT_FALSE(bp.found);
   EXPECT_EQ(bp.stop, "no crossing up to end");
   EXPECT_TRUE(std::isinf(bp.estimate));
@@ -137,7 +143,8 @@ TEST(FindBreakingPoint, FrameBudgetStopsTheSearch) {
   axis.tolerance = 0.01;  // unreachable
   BreakingOptions o = Options();
   o.max_frames = 160;
-  const BreakingPoint bp = FindBreakingPoint(axis, o, [&](double x, int b) { return Frames(x, b, o.batch, p); });
+  const BreakingPoint bp =
+      FindBreakingPoint(axis, o, [&](double x, int b) { return Frames(x, b, o.batch, p); });
   EXPECT_EQ(bp.stop, "frame budget");
   EXPECT_LE(bp.frames, o.max_frames);
 }
@@ -152,7 +159,8 @@ TEST(FindBreakingPoint, CategoricalAxisReportsTheDrop) {
   axis.inside_label = "train";
   axis.end_label = "heldout";
   const BreakingOptions o = Options();
-  const BreakingPoint bp = FindBreakingPoint(axis, o, [&](double x, int b) { return Frames(x, b, o.batch, p); });
+  const BreakingPoint bp =
+      FindBreakingPoint(axis, o, [&](double x, int b) { return Frames(x, b, o.batch, p); });
   EXPECT_TRUE(bp.found);
   EXPECT_NEAR(bp.drop_at_end, 40, 10);
   EXPECT_GT(bp.drop_at_end_lo, o.drop);
@@ -176,7 +184,8 @@ TEST(FindBreakingPoint, DoesNotStopOnAStraightLineAcrossAWideBracket) {
   axis.tolerance = 1.5;
   BreakingOptions o = Options();
   o.max_frames = 960;
-  const BreakingPoint bp = FindBreakingPoint(axis, o, [&](double x, int b) { return Frames(x, b, o.batch, p); });
+  const BreakingPoint bp =
+      FindBreakingPoint(axis, o, [&](double x, int b) { return Frames(x, b, o.batch, p); });
   ASSERT_TRUE(bp.found);
   // The first round's answer was the straight line's, with an interval inside the tolerance.
   ASSERT_FALSE(bp.rounds.empty());
@@ -188,8 +197,10 @@ TEST(FindBreakingPoint, DoesNotStopOnAStraightLineAcrossAWideBracket) {
   // A value evaluated on each side of the cliff, within the tolerance of each other.
   double below = 0, above = axis.end;
   for (const auto& q : bp.points) {
-    if (q.value < 3.5) below = std::max(below, q.value);
-    else above = std::min(above, q.value);
+    if (q.value < 3.5)
+      below = std::max(below, q.value);
+    else
+      above = std::min(above, q.value);
   }
   EXPECT_LE(above - below, axis.tolerance);
 }
@@ -208,8 +219,10 @@ TEST(FindBreakingPoint, RejectsBadOptions) {
   EXPECT_THROW(FindBreakingPoint(axis, o, none), InputError);
   o = Options();
   axis.grid = {7};  // beyond end
-  EXPECT_THROW(FindBreakingPoint(axis, o, [&](double x, int b) { return Frames(x, b, 4, [](double) { return 1.0; }); }),
-               InputError);
+  EXPECT_THROW(
+      FindBreakingPoint(
+          axis, o, [&](double x, int b) { return Frames(x, b, 4, [](double) { return 1.0; }); }),
+      InputError);
   EXPECT_EQ(ReportedMetricIndex("10deg5cm"), 9);
 }
 
@@ -232,7 +245,8 @@ TEST(FindBreakingPoint, UndecidedSearchEndsAtTheBudget) {
   BreakingOptions o = Options();
   o.batch = 2;
   o.max_frames = 40;
-  const BreakingPoint bp = FindBreakingPoint(axis, o, [&](double x, int b) { return Frames(x, b, o.batch, p); });
+  const BreakingPoint bp =
+      FindBreakingPoint(axis, o, [&](double x, int b) { return Frames(x, b, o.batch, p); });
   EXPECT_LE(bp.frames, o.max_frames);
   EXPECT_FALSE(bp.stop.empty());
 }

@@ -20,7 +20,8 @@ class CoverageCli : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = fs::temp_directory_path() /
-           ("rbpsim_coverage_cli_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) + "_" +
+           ("rbpsim_coverage_cli_" +
+            std::to_string(::testing::UnitTest::GetInstance()->random_seed()) + "_" +
             ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
     fs::create_directories(dir_);
@@ -46,7 +47,8 @@ TEST_F(CoverageCli, BadFlagsExitTwoWithAMessage) {
       {"--test scenes/robustness.yaml", "--train is required"},
       {kSuites + " --axis noise_level", "--axis needs --estimator"},
       {kSuites + " --estimator oracle --metric 11deg5cm", "unknown metric \"11deg5cm\""},
-      {kSuites + " --estimator oracle --axis speed", "--axis speed: scenes/robustness.yaml has no such sweep axis"},
+      {kSuites + " --estimator oracle --axis speed",
+       "--axis speed: scenes/robustness.yaml has no such sweep axis"},
       {kSuites + " --estimator oracle --drop 0", "--drop must be in (0, 100)"},
       {kSuites + " --estimator sideways", "sideways"},
   };
@@ -61,12 +63,13 @@ TEST_F(CoverageCli, BadFlagsExitTwoWithAMessage) {
 TEST_F(CoverageCli, BadSuitesExitTwoNamingTheFile) {
   const fs::path bad = dir_ / "bad.yaml";
   std::ofstream(bad) << "name: bad\nobjects:\n  radus: 3\n";
-  auto r = RunRbpsim("coverage --train " + bad.string() + " --test scenes/robustness.yaml --out " + Out());
+  auto r = RunRbpsim("coverage --train " + bad.string() + " --test scenes/robustness.yaml --out " +
+                     Out());
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find("bad.yaml:3"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("radus"), std::string::npos) << r.output;
-  r = RunRbpsim("coverage --train scenes/train.yaml --test " + (dir_ / "missing.yaml").string() + " --out " +
-                Out());
+  r = RunRbpsim("coverage --train scenes/train.yaml --test " + (dir_ / "missing.yaml").string() +
+                " --out " + Out());
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find("missing.yaml"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(Out()));
@@ -81,7 +84,8 @@ TEST_F(CoverageCli, RefusesToReplaceAnUnrelatedFolder) {
 }
 
 TEST_F(CoverageCli, TinyRunWritesJsonAndHtml) {
-  const auto r = RunRbpsim("--threads 1 coverage " + kSuites + kTiny + " --aug all --category laptop --out " + Out());
+  const auto r = RunRbpsim("--threads 1 coverage " + kSuites + kTiny +
+                           " --aug all --category laptop --out " + Out());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   std::ifstream in(fs::path(Out()) / "coverage.json");
   const nlohmann::json doc = nlohmann::json::parse(in);
@@ -99,8 +103,10 @@ TEST_F(CoverageCli, TinyRunWritesJsonAndHtml) {
   // Examples under the last augmentation: the worst-covered and the median test shape, rendered.
   ASSERT_EQ(doc["examples"].size(), 2u);
   EXPECT_EQ(doc["examples"][0]["why"], "worst covered");
-  EXPECT_GE(doc["examples"][0]["chamfer"].get<double>(), doc["examples"][1]["chamfer"].get<double>());
-  EXPECT_EQ(doc["examples"][0]["test_png"].get<std::string>().rfind("data:image/png;base64,", 0), 0u);
+  EXPECT_GE(doc["examples"][0]["chamfer"].get<double>(),
+            doc["examples"][1]["chamfer"].get<double>());
+  EXPECT_EQ(doc["examples"][0]["test_png"].get<std::string>().rfind("data:image/png;base64,", 0),
+            0u);
   EXPECT_FALSE(doc.contains("accuracy"));
   std::ifstream html(fs::path(Out()) / "coverage.html");
   const std::string page((std::istreambuf_iterator<char>(html)), std::istreambuf_iterator<char>());
@@ -108,20 +114,24 @@ TEST_F(CoverageCli, TinyRunWritesJsonAndHtml) {
   EXPECT_EQ(page.find("<script"), std::string::npos);
   // Same flags, same bytes (timings live only in coverage.json's timing_s).
   const std::string again = (dir_ / "again").string();
-  ASSERT_EQ(RunRbpsim("--threads 2 coverage " + kSuites + kTiny + " --aug all --category laptop --out " + again)
+  ASSERT_EQ(RunRbpsim("--threads 2 coverage " + kSuites + kTiny +
+                      " --aug all --category laptop --out " + again)
                 .exit_code,
             0);
   std::ifstream html2(fs::path(again) / "coverage.html");
-  const std::string page2((std::istreambuf_iterator<char>(html2)), std::istreambuf_iterator<char>());
+  const std::string page2((std::istreambuf_iterator<char>(html2)),
+                          std::istreambuf_iterator<char>());
   EXPECT_EQ(page, page2);
 }
 
 // The study with the oracle (fast): accuracy against coverage and one breaking
 // point, each with the fields the page and the README rely on.
 TEST_F(CoverageCli, EstimatorStudyWritesAccuracyAndBreakingPoints) {
-  const auto r = RunRbpsim("--threads 2 coverage " + kSuites + kTiny +
-                           " --aug nonlinear --category laptop --estimator oracle --eval-frames 3 --axis family "
-                           "--batch 2 --max-frames 8 --bootstrap 20 --out " + Out());
+  const auto r = RunRbpsim(
+      "--threads 2 coverage " + kSuites + kTiny +
+      " --aug nonlinear --category laptop --estimator oracle --eval-frames 3 --axis family "
+      "--batch 2 --max-frames 8 --bootstrap 20 --out " +
+      Out());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   std::ifstream in(fs::path(Out()) / "coverage.json");
   const nlohmann::json doc = nlohmann::json::parse(in);

@@ -17,7 +17,8 @@ TEST(Classify, InsideBelowAboveAndGaps) {
   EXPECT_EQ(Classify(support, {{0.1, 0.3}}), Support::kBelow);
   EXPECT_EQ(Classify(support, {{0.3, 1.2}}), Support::kAbove);  // both sides: the harder one
   EXPECT_EQ(Classify(support, {{0.85, 1.0}}), Support::kGap);
-  EXPECT_EQ(Classify({{0.0, 0.5}, {0.5, 1.0}}, {{0.2, 0.8}}), Support::kInside);  // touching intervals
+  EXPECT_EQ(Classify({{0.0, 0.5}, {0.5, 1.0}}, {{0.2, 0.8}}),
+            Support::kInside);  // touching intervals
   EXPECT_EQ(Classify({{1.0, 1.0}}, {{1.0 + 1e-12, 1.0 + 1e-12}}), Support::kInside);
 }
 

@@ -35,13 +35,15 @@ TEST(RenderPreview, ShapeIsCentredOnWhiteAndDeterministic) {
   ASSERT_EQ(a.width, 96);
   ASSERT_EQ(a.channels, 3);
   // Corners are background (white); the centre pixel is the shape.
-  for (const auto& [u, v] : {std::pair{0, 0}, std::pair{95, 0}, std::pair{0, 95}, std::pair{95, 95}})
+  for (const auto& [u, v] :
+       {std::pair{0, 0}, std::pair{95, 0}, std::pair{0, 95}, std::pair{95, 95}})
     for (int c = 0; c < 3; ++c) EXPECT_EQ(a.at(u, v, c), 255);
   EXPECT_NE(a.at(48, 48, 0) + a.at(48, 48, 1) + a.at(48, 48, 2), 3 * 255);
   // The shape covers a sizeable share of the image but not all of it.
   int object = 0;
   for (int v = 0; v < 96; ++v)
-    for (int u = 0; u < 96; ++u) object += a.at(u, v, 0) != 255 || a.at(u, v, 1) != 255 || a.at(u, v, 2) != 255;
+    for (int u = 0; u < 96; ++u)
+      object += a.at(u, v, 0) != 255 || a.at(u, v, 1) != 255 || a.at(u, v, 2) != 255;
   EXPECT_GT(object, 96 * 96 / 10);
   EXPECT_LT(object, 96 * 96 * 3 / 4);
   EXPECT_EQ(RenderPreview(mug.mesh, o).data, a.data);

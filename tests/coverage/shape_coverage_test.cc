@@ -50,13 +50,15 @@ TEST(NearestByChamfer, PrunedSearchEqualsBruteForce) {
         best = cd;
         index = static_cast<int>(r);
       }
-      if (std::find(o.prefixes.begin(), o.prefixes.end(), static_cast<int>(r) + 1) != o.prefixes.end())
+      if (std::find(o.prefixes.begin(), o.prefixes.end(), static_cast<int>(r) + 1) !=
+          o.prefixes.end())
         at_prefix.push_back(best);
     }
     EXPECT_EQ(n.index, index);
     EXPECT_NEAR(n.chamfer, best, 1e-9);
     ASSERT_EQ(n.best_at_prefix.size(), at_prefix.size());
-    for (size_t k = 0; k < at_prefix.size(); ++k) EXPECT_NEAR(n.best_at_prefix[k], at_prefix[k], 1e-9);
+    for (size_t k = 0; k < at_prefix.size(); ++k)
+      EXPECT_NEAR(n.best_at_prefix[k], at_prefix[k], 1e-9);
   }
 }
 

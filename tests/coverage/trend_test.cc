@@ -12,8 +12,8 @@ namespace rbpsim::coverage {
 namespace {
 
 // n outcomes from P(pass | x) = sigmoid(a + b x), x ~ U(0, 0.05), `per` per cluster.
-void Draw(double a, double b, int n, int per, uint64_t seed, std::vector<double>* x, std::vector<int>* y,
-          std::vector<int64_t>* clusters) {
+void Draw(double a, double b, int n, int per, uint64_t seed, std::vector<double>* x,
+          std::vector<int>* y, std::vector<int64_t>* clusters) {
   Rng rng(seed);
   for (int i = 0; i < n; ++i) {
     const double xi = rng.Uniform(0.0, 0.05);

@@ -39,7 +39,8 @@ bool SameBits(const Image<T>& a, const Image<T>& b) {
 DepthImage Gradient(int w, int h) {
   DepthImage depth(w, h, 1, 0.0f);
   for (int v = 0; v < h; ++v) {
-    for (int u = 0; u < w; ++u) depth.at(u, v) = (u + v) % 7 == 0 ? 0.0f : 0.3f + 0.001f * u + 1e-7f * v;
+    for (int u = 0; u < w; ++u)
+      depth.at(u, v) = (u + v) % 7 == 0 ? 0.0f : 0.3f + 0.001f * u + 1e-7f * v;
   }
   return depth;
 }
@@ -138,8 +139,8 @@ TEST_F(ImageIo, HugeDeclaredPngIsRefusedBeforeDecoding) {
 TEST_F(ImageIo, HugeDeclaredExrDataWindowIsRefused) {
   // ...and an attribute whose declared size runs past the end of the file (59
   // bytes; OpenEXR allocated the declared 1.6 GB first, found by fuzz_exr).
-  for (const char* name : {"exr/huge_data_window", "exr/overflowing_data_window",
-                           "exr/attribute_size_past_end"}) {
+  for (const char* name :
+       {"exr/huge_data_window", "exr/overflowing_data_window", "exr/attribute_size_past_end"}) {
     WriteFileAtomic(dir_ / "big.exr", Regression(name));
     EXPECT_THROW(ReadDepthExr(dir_ / "big.exr"), InputError) << name;
   }

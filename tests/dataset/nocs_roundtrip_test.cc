@@ -223,8 +223,8 @@ TEST_F(NocsHostile, ImagesOfAnotherSize) {
     ASSERT_TRUE(fs::exists(path));
     const std::string good = ReadFile(path);
     WriteFileAtomic(path, EncodePng8(Image<uint8_t>(2, 2, 1, 255), 1));
-    EXPECT_THAT(ReadError(), ::testing::AllOf(::testing::HasSubstr(path),
-                                              ::testing::HasSubstr("image is 2x2")));
+    EXPECT_THAT(ReadError(),
+                ::testing::AllOf(::testing::HasSubstr(path), ::testing::HasSubstr("image is 2x2")));
     WriteFileAtomic(path, good);
   }
   // A grey coord map of the right size: the decoder needs 3 channels.
@@ -260,8 +260,8 @@ TEST_F(NocsHostile, ArraysOfTheWrongLengthAndBadSizes) {
 
 TEST_F(NocsHostile, MetaIdsAndFileNames) {
   const std::string meta = ReadFile(stem_ + "_meta.txt");
-  for (const char* line : {"1x 1 m\n", "255 1 m\n", "0 1 m\n", "1 -1 m\n", "1 7 m\n",
-                           "99999999999 1 m\n"}) {
+  for (const char* line :
+       {"1x 1 m\n", "255 1 m\n", "0 1 m\n", "1 -1 m\n", "1 7 m\n", "99999999999 1 m\n"}) {
     SCOPED_TRACE(line);
     WriteFileAtomic(stem_ + "_meta.txt", line);
     EXPECT_THAT(ReadError(), ::testing::HasSubstr("_meta.txt:1: "));

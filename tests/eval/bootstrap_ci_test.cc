@@ -44,12 +44,13 @@ TEST(BootstrapApIntervals, CoverTheFigureOfIndependentRunsAtTheMeasuredRate) {
   // of a large run (3000 images) is printed beside it: at 48 images the AP is a
   // biased statistic (the precision envelope over a noisy PR curve), and the
   // percentile bootstrap does not correct that bias.
-  const auto large = ReportedValues(Summarize(OracleRecords(SyntheticObjects(3000, 99), Noise(1))).mean);
+  const auto large =
+      ReportedValues(Summarize(OracleRecords(SyntheticObjects(3000, 99), Noise(1))).mean);
   constexpr int kTruthRuns = 120;
   std::array<double, kNumReported> truth{};
   for (int run = 0; run < kTruthRuns; ++run) {
-    const auto values =
-        ReportedValues(Summarize(OracleRecords(SyntheticObjects(48, 20000 + run), Noise(30000 + run))).mean);
+    const auto values = ReportedValues(
+        Summarize(OracleRecords(SyntheticObjects(48, 20000 + run), Noise(30000 + run))).mean);
     for (int k = 0; k < kNumReported; ++k) truth[k] += values[k] / kTruthRuns;
   }
   BootstrapOptions options;

@@ -121,8 +121,8 @@ TEST_F(OfficialAgreement, ReportedMetricsPerClassAndMean) {
     const json& truth = doc_["official_true"][name]["reported"];
     SCOPED_TRACE(name);
     const std::pair<const char*, double> ours[] = {
-        {"iou25", m.iou25},         {"iou50", m.iou50},           {"iou75", m.iou75},
-        {"deg5_cm2", m.deg5_cm2},   {"deg5_cm5", m.deg5_cm5},     {"deg10_cm2", m.deg10_cm2},
+        {"iou25", m.iou25},         {"iou50", m.iou50},          {"iou75", m.iou75},
+        {"deg5_cm2", m.deg5_cm2},   {"deg5_cm5", m.deg5_cm5},    {"deg10_cm2", m.deg10_cm2},
         {"deg10_cm5", m.deg10_cm5}, {"deg10_cm10", m.deg10_cm10}};
     for (const auto& [key, value] : ours) ExpectNear(value, legacy[key].get<double>(), key);
     ExpectNear(m.iou25_true, truth["iou25"].get<double>(), "iou25_true");

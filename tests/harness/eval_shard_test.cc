@@ -9,13 +9,13 @@
 
 #include <cstdlib>
 #include <functional>
-#include <sstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
 
 #include "core/fs.h"
-#include "testing/records_text.h"
 #include "testing/python.h"
+#include "testing/records_text.h"
 #include "testing/run_rbpsim.h"
 #include "testing/temp_dir.h"
 
@@ -182,7 +182,8 @@ TEST(EvalShard, DamagedShardFilesExitTwoNamingTheFile) {
     const char* what;
   };
   const std::vector<Case> cases = {
-      {"shard.json", nullptr, R"({"schema": "rbpsim.eval_shard", "frames": 1e309})", "malformed JSON"},
+      {"shard.json", nullptr, R"({"schema": "rbpsim.eval_shard", "frames": 1e309})",
+       "malformed JSON"},
       {"metrics.json", [](json* j) { j->erase("run"); }, "", "\"run\" missing"},
       {"metrics.json", [](json* j) { (*j)["run"]["seed"] = "x"; }, "", "run.seed"},
       {"metrics.json", [](json* j) { (*j)["run"]["suite"] = 3; }, "", "run.suite"},
@@ -239,7 +240,8 @@ TEST(EvalShard, DamagedShardFilesExitTwoNamingTheFile) {
 std::string FixedChild(double size) {
   return "import json, sys\nfor line in sys.stdin:\n    req = json.loads(line)\n"
          "    print(json.dumps({'id': req['id'], 'R': [[1, 0, 0], [0, 1, 0], [0, 0, 1]], "
-         "'t': req['points'][0], 's': [" + std::to_string(size) + "] * 3}), flush=True)\n";
+         "'t': req['points'][0], 's': [" +
+         std::to_string(size) + "] * 3}), flush=True)\n";
 }
 
 // Shard I/2 of the first 4 ci.yaml frames with `estimator` and `args`, always run
@@ -248,9 +250,9 @@ fs::path ShardOf(const std::string& name, int i, const std::string& estimator,
                  const std::string& args = "") {
   const fs::path out = Dir() / name;
   fs::remove_all(out);
-  const RunResult r = RunRbpsim("--threads 2 eval --suite scenes/ci.yaml --frames 4 --estimator '" +
-                                estimator + "' --shard " + std::to_string(i) + "/2 " + args +
-                                " --out " + out.string());
+  const RunResult r =
+      RunRbpsim("--threads 2 eval --suite scenes/ci.yaml --frames 4 --estimator '" + estimator +
+                "' --shard " + std::to_string(i) + "/2 " + args + " --out " + out.string());
   EXPECT_EQ(r.exit_code, 0) << r.output;
   return out;
 }
@@ -287,7 +289,8 @@ TEST(EvalShard, ExecShardsMergeOnlyWithTheSameCommandTimeoutAndScript) {
 }
 
 TEST(EvalShard, TorchscriptShardsMergeOnlyWithTheSameModelAndPriors) {
-  if (!RBPSIM_BINARY_HAS_TORCH) GTEST_SKIP() << "rbpsim built without LibTorch (RBPSIM_WITH_TORCH=OFF)";
+  if (!RBPSIM_BINARY_HAS_TORCH)
+    GTEST_SKIP() << "rbpsim built without LibTorch (RBPSIM_WITH_TORCH=OFF)";
   if (!PythonHas("torch")) GTEST_SKIP() << "/usr/bin/python3 cannot import torch (python3-torch)";
   const fs::path model = Dir() / "model.pt", maker = Dir() / "make_model.py";
   // The size is baked into the scripted module as a constant.
@@ -295,10 +298,12 @@ TEST(EvalShard, TorchscriptShardsMergeOnlyWithTheSameModelAndPriors) {
     WriteFileAtomic(maker, std::string(R"(import sys, torch
 class Box(torch.nn.Module):
     def forward(self, points, category, prior):
-        return torch.eye(3), points.mean(0), torch.full([3], )") + size + R"() + 0 * prior.sum()
+        return torch.eye(3), points.mean(0), torch.full([3], )") +
+                               size + R"() + 0 * prior.sum()
 torch.jit.save(torch.jit.script(Box()), sys.argv[1])
 )");
-    ASSERT_EQ(std::system(("/usr/bin/python3 " + maker.string() + " " + model.string()).c_str()), 0);
+    ASSERT_EQ(std::system(("/usr/bin/python3 " + maker.string() + " " + model.string()).c_str()),
+              0);
   };
   make("0.1");
   const std::string ts = "torchscript:" + model.string();

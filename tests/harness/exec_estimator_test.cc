@@ -136,8 +136,8 @@ TEST(ExecEstimator, TheReadmeExampleRunsAndIsTheFileTheReadmeShows) {
       for (int k = 0; k < 5; ++k)
         points.push_back({0.1 + 0.3 * (i / 6.0 - 0.5), -0.05 + 0.1 * (j / 2.0 - 0.5),
                           0.8 + 0.2 * (k / 4.0 - 0.5)});
-  const Json request = {{"id", 4}, {"frame", 0}, {"instance", 1}, {"category", "mug"},
-                        {"category_id", 5}, {"points", points}};
+  const Json request = {{"id", 4},           {"frame", 0},       {"instance", 1},
+                        {"category", "mug"}, {"category_id", 5}, {"points", points}};
   WriteFileAtomic(Dir() / "grid_request.jsonl", request.dump() + "\n");
   ASSERT_EQ(std::system(("/usr/bin/python3 tools/exec_pca_estimator.py < " +
                          (Dir() / "grid_request.jsonl").string() + " > " +
@@ -157,8 +157,8 @@ TEST(ExecEstimator, TheReadmeExampleRunsAndIsTheFileTheReadmeShows) {
   }
   const auto R = [&](int r, int c) { return answer["R"][r][c].get<double>(); };
   const double det = R(0, 0) * (R(1, 1) * R(2, 2) - R(1, 2) * R(2, 1)) -
-        R(0, 1) * (R(1, 0) * R(2, 2) - R(1, 2) * R(2, 0)) +
-        R(0, 2) * (R(1, 0) * R(2, 1) - R(1, 1) * R(2, 0));
+                     R(0, 1) * (R(1, 0) * R(2, 2) - R(1, 2) * R(2, 0)) +
+                     R(0, 2) * (R(1, 0) * R(2, 1) - R(1, 1) * R(2, 0));
   EXPECT_NEAR(det, 1.0, 1e-9) << "a rotation, not a reflection";
 }
 
@@ -177,25 +177,50 @@ void ExpectBroken(const std::string& name, const std::string& child, const std::
 TEST(ExecEstimator, ADeadHungOrGarbledChildStopsTheRunNamingTheObject) {
   REQUIRE_PYTHON("json");
   const std::string py = "exec:/usr/bin/python3 ";
-  ExpectBroken("dies", py + WriteScript("dies.py", "import sys\nsys.stdin.readline()\nsys.exit(3)\n").string(),
-               "the estimator exited with status 3 before answering");
+  ExpectBroken(
+      "dies",
+      py + WriteScript("dies.py", "import sys\nsys.stdin.readline()\nsys.exit(3)\n").string(),
+      "the estimator exited with status 3 before answering");
   ExpectBroken("not_found", "exec:/nonexistent/estimator", "exited with status 127");
-  ExpectBroken("hangs", py + WriteScript("hangs.py", "import sys, time\nsys.stdin.readline()\ntime.sleep(60)\n").string(),
-               "no answer within 1 s (--exec-timeout); the estimator was killed", "--exec-timeout 1");
-  ExpectBroken("garbage", py + WriteScript("garbage.py", "import sys\nfor l in sys.stdin: print('hello', flush=True)\n").string(),
-               "the answer is not JSON: \"hello\"");
+  ExpectBroken(
+      "hangs",
+      py + WriteScript("hangs.py", "import sys, time\nsys.stdin.readline()\ntime.sleep(60)\n")
+               .string(),
+      "no answer within 1 s (--exec-timeout); the estimator was killed", "--exec-timeout 1");
+  ExpectBroken(
+      "garbage",
+      py + WriteScript("garbage.py", "import sys\nfor l in sys.stdin: print('hello', flush=True)\n")
+               .string(),
+      "the answer is not JSON: \"hello\"");
   // A number beyond double (nlohmann's out_of_range, not a parse_error).
-  ExpectBroken("overflow", py + WriteScript("overflow.py", "import sys\nfor l in sys.stdin: print('{\"id\": 0, \"score\": 1e309}', flush=True)\n").string(),
+  ExpectBroken("overflow",
+               py + WriteScript("overflow.py",
+                                "import sys\nfor l in sys.stdin: print('{\"id\": 0, \"score\": "
+                                "1e309}', flush=True)\n")
+                        .string(),
                "the answer is not JSON");
-  ExpectBroken("wrong_id", py + WriteScript("wrong_id.py",
-                                            "import json, sys\nfor l in sys.stdin: print(json.dumps({'id': 99, 'failure': 'x'}), flush=True)\n").string(),
+  ExpectBroken("wrong_id",
+               py + WriteScript("wrong_id.py",
+                                "import json, sys\nfor l in sys.stdin: print(json.dumps({'id': 99, "
+                                "'failure': 'x'}), flush=True)\n")
+                        .string(),
                "the answer must carry \"id\": 0");
-  ExpectBroken("no_rotation", py + WriteScript("no_rotation.py",
-                                               "import json, sys\nfor l in sys.stdin: print(json.dumps({'id': json.loads(l)['id'], 'R': [[2,0,0],[0,1,0],[0,0,1]], 't': [0,0,1], 's': [1,1,1]}), flush=True)\n").string(),
-               "\"R\" is not a rotation");
-  ExpectBroken("short_t", py + WriteScript("short_t.py",
-                                           "import json, sys\nfor l in sys.stdin: print(json.dumps({'id': json.loads(l)['id'], 'R': [[1,0,0],[0,1,0],[0,0,1]], 't': [0,0], 's': [1,1,1]}), flush=True)\n").string(),
-               "\"t\" must be a list of 3 numbers");
+  ExpectBroken(
+      "no_rotation",
+      py + WriteScript(
+               "no_rotation.py",
+               "import json, sys\nfor l in sys.stdin: print(json.dumps({'id': json.loads(l)['id'], "
+               "'R': [[2,0,0],[0,1,0],[0,0,1]], 't': [0,0,1], 's': [1,1,1]}), flush=True)\n")
+               .string(),
+      "\"R\" is not a rotation");
+  ExpectBroken(
+      "short_t",
+      py + WriteScript(
+               "short_t.py",
+               "import json, sys\nfor l in sys.stdin: print(json.dumps({'id': json.loads(l)['id'], "
+               "'R': [[1,0,0],[0,1,0],[0,0,1]], 't': [0,0], 's': [1,1,1]}), flush=True)\n")
+               .string(),
+      "\"t\" must be a list of 3 numbers");
   // An eval folder already at --out survives a failed run untouched.
   const fs::path kept = Dir() / "kept";
   ASSERT_EQ(Eval("oracle", kept, "--frames 1").exit_code, 0);
@@ -206,7 +231,8 @@ TEST(ExecEstimator, ADeadHungOrGarbledChildStopsTheRunNamingTheObject) {
 }
 
 TEST(TorchscriptEstimator, APythonScriptedModuleRunsInEval) {
-  if (!RBPSIM_BINARY_HAS_TORCH) GTEST_SKIP() << "rbpsim built without LibTorch (RBPSIM_WITH_TORCH=OFF)";
+  if (!RBPSIM_BINARY_HAS_TORCH)
+    GTEST_SKIP() << "rbpsim built without LibTorch (RBPSIM_WITH_TORCH=OFF)";
   REQUIRE_PYTHON("torch");
   const fs::path model = Dir() / "model.pt";
   const fs::path maker = WriteScript("make_model.py", R"(import sys, torch

@@ -78,8 +78,9 @@ TEST(RegressCommand, LatencyIsReportedAndGatedOnlyWhenAsked) {
   EXPECT_NE(r.output.find("baseline not recorded"), std::string::npos) << r.output;
   r = RunRbpsim(Regress(old, b, "--max-latency-ratio 2"));
   EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_NE(r.output.find((old / "records.jsonl").string() + ": --max-latency-ratio needs latency_ms"),
-            std::string::npos)
+  EXPECT_NE(
+      r.output.find((old / "records.jsonl").string() + ": --max-latency-ratio needs latency_ms"),
+      std::string::npos)
       << r.output;
   r = RunRbpsim(Regress(a, b, "--max-latency-ratio -1"));
   EXPECT_EQ(r.exit_code, 2) << r.output;

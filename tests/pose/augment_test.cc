@@ -1,11 +1,12 @@
 // Training augmentation (pose/augment.h): every augmentation keeps the
 // points, their NOCS, the pose and the model consistent.
 
+#include "pose/augment.h"
+
 #include <gtest/gtest.h>
 
 #include "core/category.h"
 #include "core/rng.h"
-#include "pose/augment.h"
 #include "testing/matchers.h"
 #include "testing/train_samples.h"
 

@@ -4,10 +4,10 @@
 #include "pose/checkpoint.h"
 
 #include <gtest/gtest.h>
+#include <torch/csrc/jit/serialization/pickle.h>
 
 #include <functional>
 #include <nlohmann/json.hpp>
-#include <torch/csrc/jit/serialization/pickle.h>
 
 #include "core/error.h"
 #include "core/fs.h"

@@ -29,7 +29,8 @@ constexpr double kOutputTol = 2.5e-6;
 constexpr double kRotationTol = 2e-6;
 
 fs::path Tmp(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("rbpsim_pose_cli_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("rbpsim_pose_cli_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   return dir / name;
 }
@@ -63,10 +64,10 @@ TEST(PoseNetCli, PrintsEveryFixtureOutputOfEachObject) {
   for (const std::string path : {"", " --reference"}) {
     for (int b = 0; b < 2; ++b) {
       const int category = expected["categories"][b];
-      const RunResult r = RunRbpsim(PoseNet(kFixture + "/weights.pth",
-                                            kFixture + "/points_" + std::to_string(b) + ".npy",
-                                            category) +
-                                    path);
+      const RunResult r =
+          RunRbpsim(PoseNet(kFixture + "/weights.pth",
+                            kFixture + "/points_" + std::to_string(b) + ".npy", category) +
+                    path);
       ASSERT_EQ(r.exit_code, 0) << r.output;
       const nlohmann::json got = ParseOutput(r.output);
       ASSERT_TRUE(got.is_object()) << r.output;

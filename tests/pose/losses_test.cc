@@ -2,6 +2,8 @@
 // projection, SPRV targets (Eq. 2-4), every loss term finite with gradients
 // for every category, Prop_sym's closed-form values and the Eq. 5 data term.
 
+#include "pose/losses.h"
+
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
@@ -12,7 +14,6 @@
 #include "core/category.h"
 #include "core/error.h"
 #include "core/rng.h"
-#include "pose/losses.h"
 #include "pose/posenet.h"
 #include "testing/train_samples.h"
 
@@ -198,10 +199,10 @@ TEST(Losses, EveryTermFiniteWithGradientsForEveryCategory) {
     // Per sample (so each category is checked on its own): every term finite,
     // and every term that applies to the category has a gradient with respect
     // to the network outputs of that sample (which the parameters feed).
-    std::vector<torch::Tensor> heads = {
-        out.p_green_R,        out.p_red_R,        out.f_green_R,  out.f_red_R,
-        out.Pred_T,           out.Pred_s_delta,   out.assign_mat, out.deform_field,
-        out.face_shift_delta, out.point_mask_conf, out.recon};
+    std::vector<torch::Tensor> heads = {out.p_green_R,       out.p_red_R,      out.f_green_R,
+                                        out.f_red_R,         out.Pred_T,       out.Pred_s_delta,
+                                        out.assign_mat,      out.deform_field, out.face_shift_delta,
+                                        out.point_mask_conf, out.recon};
     if (setting.uncertainty) heads.push_back(out.face_log_var);
     for (int64_t b = 0; b < B; ++b) {
       auto sel = [&](const torch::Tensor& x) { return x.defined() ? x.narrow(0, b, 1) : x; };
@@ -305,11 +306,11 @@ TEST(Losses, PropSymVanishesForThePerfectPoseAndRecon) {
   shifted.recon = out.recon + torch::tensor({0.01f, 0.0f, 0.0f});
   const double B = static_cast<double>(f.gt.points.size(0));
   const double counted = B - 1;  // all samples but the handle-less mug (the camera: Recon vs P)
-  EXPECT_NEAR(term(shifted, "prop_sym_recon"), o.lambda_pose * o.w_prop_sym * counted / B * 0.01 / 3,
-              1e-6);
+  EXPECT_NEAR(term(shifted, "prop_sym_recon"),
+              o.lambda_pose * o.w_prop_sym * counted / B * 0.01 / 3, 1e-6);
   // _rt compares the predicted image with Recon: the same shift, minus the camera.
-  EXPECT_NEAR(term(shifted, "prop_sym"), o.lambda_pose * o.w_prop_sym * (counted - 1) / B * 0.01 / 3,
-              1e-6);
+  EXPECT_NEAR(term(shifted, "prop_sym"),
+              o.lambda_pose * o.w_prop_sym * (counted - 1) / B * 0.01 / 3, 1e-6);
 }
 
 TEST(Losses, LaplacianDataTermIsTheReleasedUncertaintyLoss) {

@@ -107,8 +107,7 @@ TEST(PickleReader, BadTensorRecordsAreErrors) {
   s.Proto().EmptyDict().Str("w").TensorRaw("0", "N", "(K\x01t", "(K\x01t").SetItem().Stop();
   ExpectInputError(s.bytes, "bad tensor record");
   // LONG1 wider than 64 bits.
-  ExpectInputError("\x80\x02}X\x01\x00\x00\x00\x61\x8a\x09"s + std::string(9, '\x01') +
-                       "s.",
+  ExpectInputError("\x80\x02}X\x01\x00\x00\x00\x61\x8a\x09"s + std::string(9, '\x01') + "s.",
                    "LONG1");
 }
 

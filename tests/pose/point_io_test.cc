@@ -79,9 +79,9 @@ TEST(PointIo, NpyShapeMustFitTheFileSize) {
   for (const std::string rows : {"6148914691236517206", "6148914691236517207",
                                  "4611686018427387904", "99999999999999999999999"}) {
     const fs::path file = Tmp("huge_" + rows.substr(0, 4) + ".npy");
-    WriteFileAtomic(file, NpyBytes("{'descr': '<f4', 'fortran_order': False, 'shape': (" + rows +
-                                       ", 3), }",
-                                   8));
+    WriteFileAtomic(
+        file,
+        NpyBytes("{'descr': '<f4', 'fortran_order': False, 'shape': (" + rows + ", 3), }", 8));
     ExpectInputErrorNamingFile(file, ".npy");
   }
   // float64 sizes count 8 bytes per element.
@@ -92,7 +92,8 @@ TEST(PointIo, NpyShapeMustFitTheFileSize) {
   WriteFileAtomic(f8, NpyBytes("{'descr': '<f8', 'fortran_order': False, 'shape': (2, 3), }", 48));
   EXPECT_EQ(LoadPointCloud(f8).rows(), 2);
   const fs::path empty = Tmp("empty.npy");
-  WriteFileAtomic(empty, NpyBytes("{'descr': '<f4', 'fortran_order': False, 'shape': (0, 3), }", 0));
+  WriteFileAtomic(empty,
+                  NpyBytes("{'descr': '<f4', 'fortran_order': False, 'shape': (0, 3), }", 0));
   ExpectInputErrorNamingFile(empty, "no points");
 }
 
@@ -106,7 +107,8 @@ TEST(PointIo, LongNpyHeaderIsParsedWithoutRecursion) {
   EXPECT_FLOAT_EQ(p(0, 2), 0.7f);
   // Whatever follows the keys, a bad dtype or shape is still an error.
   const fs::path bad = Tmp("bad_shape.npy");
-  WriteFileAtomic(bad, NpyBytes("{'descr': '<f4', 'fortran_order': False, 'shape': (1, x3), }", 12));
+  WriteFileAtomic(bad,
+                  NpyBytes("{'descr': '<f4', 'fortran_order': False, 'shape': (1, x3), }", 12));
   ExpectInputErrorNamingFile(bad, "without shape");
   WriteFileAtomic(bad, NpyBytes("{'descr': '<i4', 'fortran_order': False, 'shape': (1, 3), }", 12));
   ExpectInputErrorNamingFile(bad, "dtype");
@@ -155,7 +157,8 @@ TEST(NetConfig, HugeOrNonIntegerValuesAreRefused) {
   EXPECT_THAT(error("num_points", 256.5), ::testing::HasSubstr("must be an integer"));
   EXPECT_THAT(error("num_points", 4294967552u), ::testing::HasSubstr("must be an integer"));
   EXPECT_THAT(error("head", {96, 48}), ::testing::HasSubstr("\"head\" must be a list of 3"));
-  EXPECT_THAT(error("seman_channels", 5000), ::testing::HasSubstr("seman_channels must be at most"));
+  EXPECT_THAT(error("seman_channels", 5000),
+              ::testing::HasSubstr("seman_channels must be at most"));
   EXPECT_EQ(error("face_hidden", 2048), "accepted");
   EXPECT_NO_THROW(NetConfig::Paper().Check());
 }

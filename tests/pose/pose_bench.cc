@@ -84,7 +84,6 @@ void Inference(const NetConfig& c, int B, int iters) {
   std::printf("\n");
 }
 
-
 // One training step: forward with the prior (and face) branch, a stand-in loss
 // touching every output a training stage uses, backward, Adam.
 struct StepRunner {

@@ -2,10 +2,10 @@
 // closed-form first steps, the Lookahead interpolation and the centralised
 // update of a matrix.
 
+#include "pose/ranger.h"
+
 #include <gtest/gtest.h>
 #include <torch/torch.h>
-
-#include "pose/ranger.h"
 
 namespace rbpsim::pose {
 namespace {

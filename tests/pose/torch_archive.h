@@ -13,7 +13,8 @@ inline void WriteTorchArchive(const std::string& path, const std::string& pickle
                               const std::map<std::string, std::string>& storages = {}) {
   caffe2::serialize::PyTorchStreamWriter writer(path);
   writer.writeRecord("data.pkl", pickle.data(), pickle.size());
-  for (const auto& [key, bytes] : storages) writer.writeRecord("data/" + key, bytes.data(), bytes.size());
+  for (const auto& [key, bytes] : storages)
+    writer.writeRecord("data/" + key, bytes.data(), bytes.size());
   writer.writeEndOfFile();
 }
 

@@ -117,7 +117,8 @@ TEST(TorchscriptEstimator, ContractBreachesNameTheFileAndTheObject) {
   const std::string head = "def forward(self, points: Tensor, category: Tensor, prior: Tensor):\n";
   ExpectRejected("wrong_shape", head + "    return torch.eye(3), torch.zeros(4), torch.ones(3)\n",
                  "output t must be a floating tensor of shape [3]");
-  ExpectRejected("int_dtype", head + "    return torch.eye(3), torch.zeros(3), torch.ones([3]).long()\n",
+  ExpectRejected("int_dtype",
+                 head + "    return torch.eye(3), torch.zeros(3), torch.ones([3]).long()\n",
                  "output s must be a floating tensor");
   ExpectRejected("not_tuple", head + "    return torch.eye(3)\n", "must return a tuple");
   ExpectRejected("two", head + "    return torch.eye(3), torch.zeros(3)\n", "tuple of 2");
@@ -132,7 +133,8 @@ TEST(TorchscriptEstimator, ContractBreachesNameTheFileAndTheObject) {
 TEST(TorchscriptEstimator, MissingOrBadFileIsAnInputErrorNamingIt) {
   TorchscriptOptions o = Options("/nonexistent/model.pt");
   EXPECT_THROW(TorchscriptEstimator{o}, InputError);
-  const fs::path junk = fs::temp_directory_path() / ("rbpsim_ts_junk_" + std::to_string(::getpid()));
+  const fs::path junk =
+      fs::temp_directory_path() / ("rbpsim_ts_junk_" + std::to_string(::getpid()));
   WriteFileAtomic(junk, "not a zip archive");
   o.path = junk.string();
   try {

@@ -37,8 +37,7 @@ std::vector<TrainSample> RandomSamples(int count, int n) {
     for (int j = 0; j < n; ++j) {
       const Vec3d q(rng.Uniform(-0.05, 0.05), rng.Uniform(-0.05, 0.05), rng.Uniform(-0.05, 0.05));
       s.object.points.row(j) = (q + Vec3d(0, 0, 0.8)).cast<float>().transpose();
-      s.object.nocs.row(j) =
-          (q / box.size.norm() + Vec3d::Constant(0.5)).cast<float>().transpose();
+      s.object.nocs.row(j) = (q / box.size.norm() + Vec3d::Constant(0.5)).cast<float>().transpose();
     }
     for (int j = 0; j < 64; ++j)
       s.model.row(j) = Vec3d(rng.Uniform(-0.3, 0.3), rng.Uniform(-0.3, 0.3), rng.Uniform(-0.3, 0.3))

@@ -2,6 +2,8 @@
 // samples (pose losses, and every stage-2 loss), and bit-exact resume from the
 // exit and from a periodic checkpoint, refused for other shape priors.
 
+#include "pose/trainer.h"
+
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -15,7 +17,6 @@
 #include "core/error.h"
 #include "core/fs.h"
 #include "core/rng.h"
-#include "pose/trainer.h"
 #include "testing/temp_dir.h"
 #include "testing/train_log_text.h"
 #include "testing/train_samples.h"
@@ -115,8 +116,9 @@ TEST(Trainer, OverfitsEightSamplesWithEveryLoss) {
     std::printf("  %s %.5f -> %.5f\n", last.terms[i].first.c_str(), first.terms[i].second,
                 last.terms[i].second);
   const StepRecord v = trainer.Validate();
-  std::printf("overfit (all losses): loss %.4f -> %.4f, rotation error %.2f deg, translation %.2f cm\n",
-              first.total, last.total, v.val_rot_deg, v.val_trans_cm);
+  std::printf(
+      "overfit (all losses): loss %.4f -> %.4f, rotation error %.2f deg, translation %.2f cm\n",
+      first.total, last.total, v.val_rot_deg, v.val_trans_cm);
   // The NOCS correspondence (soft assignment over the prior), the mask and the
   // rotation confidences converge far more slowly than a CI test can wait: the
   // total must fall 3x, the pose, SPRV and consistency terms together 10x.
@@ -132,7 +134,6 @@ TEST(Trainer, OverfitsEightSamplesWithEveryLoss) {
   EXPECT_LT(v.val_rot_deg, 5.0);
   fs::remove_all(dir);
 }
-
 
 TEST(Trainer, ResumeReproducesUninterruptedRun) {
   TrainOptions o = OverfitOptions();
@@ -278,7 +279,6 @@ TEST(Trainer, ResumeRefusesOtherShapePriors) {
   }
   fs::remove_all(dir);
 }
-
 
 }  // namespace
 }  // namespace rbpsim::pose

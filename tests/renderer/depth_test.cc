@@ -97,7 +97,8 @@ TEST(Depth, SphereDepthAndSilhouetteMatchClosedForm) {
   }
   // Silhouette of a sphere seen from distance D: a circle of angular radius
   // asin(r / D); on axis its image radius is f tan(asin(r / D)).
-  const double image_radius = camera.fx * radius / std::sqrt(centre.squaredNorm() - radius * radius);
+  const double image_radius =
+      camera.fx * radius / std::sqrt(centre.squaredNorm() - radius * radius);
   const double area = kPi * image_radius * image_radius;
   EXPECT_NEAR(hits, area, 0.01 * area);
   EXPECT_GT(central, hits / 2);

@@ -73,8 +73,9 @@ TEST(GoldenDigest, FramesMatchTheCommittedDigestsOnEveryPath) {
     ASSERT_EQ(frames.size(), std::size(kGolden));
     for (size_t i = 0; i < frames.size(); ++i) {
       const uint64_t digest = FrameDigest(frames[i]);
-      if (print) std::printf("{\"%s\", 0x%016llxull},\n", kGolden[i].name,
-                             static_cast<unsigned long long>(digest));
+      if (print)
+        std::printf("{\"%s\", 0x%016llxull},\n", kGolden[i].name,
+                    static_cast<unsigned long long>(digest));
       EXPECT_EQ(digest, kGolden[i].digest) << kGolden[i].name;
     }
   }

@@ -2,12 +2,11 @@
 // vertex updates of a stored mesh.
 
 #include <gtest/gtest.h>
+#include <tbb/parallel_for.h>
 
 #include <cmath>
 #include <cstring>
 #include <limits>
-
-#include <tbb/parallel_for.h>
 
 #include "core/error.h"
 #include "core/log.h"
@@ -109,8 +108,7 @@ TEST(RaycasterApi, ObjectBehindTheCameraIsEmpty) {
   EXPECT_EQ(frame.objects[0].px_count_all, 0);
   EXPECT_EQ(frame.objects[0].px_count_visib, 0);
   // Straddling the camera plane: the amodal region is the enlarged image, no crash.
-  const Frame straddle =
-      raycaster.Render(OneObject(sphere, Vec3d(0, 0, 0.02)), Camera::Camera25());
+  const Frame straddle = raycaster.Render(OneObject(sphere, Vec3d(0, 0, 0.02)), Camera::Camera25());
   EXPECT_GT(straddle.objects[0].px_count_visib, 0);
   EXPECT_GE(straddle.objects[0].px_count_all, straddle.objects[0].px_count_visib);
 }

@@ -76,7 +76,8 @@ void BM_RenderOutputsUpTo(benchmark::State& state) {
   o.normals = level >= 3;
   o.object_stats = level >= 4;
   o.amodal_masks = level >= 5;
-  static const char* kNames[] = {"depth", "+labels", "+nocs", "+normals", "+stats", "+amodal masks"};
+  static const char* kNames[] = {"depth",    "+labels", "+nocs",
+                                 "+normals", "+stats",  "+amodal masks"};
   state.SetLabel(kNames[level]);
   Frame frame;
   for (auto _ : state) f.raycaster.RenderInto(f.bench.scene, f.bench.camera, o, &frame);

@@ -126,7 +126,8 @@ TEST_F(Visibility, ProjectedCentreEqualsKt) {
   // The NOCS of the centre pixel is the disc centre (0.5, 0.5, 0.5).
   const int u = static_cast<int>(std::lround(kt.x() / kt.z()));
   const int v = static_cast<int>(std::lround(kt.y() / kt.z()));
-  EXPECT_NEAR(frame.nocs.at(u, v, 0), 0.5 + (u - kt.x() / kt.z()) * t.z() / camera_.fx / 0.04, 1e-4);
+  EXPECT_NEAR(frame.nocs.at(u, v, 0), 0.5 + (u - kt.x() / kt.z()) * t.z() / camera_.fx / 0.04,
+              1e-4);
   EXPECT_NEAR(frame.nocs.at(u, v, 2), 0.5, 1e-6);
 }
 

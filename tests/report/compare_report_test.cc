@@ -30,7 +30,8 @@ std::vector<eval::Record> Records(const std::string& suite, double rotation_deg)
       r.instance = k + 1;
       r.category = kAllCategories[(f + k) % kNumCategories];
       r.score = 0.5 + 0.01 * k;
-      r.gt.camera_from_object = {AxisAngle(Vec3d(0, 1, 0), 0.1 * f), Vec3d(0.25 * k - 0.25, 0, 0.8)};
+      r.gt.camera_from_object = {AxisAngle(Vec3d(0, 1, 0), 0.1 * f),
+                                 Vec3d(0.25 * k - 0.25, 0, 0.8)};
       r.gt.size = Vec3d(0.1, 0.12, 0.09);
       r.handle_visible = true;
       if ((f * 3 + k) % 7 == 3) {
@@ -39,7 +40,8 @@ std::vector<eval::Record> Records(const std::string& suite, double rotation_deg)
         r.has_prediction = true;
         r.pred = r.gt;
         const double angle = ((f + k) % 2 ? rotation_deg : 1.0) + 0.2 * (f % 5);
-        r.pred.camera_from_object.R = AxisAngle(Vec3d(1, 0, 0), angle * M_PI / 180) * r.gt.camera_from_object.R;
+        r.pred.camera_from_object.R =
+            AxisAngle(Vec3d(1, 0, 0), angle * M_PI / 180) * r.gt.camera_from_object.R;
         r.pred.camera_from_object.t += Vec3d(0.004 * (f % 4), 0, 0);
         r.errors = eval::ComputeErrors(r.pred, r.gt, r.category, true);
       }
@@ -66,8 +68,8 @@ CompareOptions Fast() {
 
 TEST(CompareReport, PairedRunsGetTheirDifferenceIntervalAndP) {
   const auto a = Records("ci", 3), b = Records("ci", 12);
-  const CompareResult r =
-      CompareEvalFolders({Folder("runs/a", "icp", a), Folder("runs/b", "rbp", b)}, Fast(), "runs/cmp");
+  const CompareResult r = CompareEvalFolders(
+      {Folder("runs/a", "icp", a), Folder("runs/b", "rbp", b)}, Fast(), "runs/cmp");
   const auto va = eval::ReportedValues(eval::Summarize(a).mean);
   const auto vb = eval::ReportedValues(eval::Summarize(b).mean);
   const auto& metrics = r.json["metrics"];

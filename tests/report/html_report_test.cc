@@ -138,8 +138,12 @@ TEST(HtmlReport, TableHoldsTheMetricsValues) {
   EXPECT_NE(metrics["overall"]["percent"]["5deg5cm"], metrics["overall"]["percent"]["10deg10cm"]);
   // 24 objects, one failure (a mug).
   // Wilson 95 % of 1/24: [0.74 %, 20.2 %]; of 1/12: [1.5 %, 35.4 %].
-  EXPECT_THAT(table, HasSubstr(">24</td><td class=\"num\">1 (4.2%)<span class=\"ci\">0.7–20.2</span></td>"));
-  EXPECT_THAT(table, HasSubstr(">12</td><td class=\"num\">1 (8.3%)<span class=\"ci\">1.5–35.4</span></td>"));
+  EXPECT_THAT(
+      table,
+      HasSubstr(">24</td><td class=\"num\">1 (4.2%)<span class=\"ci\">0.7–20.2</span></td>"));
+  EXPECT_THAT(
+      table,
+      HasSubstr(">12</td><td class=\"num\">1 (8.3%)<span class=\"ci\">1.5–35.4</span></td>"));
   const std::string errors = Table(html, "errors");
   const double median = metrics["overall"]["errors"]["rotation_deg"]["median"].get<double>();
   EXPECT_THAT(errors, HasSubstr(fmt::format(">{:.2f}</td>", median)));
@@ -158,7 +162,8 @@ TEST(HtmlReport, EveryApCarriesABootstrapIntervalAroundIt) {
     const size_t open = table.find('>', pos) + 1, close = table.find("</td>", open);
     const std::string cell = table.substr(open, close - open);
     double value = 0, low = 0, high = 0;
-    ASSERT_EQ(std::sscanf(cell.c_str(), "%lf<span class=\"ci\">%lf–%lf</span>", &value, &low, &high), 3)
+    ASSERT_EQ(
+        std::sscanf(cell.c_str(), "%lf<span class=\"ci\">%lf–%lf</span>", &value, &low, &high), 3)
         << cell;
     EXPECT_LE(low, value + 0.05) << cell;
     EXPECT_GE(high, value - 0.05) << cell;
@@ -232,14 +237,17 @@ TEST(ExamplesDoc, RejectsAnythingButTheSchema) {
   EXPECT_THAT(error(R"({"schema": "other"})"), HasSubstr("not an rbpsim.examples"));
   // A number beyond double is nlohmann's out_of_range, not a parse_error.
   EXPECT_THAT(error(with("1.5", "1e309")), HasSubstr("x.json: malformed JSON"));
-  EXPECT_THAT(error(with("examples/a_1.png", "../../etc/passwd.png")), HasSubstr("examples[0]: \"file\""));
+  EXPECT_THAT(error(with("examples/a_1.png", "../../etc/passwd.png")),
+              HasSubstr("examples[0]: \"file\""));
   EXPECT_THAT(error(with("examples/a_1.png", "examples/a b.png")), HasSubstr("\"file\""));
   EXPECT_THAT(error(with("examples/a_1.png", "examples/x.svg")), HasSubstr("\"file\""));
   EXPECT_THAT(error(with("\"frame\": 2", "\"frame\": -1")), HasSubstr("\"frame\" must be >= 0"));
-  EXPECT_THAT(error(with("\"frame\": 2", "\"frame\": 2.5")), HasSubstr("\"frame\" must be an integer"));
+  EXPECT_THAT(error(with("\"frame\": 2", "\"frame\": 2.5")),
+              HasSubstr("\"frame\" must be an integer"));
   EXPECT_THAT(error(with("\"fixed\"", "\"best\"")), HasSubstr("\"why\""));
   EXPECT_THAT(error(with("1.5", "\"big\"")), HasSubstr("\"rotation_deg\""));
-  EXPECT_THAT(error(with(", \"translation_cm\": null", "")), HasSubstr("missing \"translation_cm\""));
+  EXPECT_THAT(error(with(", \"translation_cm\": null", "")),
+              HasSubstr("missing \"translation_cm\""));
 }
 
 TEST(HtmlReport, OneSvgPerSweepAxisInSuiteOrder) {

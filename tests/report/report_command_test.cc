@@ -68,7 +68,9 @@ TEST(ReportCommand, WritesIndexHtmlIntoTheRunFolderOrOut) {
 }
 
 TEST(ReportCommand, CompareWritesTheSideBySidePage) {
-  const fs::path a = FreshTempDir("rbpsim_report_command_test_cmp_a"), b = FreshTempDir("rbpsim_report_command_test_cmp_b"), out = FreshTempDir("rbpsim_report_command_test_cmp_out");
+  const fs::path a = FreshTempDir("rbpsim_report_command_test_cmp_a"),
+                 b = FreshTempDir("rbpsim_report_command_test_cmp_b"),
+                 out = FreshTempDir("rbpsim_report_command_test_cmp_out");
   WriteRun(a);
   WriteRun(b);
   fs::remove_all(out);

@@ -58,7 +58,7 @@ TEST(TrainReport, WindowsAverageTheLossAndKeepTheLastValidation) {
   EXPECT_NEAR(w[0].mean_total, (10.0 + 5.0 + 10.0 / 3 + 2.5) / 4, 1e-5);
   EXPECT_NEAR(w[1].val_rot_deg, 90.0 / 8, 1e-5);
   EXPECT_NEAR(w[1].val_trans_cm, 5.0 / 8, 1e-5);
-  EXPECT_TRUE(std::isnan(w[2].val_rot_deg));  // no validation in steps 9-10
+  EXPECT_TRUE(std::isnan(w[2].val_rot_deg));   // no validation in steps 9-10
   EXPECT_NEAR(w[2].median_step_s, 2.0, 1e-9);  // median of {1.9, 2.0}: the upper one
   EXPECT_NEAR(w[2].elapsed_s, 600.0, 1e-9);
   const std::string md = TrainSummaryMarkdown(w);

@@ -1,7 +1,6 @@
 #include "shapes/gltf_io.h"
 
 #include <gtest/gtest.h>
-
 #include <sys/wait.h>
 
 #include <cstdio>
