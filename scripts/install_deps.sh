@@ -15,6 +15,7 @@ PACKAGES=(
   libnanoflann-dev         # k-d trees for src/coverage
   slurm-wlm munge          # tests/slurm starts a single-node Slurm on 127.0.0.1 (skips without)
   clang-14 libclang-rt-14-dev llvm-14  # scripts/sanitize_tests.sh: ASan, UBSan, libFuzzer, symbolizer
+  clang-format-14          # ctest style/format_check (scripts/check_format.sh)
 )
 # Optional helpers: python3-torch builds the official-layout checkpoint fixture,
 # python3-numpy runs tools/official_agreement.py, npm (below) runs the Khronos
