@@ -59,6 +59,13 @@ Box9D BoxFromJson(const json& j, const std::string& where) {
   box.size = Vec3d(s[0], s[1], s[2]);
   if (!box.camera_from_object.IsFinite() || !box.size.allFinite() || (box.size.array() <= 0).any())
     ThrowInputError("{}: box must be finite with positive size", where);
+  // A rotation, as every writer stores it (to ~1e-15): the IoU's polyhedron
+  // clipping assumes a box, and a sheared one overflowed its face buffers
+  // (fuzz_shard, CHECK in box_iou.cc's Clip).
+  const Mat3d& rot = box.camera_from_object.R;
+  if ((rot.transpose() * rot - Mat3d::Identity()).cwiseAbs().maxCoeff() > 1e-6 ||
+      rot.determinant() <= 0)
+    ThrowInputError("{}: R must be a rotation matrix (orthonormal, determinant +1)", where);
   return box;
 }
 
