@@ -39,6 +39,7 @@ function(rbpsim_add_fuzzer name)
 endfunction()
 
 rbpsim_add_fuzzer(pickle rbpsim_pose_base)
+rbpsim_add_fuzzer(torch_archive rbpsim_pose_base)
 rbpsim_add_fuzzer(npy rbpsim_pose_base)
 rbpsim_add_fuzzer(points_text rbpsim_pose_base)
 rbpsim_add_fuzzer(suite rbpsim_scene)

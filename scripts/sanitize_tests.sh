@@ -37,15 +37,15 @@ targets=()
 tests=()
 if [ $ci -eq 1 ]; then
   # Test executables (as CMake names them) and the CTest names they register.
-  targets=(core_fs_test core_heap_test core_shard_test pose_pickle_reader_test pose_point_io_test
+  targets=(core_fs_test core_heap_test core_shard_test pose_pickle_reader_test pose_torch_archive_test pose_point_io_test
            shapes_gltf_io_test shapes_import_test scene_suite_test dataset_image_io_test
            report_records_io_test report_metrics_json_test
            dataset_bop_roundtrip_test dataset_nocs_roundtrip_test)
   for t in depth visibility raycaster_api primitive_meshes golden_digest cross_path; do
     targets+=(renderer_${t}_test)
   done
-  for t in pickle npy points_text suite glb exr png bop nocs eval_folder shard; do targets+=(fuzz_$t); done
-  tests=(-R '^(core/(fs|heap|shard)_test|pose/(pickle_reader|point_io)_test|shapes/(gltf_io|import)_test|scene/suite_test|dataset/(image_io|bop_roundtrip|nocs_roundtrip)_test|renderer/|report/(records_io|metrics_json)_test|fuzz/)')
+  for t in pickle torch_archive npy points_text suite glb exr png bop nocs eval_folder shard; do targets+=(fuzz_$t); done
+  tests=(-R '^(core/(fs|heap|shard)_test|pose/(pickle_reader|torch_archive|point_io)_test|shapes/(gltf_io|import)_test|scene/suite_test|dataset/(image_io|bop_roundtrip|nocs_roundtrip)_test|renderer/|report/(records_io|metrics_json)_test|fuzz/)')
   : "${FUZZ_SECONDS:=30}"
   # A fixed seed: the same inputs are tried on every run of the same code.
   export FUZZ_SEED=${FUZZ_SEED:-1}

@@ -1,13 +1,15 @@
+find_package(ZLIB REQUIRED)  # deflated records of a torch zip archive
+
 # rbpsim_pose_base: the torch-free helpers (configs, rotations, pooling, GCN
-# kernels, the .pth pickle reader, point-cloud files, preprocessing). Built even
+# kernels, the .pth pickle reader and zip check, point-cloud files, preprocessing). Built even
 # with -DRBPSIM_WITH_TORCH=OFF, so the sanitizer build and the fuzz targets
 # (issue 16) cover the parsers of outside input without LibTorch.
 rbpsim_add_library(
   NAME rbpsim_pose_base
   SRCS net_config.cc rotation.cc pool_subset.cc gcn3d_kernels.cc gcn3d_grad_kernels.cc
-       pickle_reader.cc point_io.cc preprocess.cc
+       pickle_reader.cc torch_archive.cc point_io.cc preprocess.cc
   PUBLIC_LINK_LIBS rbpsim_core
-  PRIVATE_LINK_LIBS nlohmann_json::nlohmann_json)
+  PRIVATE_LINK_LIBS nlohmann_json::nlohmann_json ZLIB::ZLIB)
 if(NOT RBPSIM_WITH_TORCH)
   return()
 endif()

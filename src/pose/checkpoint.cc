@@ -12,6 +12,7 @@
 #include "core/error.h"
 #include "core/fs.h"
 #include "pose/pickle_reader.h"
+#include "pose/torch_archive.h"
 
 namespace rbpsim::pose {
 namespace {
@@ -36,22 +37,6 @@ torch::ScalarType StorageDtype(const std::string& type, const std::string& where
   if (type == "BoolStorage") return torch::kBool;
   if (type == "ByteStorage") return torch::kByte;
   ThrowInputError("{}: unsupported tensor storage type {}", where, type);
-}
-
-// Whether every element of `t` (offset + sum of (size - 1) * stride) lies in a
-// storage of `elements` elements: lengths checked, no int64 overflow, no negative
-// offset or stride. Only for tensors with at least one element.
-bool FitsStorage(const PickledTensor& t, int64_t elements) {
-  if (t.stride.size() != t.shape.size() || t.storage_offset < 0) return false;
-  int64_t last = t.storage_offset;
-  for (size_t d = 0; d < t.shape.size(); ++d) {
-    int64_t step = 0;
-    if (t.shape[d] <= 0 || t.stride[d] < 0 ||
-        __builtin_mul_overflow(t.shape[d] - 1, t.stride[d], &step) ||
-        __builtin_add_overflow(last, step, &last))
-      return false;
-  }
-  return last < elements;
 }
 
 std::string List(const std::vector<std::string>& keys) {
@@ -84,11 +69,9 @@ LoadReport LoadOfficialStateDict(PoseNet9D& net, const std::string& path, bool s
   std::unique_ptr<caffe2::serialize::PyTorchStreamReader> reader;
   std::vector<std::pair<std::string, PickledTensor>> entries;
   try {
+    // Every size the file declares is checked before LibTorch allocates it.
+    entries = CheckTorchArchiveFile(path);
     reader = std::make_unique<caffe2::serialize::PyTorchStreamReader>(path);
-    if (!reader->hasRecord("data.pkl"))
-      ThrowInputError("{}: not a torch.save archive (no data.pkl)", path);
-    const auto [data, size] = reader->getRecord("data.pkl");
-    entries = ParseStateDictPickle({static_cast<const char*>(data.get()), size}, path);
   } catch (const c10::Error& e) {
     ThrowInputError(
         "{}: cannot read as a torch.save zip archive (truncated, or the legacy pre-1.6 format?): "
@@ -194,6 +177,11 @@ namespace {
 c10::IValue ReadPickle(const std::string& path) {
   if (!fs::exists(path)) ThrowInputError("{}: checkpoint not found", path);
   try {
+    // LibTorch's unpickler allocates a string's declared length before reading
+    // it, and rebuilds tensors without checking them against their storage: a
+    // 1 kB mutant made it allocate 2.3 GB (fuzz_checkpoint,
+    // fuzz/regression/checkpoint/declared_string_past_the_end).
+    CheckTorchArchiveFile(path);
     // What torch::pickle_load does, but reading the file through LibTorch's
     // FileAdapter: pickle_load's VectorReader copies whatever range the zip
     // directory names without a bounds check, and a mutated checkpoint crashed

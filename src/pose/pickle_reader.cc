@@ -353,6 +353,10 @@ class Parser {
                          t->tensor.stride.size()));
       return t;
     }
+    if (fn->s == "torch.jit._pickle.restore_type_tag") {
+      // (dict or list, "Dict[str, Tensor]"): torch::pickle_save's typed containers
+      if (args->kind == Value::kTuple && !args->items.empty()) return args->items[0];
+    }
     if (fn->s == "torch._utils._rebuild_parameter") {
       // (data tensor, requires_grad, backward_hooks)
       if (!args->items.empty() && args->items[0]->kind == Value::kTensor) return args->items[0];

@@ -1,5 +1,5 @@
 # Torch-free tests (fast to build; also in a -DRBPSIM_WITH_TORCH=OFF build).
-foreach(name rotation_test preprocess_test point_io_test pickle_reader_test)
+foreach(name rotation_test preprocess_test point_io_test pickle_reader_test torch_archive_test)
   rbpsim_add_test(NAME pose/${name} SRCS ${name}.cc LINK_LIBS rbpsim_pose_base)
 endforeach()
 if(NOT TARGET rbpsim_pose)

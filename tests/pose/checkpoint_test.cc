@@ -12,7 +12,7 @@
 #include "core/error.h"
 #include "core/fs.h"
 #include "pickle_bytes.h"
-#include "torch_archive.h"
+#include "write_torch_archive.h"
 
 namespace rbpsim::pose {
 namespace {
@@ -157,18 +157,42 @@ TEST(Checkpoint, EntriesOfTheWrongTypeAreInputErrors) {
       "version must be an integer");
 }
 
-// LibTorch's unpickler allocates a string's declared length before reading it.
-// fuzz_checkpoint found this official-layout file with a BINUNICODE length of
-// 2^31 - 1: std::bad_alloc escaped LoadWeights (the CLI's "internal error",
-// exit 1) where the allocation fails, as on the 2-core CI host. Where it
-// succeeds, LibTorch then finds the file short: an InputError either way.
-TEST(Checkpoint, HugeDeclaredStringIsAnInputError) {
-  const std::string path = Tmp("unicode_length_2g.pth").string();
-  WriteFileAtomic(path, ReadFile(fs::path(RBPSIM_SOURCE_DIR) /
-                                 "fuzz/regression/checkpoint/unicode_length_2g.pth"));
-  ExpectInputError([&] { LoadCheckpoint(path); }, path, "not a readable rbpsim checkpoint");
-  // LoadWeights then tries the official layout, whose own pickle reader refuses it.
-  ExpectInputError([&] { LoadWeights(path, Small()); }, path, "");
+// LibTorch's unpickler allocates a string's declared length before reading it,
+// so rbpsim checks every declared length first (pose/torch_archive.h).
+// fuzz_checkpoint found these: an official-layout file with a BINUNICODE
+// length of 2^31 - 1 (std::bad_alloc escaped LoadWeights where the allocation
+// failed), and a 1,095-byte one declaring 3,077,072,120 bytes, which LibTorch
+// allocated (2.3 GB) before finding the file short. The message is the
+// check's, so LibTorch never read them.
+TEST(Checkpoint, HugeDeclaredStringsAreRefusedBeforeLibTorchReadsThem) {
+  for (const char* name : {"unicode_length_2g.pth", "declared_string_past_the_end.pth"}) {
+    const std::string path = Tmp(name).string();
+    WriteFileAtomic(path,
+                    ReadFile(fs::path(RBPSIM_SOURCE_DIR) / "fuzz/regression/checkpoint" / name));
+    ExpectInputError([&] { LoadCheckpoint(path); }, path, "cannot read the checkpoint pickle");
+    ExpectInputError([&] { LoadWeights(path, Small()); }, path,
+                     "cannot read the checkpoint pickle");
+  }
+}
+
+// LibTorch rebuilds a tensor from the pickle's offset and strides without
+// checking them against its storage: an rbpsim checkpoint whose tensor lies
+// past its storage is refused before LibTorch reads it, not copied from beyond it.
+TEST(Checkpoint, TensorsOutsideTheirStorageAreRefused) {
+  PoseNet9D net(Small());
+  SaveCheckpoint(net, {}, Tmp("h.ckpt"));
+  std::string bytes = ReadFile(Tmp("h.ckpt"));
+  // The first tensor's storage offset: BININT1 0 right after its BINPERSID 'Q'
+  // and BINPUT (as torch::pickle_save writes it).
+  const size_t pid = bytes.find("Q", bytes.find("_rebuild_tensor_v2"));
+  ASSERT_NE(pid, std::string::npos);
+  const size_t offset = bytes.find("K", pid);
+  ASSERT_EQ(bytes[offset + 1], '\0');
+  bytes[offset + 1] = 100;
+  const std::string path = Tmp("offset_past_storage.ckpt").string();
+  WriteFileAtomic(path, bytes);
+  ExpectInputError([&] { LoadCheckpoint(path); }, path, "lies outside its storage");
+  ExpectInputError([&] { LoadWeights(path, Small()); }, path, "lies outside its storage");
 }
 
 TEST(OfficialLoader, SelfReferencingDictIsAnInputError) {

@@ -12,7 +12,7 @@
 
 #include "core/fs.h"
 #include "testing/run_rbpsim.h"
-#include "torch_archive.h"
+#include "write_torch_archive.h"
 
 namespace rbpsim::pose {
 namespace {
