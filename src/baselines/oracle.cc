@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "core/draw_vector.h"
 #include "core/error.h"
 #include "core/rng.h"
 
@@ -41,14 +42,11 @@ std::vector<PoseEstimate> OracleEstimator::Estimate(const std::vector<ObjectSamp
       out.push_back(e);
       continue;
     }
-    const Vec3d axis = Vec3d(rng.Normal(), rng.Normal(), rng.Normal()).normalized();
+    // DrawVector: the draws in a fixed order, whatever the compiler.
+    const Vec3d axis = DrawVector<3>([&] { return rng.Normal(); }).normalized();
     const double angle = std::abs(rng.Normal(0.0, options_.rotation_noise_deg)) * M_PI / 180.0;
-    const Vec3d dt(rng.Normal(0.0, options_.translation_noise_m),
-                   rng.Normal(0.0, options_.translation_noise_m),
-                   rng.Normal(0.0, options_.translation_noise_m));
-    const Vec3d log_size(rng.Normal(0.0, options_.size_noise_rel),
-                         rng.Normal(0.0, options_.size_noise_rel),
-                         rng.Normal(0.0, options_.size_noise_rel));
+    const Vec3d dt = DrawVector<3>([&] { return rng.Normal(0.0, options_.translation_noise_m); });
+    const Vec3d log_size = DrawVector<3>([&] { return rng.Normal(0.0, options_.size_noise_rel); });
     e.ok = true;
     e.score = options_.score;
     e.box = *sample.gt;

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numeric>
 
+#include "core/draw_vector.h"
 #include "core/error.h"
 
 namespace rbpsim::pose {
@@ -111,8 +112,8 @@ void Augment(const AugmentOptions& opt, TrainSample* s, Rng& rng) {
   if (do_shape) ShapeAugment(opt, s, rng);
 
   if (rng.Bernoulli(opt.p_scale)) {
-    Vec3d e(rng.Uniform(opt.scale_lo, opt.scale_hi), rng.Uniform(opt.scale_lo, opt.scale_hi),
-            rng.Uniform(opt.scale_lo, opt.scale_hi));
+    // DrawVector: the draws in a fixed order, whatever the compiler.
+    Vec3d e = DrawVector<3>([&] { return rng.Uniform(opt.scale_lo, opt.scale_hi); });
     if (YSymmetricSample(o)) e.x() = e.z() = 0.5 * (e.x() + e.z());
     ApplyCanonicalMap(
         s, [&](const Vec3d& p) { return Vec3d(p.cwiseProduct(e)); }, box.size.cwiseProduct(e));
@@ -124,7 +125,7 @@ void Augment(const AugmentOptions& opt, TrainSample* s, Rng& rng) {
     const Mat3d Rm = AxisAngle(Vec3d::UnitZ(), az) * AxisAngle(Vec3d::UnitY(), ay) *
                      AxisAngle(Vec3d::UnitX(), ax);
     const double d = opt.rigid_shift_m;
-    const Vec3d dt(rng.Uniform(-d, d), rng.Uniform(-d, d), rng.Uniform(-d, d));
+    const Vec3d dt = DrawVector<3>([&] { return rng.Uniform(-d, d); });
     const Vec3d t = box.camera_from_object.t;
     for (Eigen::Index i = 0; i < o.points.rows(); ++i) {
       const Vec3d p = o.points.row(i).cast<double>().transpose();

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "core/draw_vector.h"
 #include "core/error.h"
 #include "core/rng.h"
 
@@ -25,7 +26,7 @@ Points3f SyntheticPrior(uint64_t seed) {
       for (int k = 0; k < 3; ++k) x[k] = rng.Uniform(-half[k], half[k]);
       x[axis] = rng.Bernoulli(0.5) ? half[axis] : -half[axis];
     } else {
-      x = Vec3d(rng.Normal(), rng.Normal(), rng.Normal()).normalized() * 0.1 + Vec3d(0.25, 0.2, 0);
+      x = DrawVector<3>([&] { return rng.Normal(); }).normalized() * 0.1 + Vec3d(0.25, 0.2, 0);
     }
     p.row(i) = x.cast<float>().transpose();
   }
@@ -50,7 +51,7 @@ ObjectSample Observe(const Points3f& prior, double diag, const Mat3d& R, const V
   for (int i = 0; i < prior.rows(); ++i) {
     const Vec3d x = R * (prior.row(i).transpose().cast<double>() * diag) + t;
     if (x.z() > t.z()) continue;
-    kept.push_back((x + 0.001 * Vec3d(rng.Normal(), rng.Normal(), rng.Normal())).cast<float>());
+    kept.push_back((x + 0.001 * DrawVector<3>([&] { return rng.Normal(); })).cast<float>());
   }
   s.points.resize(kept.size(), 3);
   for (size_t i = 0; i < kept.size(); ++i) s.points.row(i) = kept[i].transpose();
@@ -75,9 +76,13 @@ TEST(Icp, RecoversPoseAndScaleOfAPartialView) {
   constexpr int kTrials = 10;
   for (int trial = 0; trial < kTrials; ++trial) {
     Rng rng(50 + trial);
-    const Mat3d R = AxisAngle(Vec3d(rng.Normal(), rng.Normal(), rng.Normal()).normalized(),
-                              rng.Uniform(0, M_PI));
-    const Vec3d t(rng.Uniform(-0.2, 0.2), rng.Uniform(-0.1, 0.1), rng.Uniform(0.6, 1.0));
+    // Every draw in its own statement (or DrawVector): the same test cases
+    // whatever order a compiler evaluates a call's arguments in.
+    const double angle = rng.Uniform(0, M_PI);
+    const Mat3d R = AxisAngle(DrawVector<3>([&] { return rng.Normal(); }).normalized(), angle);
+    const double tz = rng.Uniform(0.6, 1.0), ty = rng.Uniform(-0.1, 0.1),
+                 tx = rng.Uniform(-0.2, 0.2);
+    const Vec3d t(tx, ty, tz);
     const double scale = rng.Uniform(0.85, 1.15);
     const ObjectSample sample = Observe(prior, scale * mean_size.norm(), R, t, rng);
     const PoseEstimate e = icp.EstimateOne(sample);
@@ -107,9 +112,13 @@ TEST(Icp, StableAgainstMicrometreInputChanges) {
   constexpr int kTrials = 40;
   for (int trial = 0; trial < kTrials; ++trial) {
     Rng rng(500 + trial);
-    const Mat3d R = AxisAngle(Vec3d(rng.Normal(), rng.Normal(), rng.Normal()).normalized(),
-                              rng.Uniform(0, M_PI));
-    const Vec3d t(rng.Uniform(-0.2, 0.2), rng.Uniform(-0.1, 0.1), rng.Uniform(0.6, 1.0));
+    // Every draw in its own statement (or DrawVector): the same test cases
+    // whatever order a compiler evaluates a call's arguments in.
+    const double angle = rng.Uniform(0, M_PI);
+    const Mat3d R = AxisAngle(DrawVector<3>([&] { return rng.Normal(); }).normalized(), angle);
+    const double tz = rng.Uniform(0.6, 1.0), ty = rng.Uniform(-0.1, 0.1),
+                 tx = rng.Uniform(-0.2, 0.2);
+    const Vec3d t(tx, ty, tz);
     const ObjectSample sample = Observe(prior, mean_size.norm(), R, t, rng);
     ObjectSample moved = sample;
     for (int i = 0; i < moved.points.rows(); ++i) {

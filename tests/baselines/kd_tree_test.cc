@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include "core/draw_vector.h"
 #include "core/rng.h"
 
 namespace rbpsim::baselines {
@@ -18,7 +19,7 @@ TEST(KdTree, NearestMatchesBruteForce) {
     const KdTree tree(points);
     ASSERT_EQ(tree.size(), n);
     for (int k = 0; k < 200; ++k) {
-      const Vec3f q(rng.Normal(), rng.Normal(), rng.Normal());
+      const Vec3f q = DrawVector<3>([&] { return rng.Normal(); }).cast<float>();
       float best = 1e30f;
       for (int i = 0; i < n; ++i)
         best = std::min(best, (points.row(i).transpose() - q).squaredNorm());

@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "core/draw_vector.h"
 #include "core/rng.h"
 #include "testing/matchers.h"
 
@@ -14,15 +15,17 @@ using ::rbpsim::testing::EigenNear;
 using ::rbpsim::testing::PoseNear;
 
 Mat3d RandomRotation(Rng& rng) {
-  const Eigen::Quaterniond q(rng.Normal(), rng.Normal(), rng.Normal(), rng.Normal());
+  const Eigen::Vector4d c = DrawVector<4>([&] { return rng.Normal(); });
+  const Eigen::Quaterniond q(c[0], c[1], c[2], c[3]);
   return q.normalized().toRotationMatrix();
 }
 
 TEST(Pose, InverseOfInverseIsIdentityMap) {
   for (int seed = 0; seed < 200; ++seed) {
     Rng rng(seed);
-    const Pose b_from_a{RandomRotation(rng), Vec3d(rng.Normal(), rng.Normal(), rng.Normal())};
-    const Vec3d x_in_a(rng.Normal(), rng.Normal(), rng.Normal());
+    const Mat3d R = RandomRotation(rng);
+    const Pose b_from_a{R, DrawVector<3>([&] { return rng.Normal(); })};
+    const Vec3d x_in_a = DrawVector<3>([&] { return rng.Normal(); });
     const Vec3d x_in_b = b_from_a * x_in_a;
     EXPECT_THAT(b_from_a.Inverse() * x_in_b, EigenNear(x_in_a, 1e-12));
     EXPECT_THAT((b_from_a * b_from_a.Inverse()).R, EigenNear(Mat3d::Identity(), 1e-12));

@@ -4,13 +4,15 @@
 
 #include <cmath>
 
+#include "core/draw_vector.h"
 #include "core/rng.h"
 
 namespace rbpsim::eval {
 namespace {
 
 Mat3d RandomRotation(Rng& rng) {
-  const Eigen::Quaterniond q(rng.Normal(), rng.Normal(), rng.Normal(), rng.Normal());
+  const Eigen::Vector4d c = DrawVector<4>([&] { return rng.Normal(); });
+  const Eigen::Quaterniond q(c[0], c[1], c[2], c[3]);
   return q.normalized().toRotationMatrix();
 }
 
@@ -22,9 +24,12 @@ Box9D MakeBox(const Mat3d& R, const Vec3d& t, const Vec3d& size) {
 }
 
 Box9D RandomBox(Rng& rng) {
-  return MakeBox(RandomRotation(rng),
-                 Vec3d(rng.Uniform(-0.2, 0.2), rng.Uniform(-0.2, 0.2), rng.Uniform(0.5, 1.2)),
-                 Vec3d(rng.Uniform(0.05, 0.3), rng.Uniform(0.05, 0.3), rng.Uniform(0.05, 0.3)));
+  // Size, then translation (z first), then rotation: one fixed order.
+  const Vec3d size = DrawVector<3>([&] { return rng.Uniform(0.05, 0.3); });
+  const double tz = rng.Uniform(0.5, 1.2);
+  const Eigen::Vector2d txy = DrawVector<2>([&] { return rng.Uniform(-0.2, 0.2); });
+  const Mat3d R = RandomRotation(rng);
+  return MakeBox(R, Vec3d(txy.x(), txy.y(), tz), size);
 }
 
 bool Inside(const Box9D& box, const Vec3d& p) {
@@ -106,12 +111,12 @@ TEST(BoxIou, IntersectionVolumeMatchesMonteCarlo) {
     const Box9D a = RandomBox(rng);
     Box9D b = RandomBox(rng);
     b.camera_from_object.t =
-        a.camera_from_object.t + 0.05 * Vec3d(rng.Normal(), rng.Normal(), rng.Normal());
+        a.camera_from_object.t + 0.05 * DrawVector<3>([&] { return rng.Normal(); });
     constexpr int kSamples = 200000;
     int hits = 0;
     for (int k = 0; k < kSamples; ++k) {
-      const Vec3d local(rng.Uniform(-0.5, 0.5) * a.size.x(), rng.Uniform(-0.5, 0.5) * a.size.y(),
-                        rng.Uniform(-0.5, 0.5) * a.size.z());
+      const Vec3d local =
+          DrawVector<3>([&] { return rng.Uniform(-0.5, 0.5); }).cwiseProduct(a.size);
       hits += Inside(b, a.camera_from_object * local);
     }
     const double fraction = static_cast<double>(hits) / kSamples;

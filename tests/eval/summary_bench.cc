@@ -2,6 +2,7 @@
 //   cmake --build <build> --target eval_summary_bench && <build>/tests/eval/eval_summary_bench
 #include <benchmark/benchmark.h>
 
+#include "core/draw_vector.h"
 #include "core/rng.h"
 #include "eval/summary.h"
 
@@ -21,18 +22,22 @@ std::vector<Record> MakeRecords(int n, bool dense = false) {
     r.instance = k % 5 + 1;
     r.category = CategoryFromId(static_cast<int>(rng.UniformInt(0, 5)));
     r.handle_visible = rng.Bernoulli(0.5);
-    r.gt.camera_from_object.t = dense ? Vec3d(rng.Uniform(-0.3, 0.3), rng.Uniform(-0.2, 0.2), 1.0)
-                                      : Vec3d(0.4 * (k % 5) - 0.8, rng.Uniform(-0.1, 0.1), 1.5);
+    if (dense) {
+      const double y = rng.Uniform(-0.2, 0.2), x = rng.Uniform(-0.3, 0.3);  // one fixed order
+      r.gt.camera_from_object.t = Vec3d(x, y, 1.0);
+    } else {
+      r.gt.camera_from_object.t = Vec3d(0.4 * (k % 5) - 0.8, rng.Uniform(-0.1, 0.1), 1.5);
+    }
     r.gt.size = MeanSizeReal(r.category);
     r.factors["noise"] = std::to_string(k % 4);
     if (rng.Bernoulli(0.95)) {
       r.has_prediction = true;
       r.score = rng.Uniform();
       r.pred = r.gt;
+      const double angle = std::abs(rng.Normal(0, 0.15));
       r.pred.camera_from_object.R =
-          AxisAngle(Vec3d(rng.Normal(), rng.Normal(), rng.Normal()).normalized(),
-                    std::abs(rng.Normal(0, 0.15)));
-      r.pred.camera_from_object.t += 0.02 * Vec3d(rng.Normal(), rng.Normal(), rng.Normal());
+          AxisAngle(DrawVector<3>([&] { return rng.Normal(); }).normalized(), angle);
+      r.pred.camera_from_object.t += 0.02 * DrawVector<3>([&] { return rng.Normal(); });
       r.errors = ComputeErrors(r.pred, r.gt, r.category, r.handle_visible);
     }
     records.push_back(r);

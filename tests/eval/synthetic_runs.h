@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "baselines/oracle.h"
+#include "core/draw_vector.h"
 #include "core/object_sample.h"
 #include "core/pose.h"
 #include "core/rng.h"
@@ -34,9 +35,11 @@ inline std::vector<ObjectSample> SyntheticObjects(int frames, uint64_t seed = 20
       s.category = kAllCategories[rng.UniformInt(0, kNumCategories - 1)];
       // Objects on a 3 x 2 grid of slots, jittered: boxes never overlap.
       const int slot = i;
-      const Vec3d t(-0.3 + 0.3 * (slot % 3) + rng.Uniform(-0.03, 0.03),
-                    -0.1 + 0.25 * (slot / 3) + rng.Uniform(-0.03, 0.03), rng.Uniform(0.55, 0.95));
-      const Vec3d axis = Vec3d(rng.Normal(), rng.Normal(), rng.Normal()).normalized();
+      // One fixed order of draws, whatever the compiler (DrawVector).
+      const double z = rng.Uniform(0.55, 0.95), jy = rng.Uniform(-0.03, 0.03),
+                   jx = rng.Uniform(-0.03, 0.03);
+      const Vec3d t(-0.3 + 0.3 * (slot % 3) + jx, -0.1 + 0.25 * (slot / 3) + jy, z);
+      const Vec3d axis = DrawVector<3>([&] { return rng.Normal(); }).normalized();
       Box9D gt;
       gt.camera_from_object.R = AxisAngle(axis, rng.Uniform(0, M_PI));
       gt.camera_from_object.t = t;

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "core/category.h"
+#include "core/draw_vector.h"
 #include "core/error.h"
 #include "core/rng.h"
 #include "pose/posenet.h"
@@ -35,17 +36,18 @@ TEST(Dvpb, EqualsBruteForceProjectionOntoFaces) {
   std::vector<Pose> poses;
   std::vector<Vec3d> sizes;
   for (int b = 0; b < B; ++b) {
-    poses.push_back(
-        Pose::FromRt(RandomRotation(rng), Vec3d(rng.Normal(), rng.Normal(), 1 + rng.Uniform())));
-    sizes.emplace_back(rng.Uniform(0.05, 0.3), rng.Uniform(0.05, 0.3), rng.Uniform(0.05, 0.3));
+    // One fixed order of draws, whatever the compiler (DrawVector).
+    const double tz = 1 + rng.Uniform();
+    const Eigen::Vector2d txy = DrawVector<2>([&] { return rng.Normal(); });
+    poses.push_back(Pose::FromRt(RandomRotation(rng), Vec3d(txy.x(), txy.y(), tz)));
+    sizes.push_back(DrawVector<3>([&] { return rng.Uniform(0.05, 0.3); }));
     for (int i = 0; i < 3; ++i) {
       for (int j = 0; j < 3; ++j) R[b][i][j] = static_cast<float>(poses[b].R(i, j));
       t[b][i] = static_cast<float>(poses[b].t[i]);
       s[b][i] = static_cast<float>(sizes[b][i]);
     }
     for (int n = 0; n < N; ++n) {
-      const Vec3d p =
-          poses[b].t + Vec3d(rng.Normal(0, 0.2), rng.Normal(0, 0.2), rng.Normal(0, 0.2));
+      const Vec3d p = poses[b].t + DrawVector<3>([&] { return rng.Normal(0, 0.2); });
       points[b][n] = T3(p);
     }
   }

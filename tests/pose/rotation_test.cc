@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "core/draw_vector.h"
 #include "core/pose.h"
 #include "core/rng.h"
 
@@ -64,8 +65,8 @@ TEST(Rotation, SymmetricObjectsKeepGreen) {
 TEST(Rotation, RandomInputsGiveRotations) {
   Rng rng(17);
   for (int i = 0; i < 200; ++i) {
-    const Vec3d y = Vec3d(rng.Normal(), rng.Normal(), rng.Normal()).normalized();
-    const Vec3d x = Vec3d(rng.Normal(), rng.Normal(), rng.Normal()).normalized();
+    const Vec3d y = DrawVector<3>([&] { return rng.Normal(); }).normalized();
+    const Vec3d x = DrawVector<3>([&] { return rng.Normal(); }).normalized();
     const double cy = rng.Uniform(0.01, 1), cx = rng.Uniform(0.01, 1);
     const AxisPair a = VerticalAxes(cy, cx, y, x);
     EXPECT_NEAR(a.y.dot(a.x), 0, 1e-6);

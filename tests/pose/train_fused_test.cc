@@ -11,6 +11,7 @@
 #include <filesystem>
 
 #include "core/category.h"
+#include "core/draw_vector.h"
 #include "core/rng.h"
 #include "pose/trainer.h"
 #include "testing/temp_dir.h"
@@ -35,14 +36,13 @@ std::vector<TrainSample> RandomSamples(int count, int n) {
     s.object.nocs.resize(n, 3);
     s.model.resize(64, 3);
     for (int j = 0; j < n; ++j) {
-      const Vec3d q(rng.Uniform(-0.05, 0.05), rng.Uniform(-0.05, 0.05), rng.Uniform(-0.05, 0.05));
+      const Vec3d q = DrawVector<3>([&] { return rng.Uniform(-0.05, 0.05); });
       s.object.points.row(j) = (q + Vec3d(0, 0, 0.8)).cast<float>().transpose();
       s.object.nocs.row(j) = (q / box.size.norm() + Vec3d::Constant(0.5)).cast<float>().transpose();
     }
     for (int j = 0; j < 64; ++j)
-      s.model.row(j) = Vec3d(rng.Uniform(-0.3, 0.3), rng.Uniform(-0.3, 0.3), rng.Uniform(-0.3, 0.3))
-                           .cast<float>()
-                           .transpose();
+      s.model.row(j) =
+          DrawVector<3>([&] { return rng.Uniform(-0.3, 0.3); }).cast<float>().transpose();
     out.push_back(s);
   }
   return out;
@@ -55,9 +55,7 @@ std::vector<CategoryPriorData> RandomPriors(int m) {
     d.points.resize(m, 3);
     for (int j = 0; j < m; ++j)
       d.points.row(j) =
-          Vec3d(rng.Uniform(-0.4, 0.4), rng.Uniform(-0.4, 0.4), rng.Uniform(-0.4, 0.4))
-              .cast<float>()
-              .transpose();
+          DrawVector<3>([&] { return rng.Uniform(-0.4, 0.4); }).cast<float>().transpose();
   }
   return p;
 }

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "core/category.h"
+#include "core/draw_vector.h"
 #include "core/rng.h"
 #include "pose/net_config.h"
 #include "pose/sample_source.h"
@@ -15,7 +16,8 @@ namespace rbpsim::testing {
 
 /// A rotation uniform over SO(3): a normalised Gaussian quaternion.
 inline Mat3d RandomRotation(Rng& rng) {
-  Eigen::Quaterniond q(rng.Normal(), rng.Normal(), rng.Normal(), rng.Normal());
+  const Eigen::Vector4d c = DrawVector<4>([&] { return rng.Normal(); });
+  const Eigen::Quaterniond q(c[0], c[1], c[2], c[3]);
   return q.normalized().toRotationMatrix();
 }
 
@@ -24,8 +26,7 @@ inline Points3f BoxSurface(const Vec3d& s, int n, Rng& rng) {
   Points3f p(n, 3);
   const double ax = s.y() * s.z(), ay = s.x() * s.z(), az = s.x() * s.y();
   for (int i = 0; i < n; ++i) {
-    Vec3d q(rng.Uniform(-0.5, 0.5) * s.x(), rng.Uniform(-0.5, 0.5) * s.y(),
-            rng.Uniform(-0.5, 0.5) * s.z());
+    Vec3d q = DrawVector<3>([&] { return rng.Uniform(-0.5, 0.5); }).cwiseProduct(s);
     const double r = rng.Uniform(0, ax + ay + az);
     const double sign = rng.Bernoulli(0.5) ? 0.5 : -0.5;
     const int axis = r < ax ? 0 : (r < ax + ay ? 1 : 2);
@@ -42,9 +43,10 @@ inline pose::TrainSample BoxSample(Category c, int n, Rng& rng) {
   s.object.category = c;
   Box9D box;
   box.size = MeanSizeReal(c) * rng.Uniform(0.9, 1.1);
-  box.camera_from_object =
-      Pose::FromRt(RandomRotation(rng),
-                   Vec3d(rng.Uniform(-0.1, 0.1), rng.Uniform(-0.1, 0.1), rng.Uniform(0.6, 0.9)));
+  // One fixed order of draws, whatever the compiler (DrawVector).
+  const double tz = rng.Uniform(0.6, 0.9);
+  const Eigen::Vector2d txy = DrawVector<2>([&] { return rng.Uniform(-0.1, 0.1); });
+  box.camera_from_object = Pose::FromRt(RandomRotation(rng), Vec3d(txy.x(), txy.y(), tz));
   const Points3f pc = BoxSurface(box.size, n, rng);
   s.object.points.resize(n, 3);
   s.object.nocs.resize(n, 3);
