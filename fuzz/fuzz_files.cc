@@ -6,16 +6,30 @@
 
 namespace rbpsim::fuzz {
 
+namespace {
+
+// This process's scratch folder, removed when the process exits normally
+// (libFuzzer calls exit() at the end of a run); a crash leaves it for a look.
+struct ScratchRoot {
+  fs::path path;
+  ~ScratchRoot() {
+    std::error_code ec;
+    fs::remove_all(path, ec);
+  }
+};
+
+}  // namespace
+
 fs::path FreshScratch() {
-  static const fs::path root = [] {
+  static const ScratchRoot root{[] {
     const fs::path base =
         fs::is_directory("/dev/shm") ? fs::path("/dev/shm") : fs::temp_directory_path();
     return base / ("rbpsim_fuzz_" + std::to_string(::getpid()));
-  }();
+  }()};
   std::error_code ec;
-  fs::remove_all(root, ec);
-  fs::create_directories(root);
-  return root;
+  fs::remove_all(root.path, ec);
+  fs::create_directories(root.path);
+  return root.path;
 }
 
 fs::path WriteScratchFile(const fs::path& dir, const std::string& name, std::string_view bytes) {

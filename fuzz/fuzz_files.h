@@ -19,7 +19,8 @@ namespace rbpsim::fuzz {
 
 namespace fs = std::filesystem;
 
-/// This process's scratch folder, emptied by every call (created on the first).
+/// This process's scratch folder, emptied by every call (created on the first) and
+/// removed when the process exits normally.
 fs::path FreshScratch();
 
 /// Writes `bytes` to `dir / name` (parent folders created).

@@ -19,3 +19,9 @@ add_dependencies(harness_exec_estimator_test rbpsim)
 foreach(t harness_eval_shard_test harness_exec_estimator_test)
   target_compile_definitions(${t} PRIVATE RBPSIM_BINARY_HAS_TORCH=$<BOOL:${RBPSIM_WITH_TORCH}>)
 endforeach()
+# The evaluation loop in-process: records independent of the thread count (also
+# the ThreadSanitizer run of the frame loop, scripts/tsan_tests.sh).
+if(TARGET rbpsim_dataset)
+  rbpsim_add_test(NAME harness/eval_loop_test SRCS eval_loop_test.cc
+                  LINK_LIBS rbpsim_harness rbpsim_dataset nlohmann_json::nlohmann_json)
+endif()
