@@ -8,6 +8,7 @@
 
 #include "core/error.h"
 #include "core/fs.h"
+#include "core/json_int.h"
 #include "dataset/bop_png.h"
 #include "dataset/reader_checks.h"
 
@@ -90,8 +91,9 @@ DatasetFrame BopReader::Read(const std::string& scene, int im_id) const {
     frame.camera.fy = K(1, 1);
     frame.camera.cx = K(0, 2);
     frame.camera.cy = K(1, 2);
-    frame.camera.width = cam_json.at("width").get<int>();
-    frame.camera.height = cam_json.at("height").get<int>();
+    const std::string camera_path = (root_ / "camera.json").string();
+    frame.camera.width = JsonInt(cam_json.at("width"), camera_path + ": width");
+    frame.camera.height = JsonInt(cam_json.at("height"), camera_path + ": height");
     CheckCamera(frame.camera, where + " (K from scene_camera.json, size from camera.json)");
     const double depth_scale = cam.value("depth_scale", cam_json.value("depth_scale", 1.0));
     if (!(std::isfinite(depth_scale) && depth_scale > 0))
@@ -110,7 +112,7 @@ DatasetFrame BopReader::Read(const std::string& scene, int im_id) const {
       const std::string what = fmt::format("{} object {}", where, i);
       DatasetObject o;
       o.instance_id = static_cast<int>(i) + 1;
-      o.obj_id = gts[i].at("obj_id").get<int>();
+      o.obj_id = JsonInt(gts[i].at("obj_id"), what + " obj_id");
       if (o.obj_id < 1) ThrowInputError("{}: obj_id {} (BOP ids start at 1)", what, o.obj_id);
       const Mat3d R = Mat3RowMajor(gts[i].at("cam_R_m2c"), what + " cam_R_m2c");
       const Vec3d t = Vec3(gts[i].at("cam_t_m2c"), what + " cam_t_m2c") / 1000.0;
@@ -141,12 +143,12 @@ DatasetFrame BopReader::Read(const std::string& scene, int im_id) const {
         const json& e = extras[i];
         const std::string extra =
             fmt::format("{}: image {} object {}", extras_path.string(), im_id, i);
-        o.category = CategoryAt(e.at("category_id").get<int>(), extra);
+        o.category = CategoryAt(JsonInt(e.at("category_id"), extra + " category_id"), extra);
         box.size = PositiveSize(Vec3(e.at("size"), extra + " size"), extra + " size");
         o.scale = e.at("scale").get<double>();
         o.handle_visible = e.at("handle_visible").get<bool>();
         o.factors = e.at("factors").get<std::map<std::string, std::string>>();
-        frame.frame = e.at("frame").get<int>();
+        frame.frame = JsonInt(e.at("frame"), extra + " frame");
       }
       if (auto it = options_.categories.find(o.obj_id); it != options_.categories.end())
         o.category = it->second;

@@ -9,6 +9,7 @@
 
 #include "core/error.h"
 #include "core/fs.h"
+#include "core/json_int.h"
 #include "dataset/bop_png.h"
 #include "dataset/reader_checks.h"
 
@@ -45,9 +46,9 @@ json ReadGtJson(const std::string& path, DatasetFrame* frame) {
     frame->camera.cx = k[2];
     frame->camera.fy = k[4];
     frame->camera.cy = k[5];
-    frame->camera.width = gt.at("width").get<int>();
-    frame->camera.height = gt.at("height").get<int>();
-    frame->frame = gt.value("frame", -1);
+    frame->camera.width = JsonInt(gt.at("width"), path + ": width");
+    frame->camera.height = JsonInt(gt.at("height"), path + ": height");
+    frame->frame = gt.contains("frame") ? JsonInt(gt.at("frame"), path + ": frame") : -1;
     if (!gt.at("objects").is_array()) ThrowInputError("{}: objects: expected a list", path);
   } catch (const json::exception& e) {
     ThrowInputError("{}: malformed ground truth: {}", path, e.what());
@@ -80,7 +81,7 @@ DepthImage ReadDepth(const std::string& path, const Camera& camera) {
 void ApplyGroundTruth(const json& gt, const std::string& path, DatasetObject* o) {
   try {
     for (const json& g : gt.at("objects")) {
-      if (g.at("inst_id").get<int>() != o->instance_id) continue;
+      if (JsonInt(g.at("inst_id"), path + ": inst_id") != o->instance_id) continue;
       const std::string what = fmt::format("{}: inst_id {}", path, o->instance_id);
       Box9D box;
       box.camera_from_object = Pose::FromRt(Mat3RowMajor(g.at("rotation"), what + " rotation"),
@@ -88,7 +89,7 @@ void ApplyGroundTruth(const json& gt, const std::string& path, DatasetObject* o)
       box.size = PositiveSize(Vec3(g.at("size"), what + " size"), what + " size");
       o->gt = box;
       o->scale = g.at("scale").get<double>();
-      o->handle_visible = g.at("handle_visibility").get<int>() != 0;
+      o->handle_visible = JsonInt(g.at("handle_visibility"), what + " handle_visibility") != 0;
       o->visib_fract = g.at("visib_fract").get<double>();
       o->factors = g.at("factors").get<std::map<std::string, std::string>>();
     }

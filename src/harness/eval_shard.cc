@@ -9,6 +9,7 @@
 #include <string>
 
 #include "core/error.h"
+#include "core/json_int.h"
 #include "harness/build_info.h"
 #include "harness/eval_folder.h"
 #include "report/metrics_json.h"
@@ -122,12 +123,8 @@ struct ShardFolder {
 
 // A whole number that fits an int (get<int> would wrap 2^32 to 0).
 int IntField(const json& doc, const char* key, const fs::path& file) {
-  const json v = doc.value(key, json());
-  if (!v.is_number_integer() || v.get<int64_t>() < std::numeric_limits<int>::min() ||
-      v.get<int64_t>() > std::numeric_limits<int>::max() ||
-      (v.is_number_unsigned() && v.get<uint64_t>() > uint64_t{std::numeric_limits<int>::max()}))
-    ThrowInputError("{}: \"{}\" missing or not an integer of int range", file.string(), key);
-  return v.get<int>();
+  if (!doc.contains(key)) ThrowInputError("{}: \"{}\" missing", file.string(), key);
+  return JsonInt(doc.at(key), fmt::format("{}: \"{}\"", file.string(), key));
 }
 
 // How many of the frames [0, total) shard `s` owns, without listing them

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
 
 #include "core/category.h"
 #include "core/error.h"
@@ -50,6 +51,14 @@ class Fields {
     if (!v.is_number()) Fail(Join(path, key), "must be a number");
     return v.get<double>();
   }
+  // A count: a whole number from 0 to 2^53 (the HTML report's intervals take
+  // it as an integer; fuzz_eval_folder found failures > objects aborting there).
+  double Count(const json& j, const std::string& key, const std::string& path) const {
+    const double v = Number(j, key, path);
+    if (!(v >= 0 && v <= 0x1p53 && std::floor(v) == v))
+      Fail(Join(path, key), "must be a whole number >= 0");
+    return v;
+  }
   // A string, or a number shown as written.
   std::string Text(const json& j, const std::string& key, const std::string& path) const {
     const json& v = Get(j, key, path);
@@ -87,9 +96,11 @@ MetricsRow ParseRow(const Fields& f, const json& j, const std::string& name,
   r.name = name;
   const std::string counts_path = Fields::Join(path, "counts");
   const json& counts = f.Object(j, "counts", path);
-  r.objects = f.Number(counts, "objects", counts_path);
-  r.predictions = f.Number(counts, "predictions", counts_path);
-  r.failures = f.Number(counts, "failures", counts_path);
+  r.objects = f.Count(counts, "objects", counts_path);
+  r.predictions = f.Count(counts, "predictions", counts_path);
+  r.failures = f.Count(counts, "failures", counts_path);
+  if (r.predictions > r.objects || r.failures > r.objects)
+    f.Fail(counts_path, "predictions and failures must not exceed objects");
   r.failure_rate = f.Number(counts, "failure_rate", counts_path);
   const std::string percent_path = Fields::Join(path, "percent");
   const json& percent = f.Object(j, "percent", path);

@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
+#include "core/json_int.h"
 #include "shapes/generate.h"
 #include "shapes/mesh_topology.h"
 
@@ -195,25 +196,30 @@ ShapePriors LoadPriors(const fs::path& dir) {
     if (meta.at("format").get<std::string>() != "rbpsim-priors") {
       ThrowInputError("{}: not an rbpsim priors file", json_path.string());
     }
-    m = meta.at("num_points").get<int>();
+    const std::string file = json_path.string();
+    m = JsonInt(meta.at("num_points"), file + ": num_points");
     const json& build = meta.at("build");
-    priors.build.instances_per_category = build.at("instances_per_category").get<int>();
-    priors.build.target_triangles = build.at("target_triangles").get<int>();
-    priors.build.seed = build.at("seed").get<uint64_t>();
+    priors.build.instances_per_category =
+        JsonInt(build.at("instances_per_category"), file + ": build.instances_per_category");
+    priors.build.target_triangles =
+        JsonInt(build.at("target_triangles"), file + ": build.target_triangles");
+    priors.build.seed = JsonUint64(build.at("seed"), file + ": build.seed");
     priors.build.num_points = m;
     const json& cats = meta.at("categories");
     if (!cats.is_array() || cats.size() != kNumCategories) {
       ThrowInputError("{}: expected 6 categories", json_path.string());
     }
     for (const json& c : cats) {
-      const Category cat = CategoryFromId(c.at("id").get<int>());
+      const Category cat =
+          CategoryFromId(JsonInt(c.at("id"), file + ": categories.id", 0, kNumCategories - 1));
       const auto s = c.at("mean_size_m").get<std::vector<double>>();
       if (s.size() != 3 || !(s[0] > 0 && s[1] > 0 && s[2] > 0)) {
         ThrowInputError("{}: {} mean size must be 3 positive numbers", json_path.string(),
                         CategoryName(cat));
       }
       priors.categories[CategoryId(cat)].mean_size = Vec3d(s[0], s[1], s[2]);
-      priors.categories[CategoryId(cat)].num_instances = c.at("num_instances").get<int>();
+      priors.categories[CategoryId(cat)].num_instances =
+          JsonInt(c.at("num_instances"), file + ": categories.num_instances");
     }
   } catch (const json::exception& e) {
     ThrowInputError("{}: missing or malformed field: {}", json_path.string(), e.what());

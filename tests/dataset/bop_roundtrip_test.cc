@@ -226,6 +226,26 @@ TEST_F(BopHostile, DepthOfAnotherSizeOrWithThreeChannels) {
   EXPECT_THAT(ReadError(), ::testing::HasSubstr("image size must be positive"));
 }
 
+// nlohmann's get<int>() of 1e33 is undefined behaviour (UBSan, found by
+// fuzz_bop in camera.json's width); 2^32 wrapped to 0; 640.0 is no image width.
+TEST_F(BopHostile, WholeNumbersThatAreNotInts) {
+  const json camera = Load(root_ / "camera.json");
+  for (const json& width : {json(1e33), json(4294967296ULL), json(320.0), json("320")}) {
+    json bad = camera;
+    bad["width"] = width;
+    Save(root_ / "camera.json", bad);
+    EXPECT_THAT(ReadError(), ::testing::HasSubstr((root_ / "camera.json").string() +
+                                                  ": width: must be an integer"))
+        << width.dump();
+  }
+  Save(root_ / "camera.json", camera);
+  const fs::path gt_path = dir_ / "scene_gt.json", extras_path = dir_ / "scene_gt_rbpsim.json";
+  json gt = Load(gt_path);
+  gt["0"][0]["obj_id"] = 1.5e20;
+  Save(gt_path, gt);
+  EXPECT_THAT(ReadError(), ::testing::HasSubstr("object 0 obj_id: must be an integer"));
+}
+
 TEST_F(BopHostile, ArraysOfTheWrongLength) {
   const fs::path gt_path = dir_ / "scene_gt.json", cam_path = dir_ / "scene_camera.json";
   const json gt = Load(gt_path), cam = Load(cam_path);

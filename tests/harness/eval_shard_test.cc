@@ -188,7 +188,8 @@ TEST(EvalShard, DamagedShardFilesExitTwoNamingTheFile) {
       {"metrics.json", [](json* j) { (*j)["run"]["seed"] = "x"; }, "", "run.seed"},
       {"metrics.json", [](json* j) { (*j)["run"]["suite"] = 3; }, "", "run.suite"},
       {"shard.json", [](json* j) { (*j)["frames_total"] = 2147483647; }, "", "frames, but shard"},
-      {"shard.json", [](json* j) { (*j)["frames_total"] = 4294967302; }, "", "int range"},
+      {"shard.json", [](json* j) { (*j)["frames_total"] = 4294967302; }, "",
+       "must be an integer from"},
       {"shard.json", [](json* j) { (*j)["frames_total"] = -6; }, "", "negative"},
   };
   for (size_t k = 0; k < cases.size(); ++k) {

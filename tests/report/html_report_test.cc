@@ -385,6 +385,20 @@ TEST(HtmlReport, MalformedMetricsNameTheFieldAndFile) {
   doc = good;
   doc["per_class"]["mug"]["counts"]["objects"] = "many";
   EXPECT_EQ(message(doc), "run/metrics.json: per_class.mug.counts.objects: must be a number");
+  // Counts are whole numbers, failures at most objects: the report's Wilson
+  // intervals took failures > objects for a broken invariant and aborted
+  // (found by fuzz_eval_folder).
+  doc = good;
+  doc["overall"]["counts"]["failures"] = doc["overall"]["counts"]["objects"].get<double>() + 1;
+  EXPECT_EQ(message(doc),
+            "run/metrics.json: overall.counts: predictions and failures must not exceed objects");
+  for (const json& bad : {json(-1), json(2.5), json(1e300)}) {
+    doc = good;
+    doc["overall"]["counts"]["failures"] = bad;
+    EXPECT_EQ(message(doc),
+              "run/metrics.json: overall.counts.failures: must be a whole number >= 0")
+        << bad.dump();
+  }
   doc = good;
   doc["run"].erase("suite");
   EXPECT_EQ(message(doc), "run/metrics.json: run.suite: missing");
