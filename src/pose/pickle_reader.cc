@@ -345,6 +345,7 @@ class Parser {
       auto t = Make(Value::kTensor);
       t->tensor.storage_key = args->items[0]->storage_key;
       t->tensor.storage_type = args->items[0]->s;
+      t->tensor.storage_numel = args->items[0]->i;
       t->tensor.storage_offset = args->items[1]->i;
       t->tensor.shape = Ints(args->items[2], "size");
       t->tensor.stride = Ints(args->items[3], "stride");
@@ -374,6 +375,13 @@ class Parser {
     const std::string& type = pid->items[1]->s;  // "torch.FloatStorage"
     v->s = type.substr(type.rfind('.') + 1);
     v->storage_key = pid->items[2]->s;
+    if (pid->items.size() >= 5) {
+      if (pid->items[4]->kind != Value::kInt || pid->items[4]->i < 0)
+        Fail("persistent id: the storage's element count is not a count");
+      v->i = pid->items[4]->i;
+    } else {
+      v->i = -1;
+    }
     return v;
   }
 

@@ -17,8 +17,11 @@
 namespace rbpsim::pose {
 
 struct PickledTensor {
-  std::string storage_key;     ///< record name under data/ in the zip
-  std::string storage_type;    ///< "FloatStorage", "LongStorage", ...
+  std::string storage_key;   ///< record name under data/ in the zip
+  std::string storage_type;  ///< "FloatStorage", "LongStorage", ...
+  /// Elements of the storage as its persistent id declares them (-1: not
+  /// given). LibTorch sizes the storage by this, not by the record.
+  int64_t storage_numel = -1;
   int64_t storage_offset = 0;  ///< in elements
   std::vector<int64_t> shape;
   std::vector<int64_t> stride;

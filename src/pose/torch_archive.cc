@@ -269,8 +269,20 @@ std::vector<std::pair<std::string, PickledTensor>> CheckTorchArchive(std::string
     const auto storage = records.find("data/" + t.storage_key);
     if (storage == records.end())
       ThrowInputError("{}: missing storage record {}", where, "data/" + t.storage_key);
-    const int64_t elements =
-        static_cast<int64_t>(storage->second.size) / StorageElementSize(t.storage_type, where);
+    const int64_t element_size = StorageElementSize(t.storage_type, where);
+    const int64_t elements = static_cast<int64_t>(storage->second.size) / element_size;
+    // LibTorch sizes the storage by the persistent id's count, not by the
+    // record: a count of 0 made it rebuild a tensor on no memory (SIGSEGV in
+    // copy_, fuzz/regression/checkpoint/storage_numel_zero).
+    if (t.storage_numel >= 0 &&
+        (t.storage_numel != elements ||
+         static_cast<uint64_t>(elements * element_size) != storage->second.size)) {
+      ThrowInputError(
+          "{}: tensor {}: its storage {} declares {} elements, but record data/{} holds {} bytes "
+          "({} elements of {} bytes)",
+          where, name, t.storage_key, t.storage_numel, t.storage_key, storage->second.size,
+          elements, element_size);
+    }
     if (!FitsStorage(t, elements)) {
       ThrowInputError(
           "{}: tensor {} (storage {}, offset {}, size [{}], stride [{}]) lies outside its storage "

@@ -105,7 +105,10 @@ TEST(Checkpoint, WrongShapeNamesTheKey) {
 // in the Small network) with the given storage offset and strides.
 std::string BiasArchive(const std::string& name, int64_t offset, std::vector<int64_t> stride) {
   testing::PickleBytes p;
-  p.Proto().EmptyDict().Str("posenet.ts.conv4.bias").Tensor("0", offset, {6}, stride);
+  p.Proto()
+      .EmptyDict()
+      .Str("posenet.ts.conv4.bias")
+      .Tensor("0", offset, {6}, stride, /*storage_numel=*/6);
   p.SetItem().Stop();
   const std::string path = Tmp(name).string();
   testing::WriteTorchArchive(path, p.bytes, {{"0", std::string(6 * sizeof(float), '\0')}});

@@ -41,12 +41,13 @@ struct PickleBytes {
     for (int64_t x : v) Int(x);
     return Raw("t");
   }
-  /// torch._utils._rebuild_tensor_v2(FloatStorage `key`, offset, sizes, strides, False).
+  /// torch._utils._rebuild_tensor_v2(FloatStorage `key` of `storage_numel`
+  /// floats, offset, sizes, strides, False).
   PickleBytes& Tensor(const std::string& key, int64_t offset, const std::vector<int64_t>& sizes,
-                      const std::vector<int64_t>& strides) {
+                      const std::vector<int64_t>& strides, int64_t storage_numel = 1 << 20) {
     PickleBytes args;
     args.Int(offset).Ints(sizes).Ints(strides);
-    return TensorArgs(key, args.bytes);
+    return TensorArgs(key, args.bytes, storage_numel);
   }
   /// The same with the offset, size and stride arguments given as raw opcodes.
   PickleBytes& TensorRaw(const std::string& key, const std::string& offset,
@@ -62,9 +63,10 @@ struct PickleBytes {
   void Le(uint64_t v, int n) {
     for (int k = 0; k < n; ++k) bytes += static_cast<char>((v >> (8 * k)) & 0xff);
   }
-  PickleBytes& TensorArgs(const std::string& key, const std::string& rest) {
+  PickleBytes& TensorArgs(const std::string& key, const std::string& rest,
+                          int64_t storage_numel = 1 << 20) {
     Raw("ctorch._utils\n_rebuild_tensor_v2\n(");
-    Raw("(").Str("storage").Raw("ctorch\nFloatStorage\n").Str(key).Str("cpu").Int(1 << 20);
+    Raw("(").Str("storage").Raw("ctorch\nFloatStorage\n").Str(key).Str("cpu").Int(storage_numel);
     Raw("tQ").Raw(rest).Raw("\x89tR");
     return *this;
   }

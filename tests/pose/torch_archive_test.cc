@@ -154,6 +154,17 @@ TEST(TorchArchive, TensorsMustLieInsideAStorageRecord) {
   std::string z = good;
   z[offset + 2] = 1;  // offset 1: its last element is element 2 of a 2-element storage
   ExpectRefused(z, "lies outside its storage of 2 elements");
+  // LibTorch sizes a storage by its persistent id's element count (BININT1 2
+  // before TUPLE and BINPERSID), not by the record: 0 made it rebuild a tensor
+  // on no memory (SIGSEGV, fuzz_checkpoint), 3 would read past the record.
+  const size_t numel = good.find("K\x02tq", bias);
+  ASSERT_NE(numel, std::string::npos);
+  for (char count : {0, 1, 3}) {
+    z = good;
+    z[numel + 1] = count;
+    ExpectRefused(z, "storage 1 declares " + std::to_string(count) +
+                         " elements, but record data/1 holds 8 bytes");
+  }
   // A storage record that is not in the archive.
   z = good;
   const size_t key = good.find(
