@@ -30,7 +30,10 @@ function(rbpsim_add_fuzzer name)
        ${CMAKE_CURRENT_SOURCE_DIR}/regression/${name}/*)
   if(inputs)
     # Files one by one: libFuzzer then runs each once and never writes to the corpus.
-    add_test(NAME fuzz/${name}_corpus COMMAND fuzz_${name} ${inputs})
+    # -rss_limit_mb: a seed or regression input whose allocation succeeded but
+    # grew the process past 2 GiB fails the test (standalone_main.cc checks it
+    # between inputs, libFuzzer while it runs).
+    add_test(NAME fuzz/${name}_corpus COMMAND fuzz_${name} -rss_limit_mb=2048 ${inputs})
     # A declared-huge image or tensor must be refused before it is allocated:
     # under ASan an allocation above 1 GiB is an error, not a slow success.
     set_tests_properties(fuzz/${name}_corpus PROPERTIES TIMEOUT 300

@@ -138,10 +138,10 @@ class Parser {
           break;
         }
         case 'q':
-          memo_[U8()] = Top();
+          Put(U8());
           break;
         case 'r':
-          memo_[LE(4)] = Top();
+          Put(LE(4));
           break;
         case 0x94:
           memo_[static_cast<int64_t>(memo_.size())] = Top();
@@ -302,6 +302,15 @@ class Parser {
   ValuePtr Top() {
     if (stack_.empty()) Fail("stack underflow");
     return stack_.back();
+  }
+  // LibTorch's unpickler resizes its memo table to the largest key + 1, so a
+  // 4-byte key of 2^27 made it allocate 4.3 GB (fuzz_checkpoint). A pickler
+  // numbers its memo entries 0, 1, 2, ...: a key can never exceed the count
+  // of values read so far.
+  void Put(uint64_t key) {
+    if (key >= arena_.size())
+      Fail(fmt::format("memo key {} exceeds the {} values read so far", key, arena_.size()));
+    memo_[static_cast<int64_t>(key)] = Top();
   }
   ValuePtr Memo(int64_t key) {
     auto it = memo_.find(key);

@@ -27,6 +27,16 @@ void ExpectInputError(const std::string& bytes, const std::string& what) {
   }
 }
 
+// LibTorch's unpickler sizes its memo table by the largest key: a LONG_BINPUT
+// of 2^27 in a 25 kB official checkpoint made it allocate 4.3 GB.
+TEST(PickleReader, MemoKeysBeyondTheValuesReadAreRefused) {
+  // PROTO 2, EMPTY_DICT, BINPUT 0, STOP: fine.
+  EXPECT_TRUE(ParseStateDictPickle(std::string("\x80\x02}q\x00.", 6), "x.pth").empty());
+  PickleBytes p;
+  p.Proto().EmptyDict().Put(0x08000322).Stop();
+  ExpectInputError(p.bytes, "memo key 134218530 exceeds the 1 values read so far");
+}
+
 TEST(PickleReader, TruncatedPickleIsAnInputError) {
   // PROTO 2, EMPTY_DICT, then the stream ends without STOP.
   EXPECT_THROW(ParseStateDictPickle(std::string("\x80\x02}", 3), "x.pth"), InputError);
