@@ -231,7 +231,10 @@ std::map<std::string, ArchiveRecord> ReadArchiveIndex(std::string_view file,
     // finds records only under it.
     if (n == 0) folder = name.substr(0, name.find('/') + 1);
     if (folder.empty() || name.compare(0, folder.size(), folder) != 0) continue;
-    records[name.substr(folder.size())] = r;
+    // A name twice: which entry miniz finds is not ours to predict, so the one
+    // checked here might not be the one LibTorch reads.
+    if (!records.emplace(name.substr(folder.size()), r).second)
+      ThrowInputError("{}: not a readable zip archive: record {} appears twice", where, name);
   }
   return records;
 }

@@ -102,6 +102,10 @@ TEST(TorchArchive, RecordSizesMustFitTheFile) {
   z = good;
   z[DirectoryEntry(z, "data/0") + 10] = 12;  // bzip2
   ExpectRefused(z, "compression method 12");
+  // Two entries of one name: the one checked might not be the one LibTorch reads.
+  z = good;
+  z[DirectoryEntry(z, "data/1") + 46 + std::string("rbpsim_layout/data/").size()] = '0';
+  ExpectRefused(z, "record rbpsim_layout/data/0 appears twice");
   // A local header offset outside the file.
   z = good;
   PutLe32(z, DirectoryEntry(z, "data/1") + 42, 0x7ffffff0u);
