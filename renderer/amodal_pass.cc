@@ -7,7 +7,6 @@
 // the same pixels as the portable code here.
 
 #include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <cmath>
@@ -15,6 +14,7 @@
 #include <memory>
 #include <vector>
 
+#include "core/parallel.h"
 #include "renderer/avx2_kernels.h"
 #include "renderer/avx512_kernels.h"
 #include "renderer/packet_tracing.h"
@@ -441,7 +441,7 @@ void Raycaster::Impl::AmodalPass(const std::vector<InstanceInfo>& infos, const C
   // Every tile of every box: trace its unknown pixels, fill in the known
   // hits, count.
   std::vector<TileCount> tile_counts(items);
-  tbb::parallel_for(tbb::blocked_range<int>(0, items), [&](const tbb::blocked_range<int>& r) {
+  ParallelFor(tbb::blocked_range<int>(0, items), [&](const tbb::blocked_range<int>& r) {
     FlushDenormalsScope ftz;
     for (int item = r.begin(); item < r.end(); ++item) {
       const auto next = std::upper_bound(

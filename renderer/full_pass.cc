@@ -6,11 +6,11 @@
 // (8-wide packets on a CPU with AVX2) or to the portable tracer and shading.
 
 #include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
 
 #include <atomic>
 #include <mutex>
 
+#include "core/parallel.h"
 #include "renderer/avx2_kernels.h"
 #include "renderer/avx512_kernels.h"
 #include "renderer/packet_tracing.h"
@@ -88,60 +88,59 @@ void Raycaster::Impl::RenderN(const RenderScene& scene, const Camera& camera,
 
   VisibleStats visible(stats ? num_objects : 0, part_offset[num_objects]);
   std::mutex merge;
-  tbb::parallel_for(
-      tbb::blocked_range<int>(0, grid.count()), [&](const tbb::blocked_range<int>& r) {
-        FlushDenormalsScope ftz;
-        VisibleStats local(stats ? num_objects : 0, part_offset[num_objects]);
-        if (depth_only) {
-          if constexpr (N == 16) {
-            if (avx512) {
-              TraceDepth16(top.scene, gen, grid, r.begin(), r.end(), info_table, depth, w);
-              return;
-            }
-          }
-          if constexpr (N == 8) {
-            if (avx2) {
-              TraceDepth8(top.scene, gen, grid, r.begin(), r.end(), info_table, depth, w);
-              return;
-            }
-          }
-          TraceTiles<N>(
-              top.scene, gen, grid, r.begin(), r.end(), AllPixels(),
-              [&](int px, int py, const int* in_tile, const int*, const RayHit& rh) {
-                for (int i = 0; i < N; ++i) {
-                  if (!in_tile[i]) continue;
-                  float z = 0.0f;
-                  if (rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID) {
-                    const InstanceInfo& info = info_table[rh.hit.instID[0][i]];
-                    const unsigned prim = HitFace(info, rh.hit.primID[i], rh.hit.u[i], rh.hit.v[i],
-                                                  rh.ray.dir_x[i], rh.ray.dir_y[i], rh.ray.tfar[i]);
-                    RefineHit(info, info.mesh->face_records + MeshRecord::kRecord * size_t{prim},
-                              rh.ray.dir_x[i], rh.ray.dir_y[i], rh.ray.tfar[i], &z, nullptr);
-                  }
-                  depth[static_cast<size_t>(py + i / kW) * w + px + i % kW] = z;
-                }
-              },
-              0xFFFFFFFFu, single_rays);
-        } else if (staged && N == 16) {
-          RenderTiles16(top.scene, gen, grid, r.begin(), r.end(), targets, info_table,
-                        stats ? &local : nullptr, part_offset.data());
-        } else if (staged) {
-          RenderTiles8(top.scene, gen, grid, r.begin(), r.end(), targets, info_table,
-                       stats ? &local : nullptr, part_offset.data());
-        } else {
-          TraceTiles<N>(
-              top.scene, gen, grid, r.begin(), r.end(), AllPixels(),
-              [&](int px, int py, const int* in_tile, const int*, const RayHit& rh) {
-                ShadePacketPortable<N>(targets, px, py, in_tile, rh, info_table,
-                                       stats ? &local : nullptr, part_offset.data());
-              },
-              0xFFFFFFFFu, single_rays);
+  ParallelFor(tbb::blocked_range<int>(0, grid.count()), [&](const tbb::blocked_range<int>& r) {
+    FlushDenormalsScope ftz;
+    VisibleStats local(stats ? num_objects : 0, part_offset[num_objects]);
+    if (depth_only) {
+      if constexpr (N == 16) {
+        if (avx512) {
+          TraceDepth16(top.scene, gen, grid, r.begin(), r.end(), info_table, depth, w);
+          return;
         }
-        if (stats) {
-          std::lock_guard<std::mutex> lock(merge);
-          visible.Merge(local);
+      }
+      if constexpr (N == 8) {
+        if (avx2) {
+          TraceDepth8(top.scene, gen, grid, r.begin(), r.end(), info_table, depth, w);
+          return;
         }
-      });
+      }
+      TraceTiles<N>(
+          top.scene, gen, grid, r.begin(), r.end(), AllPixels(),
+          [&](int px, int py, const int* in_tile, const int*, const RayHit& rh) {
+            for (int i = 0; i < N; ++i) {
+              if (!in_tile[i]) continue;
+              float z = 0.0f;
+              if (rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID) {
+                const InstanceInfo& info = info_table[rh.hit.instID[0][i]];
+                const unsigned prim = HitFace(info, rh.hit.primID[i], rh.hit.u[i], rh.hit.v[i],
+                                              rh.ray.dir_x[i], rh.ray.dir_y[i], rh.ray.tfar[i]);
+                RefineHit(info, info.mesh->face_records + MeshRecord::kRecord * size_t{prim},
+                          rh.ray.dir_x[i], rh.ray.dir_y[i], rh.ray.tfar[i], &z, nullptr);
+              }
+              depth[static_cast<size_t>(py + i / kW) * w + px + i % kW] = z;
+            }
+          },
+          0xFFFFFFFFu, single_rays);
+    } else if (staged && N == 16) {
+      RenderTiles16(top.scene, gen, grid, r.begin(), r.end(), targets, info_table,
+                    stats ? &local : nullptr, part_offset.data());
+    } else if (staged) {
+      RenderTiles8(top.scene, gen, grid, r.begin(), r.end(), targets, info_table,
+                   stats ? &local : nullptr, part_offset.data());
+    } else {
+      TraceTiles<N>(
+          top.scene, gen, grid, r.begin(), r.end(), AllPixels(),
+          [&](int px, int py, const int* in_tile, const int*, const RayHit& rh) {
+            ShadePacketPortable<N>(targets, px, py, in_tile, rh, info_table,
+                                   stats ? &local : nullptr, part_offset.data());
+          },
+          0xFFFFFFFFu, single_rays);
+    }
+    if (stats) {
+      std::lock_guard<std::mutex> lock(merge);
+      visible.Merge(local);
+    }
+  });
 
   if (stats) {
     visible.WriteTo(scene, part_offset, &frame->objects);
@@ -167,32 +166,31 @@ int64_t Raycaster::Impl::TraceBareN(const RenderScene& scene, const Camera& came
   const TileGrid grid{0, 0, camera.width, camera.height, options.tile_size};
   const bool single_rays = packet_width == 1;
   std::atomic<int64_t> total{0};
-  tbb::parallel_for(tbb::blocked_range<int>(0, grid.count()),
-                    [&](const tbb::blocked_range<int>& r) {
-                      FlushDenormalsScope ftz;
-                      if constexpr (N == 16) {
-                        if (avx512) {
-                          total += TraceBare16(top.scene, gen, grid, r.begin(), r.end());
-                          return;
-                        }
-                      }
-                      if constexpr (N == 8) {
-                        if (avx2) {
-                          total += TraceBare8(top.scene, gen, grid, r.begin(), r.end());
-                          return;
-                        }
-                      }
-                      int64_t hits = 0;
-                      TraceTiles<N>(
-                          top.scene, gen, grid, r.begin(), r.end(), AllPixels(),
-                          [&hits](int, int, const int* in_tile, const int*, const RayHit& rh) {
-                            for (int i = 0; i < N; ++i) {
-                              hits += in_tile[i] && rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID;
-                            }
-                          },
-                          0xFFFFFFFFu, single_rays);
-                      total += hits;
-                    });
+  ParallelFor(tbb::blocked_range<int>(0, grid.count()), [&](const tbb::blocked_range<int>& r) {
+    FlushDenormalsScope ftz;
+    if constexpr (N == 16) {
+      if (avx512) {
+        total += TraceBare16(top.scene, gen, grid, r.begin(), r.end());
+        return;
+      }
+    }
+    if constexpr (N == 8) {
+      if (avx2) {
+        total += TraceBare8(top.scene, gen, grid, r.begin(), r.end());
+        return;
+      }
+    }
+    int64_t hits = 0;
+    TraceTiles<N>(
+        top.scene, gen, grid, r.begin(), r.end(), AllPixels(),
+        [&hits](int, int, const int* in_tile, const int*, const RayHit& rh) {
+          for (int i = 0; i < N; ++i) {
+            hits += in_tile[i] && rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID;
+          }
+        },
+        0xFFFFFFFFu, single_rays);
+    total += hits;
+  });
   return total.load();
 }
 

@@ -18,6 +18,7 @@
 #include <string>
 
 #include "core/error.h"
+#include "core/parallel.h"
 #include "renderer/hit_geometry.h"
 #include "renderer/portable_shading.h"
 #include "renderer/primitive_meshes.h"
@@ -28,6 +29,22 @@ namespace {
 
 void EmbreeError(void* /*user*/, RTCError code, const char* message) {
   spdlog::error("embree error {}: {}", static_cast<int>(code), message ? message : "");
+}
+
+// Builds a scene's BVH. Embree builds with TBB tasks in its caller's task
+// group, so inside a cancelled group (see core/parallel.h) the build stops
+// early and the scene stays uncommitted: every ray of the frame then misses,
+// with only a logged error. Committing from a task of an isolated group keeps
+// the build whole, and an error Embree still reports is thrown.
+void CommitScene(RTCDevice device, RTCScene scene) {
+  ParallelFor(0, 1, [&](int) {
+    FlushDenormalsScope ftz;
+    rtcCommitScene(scene);
+  });
+  const RTCError error = rtcGetDeviceError(device);
+  if (error != RTC_ERROR_NONE)
+    throw std::runtime_error(
+        fmt::format("embree: rtcCommitScene failed (error {})", static_cast<int>(error)));
 }
 
 RTCBuildQuality ToEmbree(BuildQuality q) {
@@ -284,10 +301,7 @@ void Raycaster::Impl::Build(const TriangleMesh& mesh, MeshRecord* rec) {
   rtcSetSceneBuildQuality(rec->scene, ToEmbree(options.mesh_build_quality));
   rtcAttachGeometryByID(rec->scene, rec->geometry, 0);
   rtcReleaseGeometry(rec->geometry);  // the scene holds the reference
-  {
-    FlushDenormalsScope ftz;
-    rtcCommitScene(rec->scene);
-  }
+  CommitScene(device, rec->scene);
   rec->RecomputeNormalsAndBounds();
 }
 
@@ -387,8 +401,7 @@ SceneHandle Raycaster::Impl::MakeScene(const std::vector<InstanceInfo>& infos, i
     rtcAttachGeometryByID(handle.scene, g, static_cast<unsigned>(i));
     rtcReleaseGeometry(g);
   }
-  FlushDenormalsScope ftz;
-  rtcCommitScene(handle.scene);
+  CommitScene(device, handle.scene);
   return handle;
 }
 
@@ -459,10 +472,7 @@ void Raycaster::UpdateMeshVertices(MeshId id, const std::vector<Vec3f>& vertices
   }
   rtcUpdateGeometryBuffer(rec.geometry, RTC_BUFFER_TYPE_VERTEX, 0);
   rtcCommitGeometry(rec.geometry);
-  {
-    FlushDenormalsScope ftz;
-    rtcCommitScene(rec.scene);
-  }
+  CommitScene(impl_->device, rec.scene);
   rec.RecomputeNormalsAndBounds();
 }
 

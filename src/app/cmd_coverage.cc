@@ -11,7 +11,6 @@
 // behind on error).
 
 #include <fmt/format.h>
-#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <chrono>
@@ -24,6 +23,7 @@
 #include "core/error.h"
 #include "core/fs.h"
 #include "core/log.h"
+#include "core/parallel.h"
 #include "coverage/accuracy.h"
 #include "coverage/breaking_axes.h"
 #include "coverage/coverage_doc.h"
@@ -249,7 +249,7 @@ void RunCoverage(CoverageOptions o) {
           if (records[detected[k]].category == c) mine.push_back(k);
         for (const eval::Record& r : records) e.undetected += r.category == c && !r.has_prediction;
         std::vector<double> cd(mine.size());
-        tbb::parallel_for(size_t{0}, mine.size(), [&](size_t m) {
+        ParallelFor(size_t{0}, mine.size(), [&](size_t m) {
           cd[m] = coverage::NearestByChamfer(object_shapes[mine[m]], refs, sampling).chamfer;
         });
         for (size_t m = 0; m < mine.size(); ++m) {

@@ -1,11 +1,10 @@
 #include "app/train_source.h"
 
-#include <tbb/parallel_for.h>
-
 #include <algorithm>
 #include <string>
 
 #include "core/error.h"
+#include "core/parallel.h"
 
 namespace rbpsim::app {
 namespace {
@@ -83,7 +82,7 @@ std::vector<pose::TrainSample> SceneSampleSource::Next(int count) {
     if (ready_.empty()) {
       std::vector<std::vector<pose::TrainSample>> chunk(static_cast<size_t>(chunk_frames_));
       const int64_t base = next_frame_;
-      tbb::parallel_for(0, chunk_frames_, [&](int i) { chunk[i] = FrameSamples(base + i); });
+      ParallelFor(0, chunk_frames_, [&](int i) { chunk[i] = FrameSamples(base + i); });
       for (auto& c : chunk) ready_.push_back(std::move(c));
     }
     std::vector<pose::TrainSample> frame = std::move(ready_.front());

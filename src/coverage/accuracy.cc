@@ -1,7 +1,5 @@
 #include "coverage/accuracy.h"
 
-#include <tbb/parallel_for.h>
-
 #include <cmath>
 #include <limits>
 #include <map>
@@ -9,6 +7,7 @@
 #include <regex>
 
 #include "core/error.h"
+#include "core/parallel.h"
 #include "scene/sampler.h"
 
 namespace rbpsim::coverage {
@@ -48,7 +47,7 @@ std::vector<ShapeSample> RecordShapes(const scene::Suite& suite,
   std::vector<std::pair<int, std::vector<size_t>>> frames(by_frame.begin(), by_frame.end());
   std::vector<std::optional<ShapeSample>> out(records.size());
   constexpr double kDeg = M_PI / 180.0;
-  tbb::parallel_for(size_t{0}, frames.size(), [&](size_t f) {
+  ParallelFor(size_t{0}, frames.size(), [&](size_t f) {
     const scene::SampledScene scene = scene::SampleScene(suite, frames[f].first, &imported);
     for (const size_t i : frames[f].second) {
       const eval::Record& r = records[i];

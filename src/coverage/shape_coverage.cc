@@ -1,13 +1,12 @@
 #include "coverage/shape_coverage.h"
 
-#include <tbb/parallel_for.h>
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numeric>
 
 #include "core/error.h"
+#include "core/parallel.h"
 #include "scene/sampler.h"
 #include "shapes/generate.h"
 
@@ -60,7 +59,7 @@ std::vector<ShapeSample> DrawShapes(const ShapeDistribution& d, Category categor
                                     uint64_t stream, int count, const SamplingOptions& options,
                                     uint64_t surface_key) {
   std::vector<std::optional<ShapeSample>> slots(static_cast<size_t>(count));
-  tbb::parallel_for(0, count, [&](int j) {
+  ParallelFor(0, count, [&](int j) {
     const shapes::ShapeInstance shape = MakeShape(d, category, seed, stream, j);
     Rng surface = Rng::Derive(seed, {stream, static_cast<uint64_t>(CategoryId(category)),
                                      static_cast<uint64_t>(j), surface_key});
@@ -172,8 +171,8 @@ CategoryCoverage CompareShapes(Category category, const std::vector<ShapeSample>
   out.references = static_cast<int>(refs.size());
   const size_t n = tests.size();
   std::vector<Nearest> nearest(n);
-  tbb::parallel_for(size_t{0}, n,
-                    [&](size_t i) { nearest[i] = NearestByChamfer(tests[i], refs, options); });
+  ParallelFor(size_t{0}, n,
+              [&](size_t i) { nearest[i] = NearestByChamfer(tests[i], refs, options); });
   out.prefixes = options.prefixes;
   if (out.prefixes.empty() || out.prefixes.back() != out.references)
     out.prefixes.push_back(out.references);

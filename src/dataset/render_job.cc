@@ -2,7 +2,6 @@
 
 #include <fcntl.h>
 #include <sys/file.h>
-#include <tbb/parallel_for.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -13,6 +12,7 @@
 
 #include "core/error.h"
 #include "core/fs.h"
+#include "core/parallel.h"
 #include "dataset/bop_writer.h"
 #include "dataset/nocs_writer.h"
 #include "scene/synthesis.h"
@@ -166,7 +166,7 @@ RenderJobResult RunRenderJob(const scene::Suite& suite, const RenderJobOptions& 
     const int cell = k / suite.frames, im = k % suite.frames;
     return (!options.bop || bop.FrameDone(cell, im)) && (!options.nocs || nocs.FrameDone(cell, im));
   };
-  tbb::parallel_for(size_t{0}, mine.size(), [&](size_t i) {
+  ParallelFor(size_t{0}, mine.size(), [&](size_t i) {
     const int k = mine[i];
     const int cell = k / suite.frames, im = k % suite.frames;
     if (is_done(k)) {

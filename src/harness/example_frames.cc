@@ -1,7 +1,6 @@
 #include "harness/example_frames.h"
 
 #include <fmt/format.h>
-#include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
 #include <algorithm>
@@ -10,6 +9,7 @@
 #include <set>
 
 #include "core/image.h"
+#include "core/parallel.h"
 #ifdef RBPSIM_HARNESS_HAVE_PNG
 #include "dataset/bop_png.h"
 #endif
@@ -131,7 +131,7 @@ std::vector<ExampleFrame> RenderExampleFrames(const scene::FrameSynthesizer& syn
 
   tbb::task_arena arena(std::max(options.threads, 1));
   arena.execute([&] {
-    tbb::parallel_for(size_t{0}, examples.size(), [&](size_t index) {
+    ParallelFor(size_t{0}, examples.size(), [&](size_t index) {
       ExampleFrame& e = examples[index];
       const scene::Observation obs = synthesizer.Synthesize(e.frame);
       Image<uint8_t> image = ColourDepth(obs.depth);

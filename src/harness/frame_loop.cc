@@ -47,7 +47,7 @@ std::vector<eval::Record> RunFrames(
   };
   tbb::task_arena arena(WorkerCount(threads));
   arena.execute([&] {
-    tbb::parallel_for(0, count, [&](int frame) {
+    ParallelFor(0, count, [&](int frame) {
       try {
         per_frame[frame] = frame_records(frame, estimate);
       } catch (...) {

@@ -1,7 +1,6 @@
 #pragma once
 // The parallel frame loop both sources share (eval_loop.cc, eval_data.cc).
 
-#include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
 #include <chrono>
@@ -11,6 +10,7 @@
 #include <vector>
 
 #include "core/object_sample.h"
+#include "core/parallel.h"
 #include "eval/record.h"
 #include "harness/eval_loop.h"
 

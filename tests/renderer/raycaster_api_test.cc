@@ -179,6 +179,38 @@ TEST(RaycasterApi, ConcurrentRendersEqualSerialOnes) {
   }
 }
 
+// As in render's frame loop when another frame's write throws: TBB cancels
+// the enclosing loop's task group while this render runs. The render must
+// still fill every pixel and count every object (before its loops ran in
+// their own task group, they stopped early and the frame kept stale or
+// unset pixels, and the amodal sums read tile counts that never ran).
+TEST(RaycasterApi, RenderInsideACancelledTaskGroupIsWhole) {
+  ThreadLimit limit(2);
+  Raycaster raycaster;
+  BenchmarkScene bench = MakeBenchmarkScene(&raycaster);
+  const Frame reference = raycaster.Render(bench.scene, bench.camera);
+  Frame reused = reference;
+  for (ObjectInstance& o : bench.scene.objects) o.camera_from_object.t.x() += 0.05;
+  const Frame moved = raycaster.Render(bench.scene, bench.camera);
+  Frame fresh, built_inside;
+  tbb::task_group_context outer;
+  tbb::parallel_for(
+      0, 1,
+      [&](int) {
+        outer.cancel_group_execution();
+        fresh = raycaster.Render(bench.scene, bench.camera);
+        raycaster.RenderInto(bench.scene, bench.camera, {}, &reused);
+        // Meshes uploaded (BVHs built) inside the cancelled group too.
+        Raycaster inner;
+        const BenchmarkScene inner_bench = MakeBenchmarkScene(&inner);
+        built_inside = inner.Render(inner_bench.scene, inner_bench.camera);
+      },
+      outer);
+  ExpectIdentical(moved, fresh);
+  ExpectIdentical(moved, reused);
+  ExpectIdentical(reference, built_inside);
+}
+
 // Every packet width (16, 8, 4, single rays) and Embree's AVX2 kernels give
 // the same bits: depth and NOCS come from the hit triangle by one fixed
 // formula (hit_geometry.h), ties at shared edges and vertices by one rule.
