@@ -56,27 +56,36 @@ TEST(BootstrapApIntervals, CoverTheFigureOfIndependentRunsAtTheMeasuredRate) {
   BootstrapOptions options;
   options.draws = 400;
   const char* metrics[] = {"IoU50", "IoU75", "5deg2cm", "5deg5cm", "10deg5cm"};
+  constexpr int kMetrics = 5;
   constexpr int kRuns = 80;
-  for (const char* name : metrics) {
-    const int k = Index(name);
-    int covered = 0, covered_large = 0;
-    for (int run = 0; run < kRuns; ++run) {
-      const auto records = OracleRecords(SyntheticObjects(48, 1000 + run), Noise(50 + run));
-      options.seed = run;
-      const Interval ci = BootstrapApIntervals({records}, options)[k];
-      ASSERT_LE(ci.low, ci.high) << name;
-      covered += ci.low <= truth[k] && truth[k] <= ci.high;
-      covered_large += ci.low <= large[k] && large[k] <= ci.high;
+  // One bootstrap per run gives every metric's interval (the draws resample
+  // images, not metrics).
+  std::array<int, kMetrics> covered{}, covered_large{};
+  for (int run = 0; run < kRuns; ++run) {
+    const auto records = OracleRecords(SyntheticObjects(48, 1000 + run), Noise(50 + run));
+    options.seed = run;
+    const auto intervals = BootstrapApIntervals({records}, options);
+    for (int m = 0; m < kMetrics; ++m) {
+      const int k = Index(metrics[m]);
+      const Interval ci = intervals[k];
+      ASSERT_LE(ci.low, ci.high) << metrics[m];
+      covered[m] += ci.low <= truth[k] && truth[k] <= ci.high;
+      covered_large[m] += ci.low <= large[k] && large[k] <= ci.high;
     }
+  }
+  for (int m = 0; m < kMetrics; ++m) {
+    const char* name = metrics[m];
+    const int k = Index(name);
     // Binomial(80, 0.95) gives 72..80 in 95 % of cases. The percentile bootstrap
     // at 48 images undercovers near the AP ceiling: measured (these seeds) IoU50
     // 72, IoU75 77, 5deg2cm 76, 5deg5cm 72, 10deg5cm 66 of 80 (mean AP 97.0).
     // The bound, 64 (80 %), is that measured behaviour with a margin, not the
     // nominal 95 %: README "Intervals in the reports" says so.
-    EXPECT_GE(covered, 64) << name << ": " << covered << "/" << kRuns << " (mean of 48-image runs "
-                           << truth[k] << ", 3000-image run " << large[k] << ")";
+    EXPECT_GE(covered[m], 64) << name << ": " << covered[m] << "/" << kRuns
+                              << " (mean of 48-image runs " << truth[k] << ", 3000-image run "
+                              << large[k] << ")";
     std::printf("%-9s covered %d/%d (48-image mean %.2f); 3000-image value %.2f covered %d/%d\n",
-                name, covered, kRuns, truth[k], large[k], covered_large, kRuns);
+                name, covered[m], kRuns, truth[k], large[k], covered_large[m], kRuns);
   }
 }
 

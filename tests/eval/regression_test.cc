@@ -32,6 +32,14 @@ RegressionOptions Fast() {
   return o;
 }
 
+// The CLI's randomization draws (so the verdicts are the CLI's), few bootstrap
+// draws: the verdict does not use the interval.
+RegressionOptions VerdictOnly() {
+  RegressionOptions o;
+  o.bootstrap = 100;
+  return o;
+}
+
 baselines::OracleOptions Noise(double rotation_deg, uint64_t seed) {
   baselines::OracleOptions o;
   o.rotation_noise_deg = rotation_deg;
@@ -129,7 +137,7 @@ TEST(Regression, RotationNoiseFailsRotationMetricsOnly) {
     five.rotation_noise_deg = 5.0;
     two.seed = five.seed = seed;
     const RegressionResult r =
-        CompareRuns(OracleRecords(objects, two), OracleRecords(objects, five));
+        CompareRuns(OracleRecords(objects, two), OracleRecords(objects, five), VerdictOnly());
     const std::set<std::string> failed = Failed(r);
     EXPECT_TRUE(failed.count("5deg2cm")) << seed << "\n" << Table(r);
     EXPECT_TRUE(failed.count("5deg5cm")) << seed << "\n" << Table(r);
@@ -146,7 +154,7 @@ TEST(Regression, RotationNoiseWithOtherNoise) {
   const auto objects = SyntheticObjects(kFrames);
   for (uint64_t seed = 1; seed <= 5; ++seed) {
     const RegressionResult r = CompareRuns(OracleRecords(objects, Noise(2.0, seed)),
-                                           OracleRecords(objects, Noise(5.0, seed)));
+                                           OracleRecords(objects, Noise(5.0, seed)), VerdictOnly());
     const std::set<std::string> failed = Failed(r);
     EXPECT_TRUE(failed.count("5deg2cm")) << seed << "\n" << Table(r);
     EXPECT_TRUE(failed.count("5deg5cm")) << seed << "\n" << Table(r);
