@@ -9,14 +9,12 @@
 # (scripts/fuzz.sh).
 #
 #   scripts/sanitize_tests.sh [ctest args...]       every torch-free test
-#   scripts/sanitize_tests.sh --ci [ctest args...]  the CI step (.ci/run): only
-#       the readers of outside input (the libraries the fuzz targets link), their
-#       tests, the renderer's tests and the BOP / NOCS round trips (render,
-#       write, read back), every fuzz target's corpus and FUZZ_SECONDS
-#       (default 30) of fuzzing per target with a fixed seed. The whole
-#       torch-free tree (199 translation units at ~10 CPU-s each under ASan,
-#       and tests such as eval/regression_test that run for tens of minutes
-#       at -O1 under ASan) does not fit CI's time; this scope is ~120 units.
+#   scripts/sanitize_tests.sh --ci [ctest args...]  the CI step (.ci/run): the
+#       same, then FUZZ_SECONDS (default 30) of fuzzing per target with a fixed
+#       seed. The whole torch-free suite runs in CI: the subset that ran before
+#       (the readers and the renderer) missed a renderer bug that only
+#       app/crash_safety_test reached (a frame cut short by another frame's
+#       failed write, see core/parallel.h).
 #
 # Left out everywhere: every test that needs LibTorch (pose/gcn3d, network,
 # checkpoint, official_fixture, blas, estimator, train, cli; app/shipped_model;
@@ -33,29 +31,13 @@ cxx=$(command -v clang++-14 || command -v clang++)
 cmake -S . -B "$build" -DCMAKE_CXX_COMPILER="$cxx" -DCMAKE_BUILD_TYPE=Release \
   -DCMAKE_CXX_FLAGS_RELEASE=-O1 -DRBPSIM_WITH_TORCH=OFF -DRBPSIM_FUZZ=ON >/dev/null
 
-targets=()
-tests=()
 if [ $ci -eq 1 ]; then
-  # Test executables (as CMake names them) and the CTest names they register.
-  targets=(core_fs_test core_heap_test core_shard_test pose_pickle_reader_test pose_torch_archive_test pose_point_io_test
-           shapes_gltf_io_test shapes_import_test scene_suite_test dataset_image_io_test
-           report_records_io_test report_metrics_json_test
-           dataset_bop_roundtrip_test dataset_nocs_roundtrip_test)
-  for t in depth visibility raycaster_api primitive_meshes golden_digest cross_path; do
-    targets+=(renderer_${t}_test)
-  done
-  for t in pickle torch_archive npy points_text suite glb exr png bop nocs eval_folder shard; do targets+=(fuzz_$t); done
-  tests=(-R '^(core/(fs|heap|shard)_test|pose/(pickle_reader|torch_archive|point_io)_test|shapes/(gltf_io|import)_test|scene/suite_test|dataset/(image_io|bop_roundtrip|nocs_roundtrip)_test|renderer/|report/(records_io|metrics_json)_test|fuzz/)')
   : "${FUZZ_SECONDS:=30}"
   # A fixed seed: the same inputs are tried on every run of the same code.
   export FUZZ_SEED=${FUZZ_SEED:-1}
 fi
 start=$(date +%s)
-if [ ${#targets[@]} -gt 0 ]; then
-  cmake --build "$build" -j"$jobs" --target "${targets[@]}"
-else
-  cmake --build "$build" -j"$jobs"
-fi
+cmake --build "$build" -j"$jobs"
 echo "sanitize_tests: build took $(( $(date +%s) - start )) s"
 
 # Any finding aborts the process, so the test fails; leak reports included.
@@ -66,7 +48,7 @@ symbolizer=$(command -v llvm-symbolizer-14 || command -v llvm-symbolizer || true
 [ -n "$symbolizer" ] && export ASAN_SYMBOLIZER_PATH="$symbolizer"
 export OMP_WAIT_POLICY=PASSIVE
 start=$(date +%s)
-(cd "$build" && ctest --output-on-failure -j"$jobs" "${tests[@]}" "$@")
+(cd "$build" && ctest --output-on-failure -j"$jobs" "$@")
 echo "sanitize_tests: tests took $(( $(date +%s) - start )) s"
 
 if [ "${FUZZ_SECONDS:-0}" -gt 0 ]; then
