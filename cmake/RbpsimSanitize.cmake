@@ -33,6 +33,10 @@ if(RBPSIM_SANITIZE)
     # -fsanitize=vptr needs RTTI of every polymorphic base, including those of
     # the uninstrumented prebuilt libraries; a false positive there is no finding.
     add_compile_options(-fno-sanitize=vptr)
+    if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+      # No UBSan checks inside Eigen's own functions (why: the file's comment).
+      add_compile_options(-fsanitize-ignorelist=${CMAKE_CURRENT_LIST_DIR}/ubsan_ignorelist.txt)
+    endif()
   endif()
   message(STATUS "rbpsim: sanitizers ${RBPSIM_SANITIZE}")
 endif()

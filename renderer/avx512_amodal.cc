@@ -6,10 +6,13 @@
 // share one copy, which could be this file's).
 
 // GCC 12's AVX-512 intrinsics start from _mm512_undefined_ps() and warn about
-// it when inlined (a known false positive in its headers).
+// it when inlined (a known false positive in its headers). Clang has no
+// -Wmaybe-uninitialized (and would warn about the unknown group).
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wuninitialized"
+#if !defined(__clang__)
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 #include <immintrin.h>
 #pragma GCC diagnostic pop
 

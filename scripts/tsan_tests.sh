@@ -53,11 +53,11 @@ cmake -S . -B "$build" -DCMAKE_CXX_COMPILER="$cxx" -DCMAKE_BUILD_TYPE=Release \
   -DCMAKE_CXX_FLAGS_RELEASE=-O1 -DRBPSIM_WITH_TORCH=OFF -DRBPSIM_SANITIZE=thread >/dev/null
 targets=(renderer_depth_test renderer_visibility_test renderer_raycaster_api_test
          renderer_golden_digest_test renderer_cross_path_test scene_synthesis_test
-         dataset_render_job_test harness_eval_loop_test)
+         dataset_render_job_test harness_eval_loop_test core_parallel_test)
 cmake --build "$build" -j"$jobs" --target "${targets[@]}"
 
 export LD_LIBRARY_PATH="$tbb_lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
 export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$PWD/scripts/tsan.supp"
 cd "$build"
 ctest --output-on-failure -j"$jobs" \
-  -R '^(renderer/(depth|visibility|raycaster_api|golden_digest|cross_path)_test|scene/synthesis_test|dataset/render_job_test|harness/eval_loop_test)$' "$@"
+  -R '^(renderer/(depth|visibility|raycaster_api|golden_digest|cross_path)_test|scene/synthesis_test|dataset/render_job_test|harness/eval_loop_test|core/parallel_test)$' "$@"

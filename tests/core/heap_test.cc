@@ -26,11 +26,12 @@ long MinorFaults() {
 
 // Page faults of `rounds` rounds of: allocate kBlocks blocks of kBlockBytes,
 // touch them, free them all (as a training step does with its tensors).
+// Unused under ASan, where the test is skipped.
 constexpr int kBlocks = 8;
 constexpr size_t kBlockBytes = 4u << 20;
-constexpr long kPagesPerRound = static_cast<long>(kBlocks * kBlockBytes / 4096);
+[[maybe_unused]] constexpr long kPagesPerRound = static_cast<long>(kBlocks * kBlockBytes / 4096);
 
-long FaultsOfRounds(int rounds) {
+[[maybe_unused]] long FaultsOfRounds(int rounds) {
   const long before = MinorFaults();
   for (int r = 0; r < rounds; ++r) {
     char* blocks[kBlocks];
