@@ -15,6 +15,15 @@ endfunction()
 
 # rbpsim_add_test(NAME shapes/deform_test SRCS deform_test.cc LINK_LIBS rbpsim_shapes)
 # One executable per test file; the CTest name mirrors the source tree.
+# The slowest tests and their seconds (the larger of GCC Release and ASan + UBSan,
+# 2-core host, 2026-12-18). ctest -j starts tests in descending COST; after a run
+# it uses the measured times instead, which a fresh clone (CI) does not have, so
+# without these a long test could start last and hold one core alone.
+set(RBPSIM_TEST_COSTS eval/regression_test=84 harness/regress_command_test=82
+    harness/eval_shard_test=62 harness/exec_estimator_test=56 harness/eval_loop_test=36
+    shapes/cli_test=34 coverage/breaking_point_test=29 eval/bootstrap_ci_test=29
+    app/crash_safety_test=28 coverage/cli_test=27)
+
 function(rbpsim_add_test)
   cmake_parse_arguments(ARG "" "NAME" "SRCS;LINK_LIBS" ${ARGN})
   string(REPLACE "/" "_" target ${ARG_NAME})
@@ -31,4 +40,12 @@ function(rbpsim_add_test)
   set(tmp ${CMAKE_BINARY_DIR}/test-tmp/${target})
   file(MAKE_DIRECTORY ${tmp})
   set_tests_properties(${ARG_NAME} PROPERTIES ENVIRONMENT_MODIFICATION "TMPDIR=set:${tmp}")
+  foreach(entry ${RBPSIM_TEST_COSTS})
+    string(REPLACE "=" ";" pair ${entry})
+    list(GET pair 0 name)
+    if(name STREQUAL ARG_NAME)
+      list(GET pair 1 cost)
+      set_tests_properties(${ARG_NAME} PROPERTIES COST ${cost})
+    endif()
+  endforeach()
 endfunction()
