@@ -9,10 +9,12 @@ set(DATASET_SRCS image_io.cc preview.cc)
 set(DATASET_LIBS rbpsim_core)
 if(TARGET rbpsim_scene AND TARGET rbpsim_renderer AND TARGET rbpsim_shapes)
   list(APPEND DATASET_SRCS bop_models.cc bop_png.cc bop_reader.cc render_job.cc bop_writer.cc
-       nocs_reader.cc nocs_writer.cc reader_checks.cc)
+       frame_pngs.cc nocs_reader.cc nocs_writer.cc reader_checks.cc)
   list(APPEND DATASET_LIBS rbpsim_scene)
   find_package(ZLIB REQUIRED)
-  set(DATASET_PRIVATE_LIBS TBB::tbb ZLIB::ZLIB)
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)  # bop_png.cc
+  set(DATASET_PRIVATE_LIBS TBB::tbb ZLIB::ZLIB PkgConfig::LIBDEFLATE)
 endif()
 
 rbpsim_add_library(

@@ -5,6 +5,11 @@
 #include <algorithm>
 #include <cstring>
 #include <sstream>
+#include <vector>
+
+#ifdef __SSE2__
+#include <xmmintrin.h>
+#endif
 
 #include "core/error.h"
 
@@ -100,6 +105,46 @@ TriangleMesh DecodePly(const std::string& bytes, const std::string& what) {
   return mesh;
 }
 
+namespace {
+
+// The largest squared distance between two of `pts`, each computed as Eigen's
+// squaredNorm of the float difference does (x² + (y² + z²)), so the result is
+// bit for bit the scalar double loop's; squared distances are never NaN or
+// -0 for finite points, so maxps and max order-free agree. 4 pairs per step:
+// the scalar loop was most of ModelInfo and ~1.5 ms of a BOP frame.
+float MaxSquaredDistance(const std::vector<Vec3f>& pts) {
+  const size_t n = pts.size();
+  std::vector<float> x(n), y(n), z(n);
+  for (size_t i = 0; i < n; ++i) {
+    x[i] = pts[i].x();
+    y[i] = pts[i].y();
+    z[i] = pts[i].z();
+  }
+  float best = 0;
+  for (size_t i = 0; i < n; ++i) {
+    size_t j = i + 1;
+#ifdef __SSE2__
+    const __m128 xi = _mm_set1_ps(x[i]), yi = _mm_set1_ps(y[i]), zi = _mm_set1_ps(z[i]);
+    __m128 lanes = _mm_setzero_ps();
+    for (; j + 4 <= n; j += 4) {
+      const __m128 dx = _mm_sub_ps(xi, _mm_loadu_ps(&x[j]));
+      const __m128 dy = _mm_sub_ps(yi, _mm_loadu_ps(&y[j]));
+      const __m128 dz = _mm_sub_ps(zi, _mm_loadu_ps(&z[j]));
+      const __m128 d =
+          _mm_add_ps(_mm_mul_ps(dx, dx), _mm_add_ps(_mm_mul_ps(dy, dy), _mm_mul_ps(dz, dz)));
+      lanes = _mm_max_ps(lanes, d);
+    }
+    alignas(16) float lane[4];
+    _mm_store_ps(lane, lanes);
+    for (float l : lane) best = std::max(best, l);
+#endif
+    for (; j < n; ++j) best = std::max(best, (pts[i] - pts[j]).squaredNorm());
+  }
+  return best;
+}
+
+}  // namespace
+
 nlohmann::json ModelInfo(const TriangleMesh& mesh, Category category) {
   Vec3f lo, hi;
   mesh.Bounds(&lo, &hi);
@@ -115,9 +160,7 @@ nlohmann::json ModelInfo(const TriangleMesh& mesh, Category category) {
     pts.push_back(*mn);
     pts.push_back(*mx);
   }
-  float d2 = 0;
-  for (size_t i = 0; i < pts.size(); ++i)
-    for (size_t j = i + 1; j < pts.size(); ++j) d2 = std::max(d2, (pts[i] - pts[j]).squaredNorm());
+  const float d2 = MaxSquaredDistance(pts);
   nlohmann::json info = {
       {"diameter", std::sqrt(static_cast<double>(d2))},
       {"min_x", lo.x()},

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
@@ -45,6 +46,19 @@ Image<uint8_t> AmodalInImage(const renderer::ObjectStats& s, int width, int heig
   return out;
 }
 
+// 0/255 mask of the pixels labelled `s.instance_id`, which all lie in its
+// bbox_visib (the visible pass's bounds of those labels).
+Image<uint8_t> VisibleMask(const LabelImage& ids, const renderer::ObjectStats& s) {
+  Image<uint8_t> out(ids.width, ids.height, 1, 0);
+  const renderer::PixelBox& b = s.bbox_visib;
+  if (b.empty()) return out;
+  const int u0 = std::max(b.x, 0), u1 = std::min(b.x + b.w, ids.width);
+  for (int v = std::max(b.y, 0); v < std::min(b.y + b.h, ids.height); ++v) {
+    for (int u = u0; u < u1; ++u) out.at(u, v) = ids.at(u, v) == s.instance_id ? 255 : 0;
+  }
+  return out;
+}
+
 }  // namespace
 
 void BopWriterOptions::Check() const {
@@ -79,7 +93,10 @@ bool BopWriter::FrameDone(int scene_id, int im_id) const {
   return fs::exists(SceneDir(scene_id) / "rbpsim_frames" / (Id6(im_id) + ".json"));
 }
 
-void BopWriter::WriteFrame(const scene::Observation& obs, int scene_id, int im_id) const {
+void BopWriter::WriteFrame(const scene::Observation& obs, int scene_id, int im_id,
+                           FramePngs* pngs) const {
+  FramePngs own(obs);
+  if (!pngs) pngs = &own;
   const fs::path dir = SceneDir(scene_id);
   for (const char* sub : {"depth", "mask", "mask_visib", "mask_pred", "rbpsim_frames"})
     fs::create_directories(dir / sub);
@@ -87,7 +104,7 @@ void BopWriter::WriteFrame(const scene::Observation& obs, int scene_id, int im_i
   const int w = obs.camera.width, h = obs.camera.height;
   const std::string im = Id6(im_id);
   WriteFileAtomic(dir / "depth" / (im + ".png"),
-                  EncodePng16(DepthToU16(obs.depth, options_.depth_scale), options_.png_level));
+                  pngs->Depth(options_.depth_scale, options_.png_level));
 
   json gt = json::array(), info = json::array(), extras = json::array(), models = json::object();
   for (size_t i = 0; i < obs.objects.size(); ++i) {
@@ -95,16 +112,11 @@ void BopWriter::WriteFrame(const scene::Observation& obs, int scene_id, int im_i
     const std::string name = fmt::format("{}_{}.png", im, Id6(static_cast<int>(i)));
     WriteFileAtomic(dir / "mask" / name,
                     EncodePng8(AmodalInImage(t.stats, w, h), options_.png_level));
-    Image<uint8_t> visib(w, h, 1, 0);
-    for (size_t p = 0; p < visib.data.size(); ++p)
-      visib.data[p] = obs.render.instance_ids.data[p] == t.instance_id ? 255 : 0;
-    WriteFileAtomic(dir / "mask_visib" / name, EncodePng8(visib, options_.png_level));
+    WriteFileAtomic(dir / "mask_visib" / name,
+                    EncodePng8(VisibleMask(obs.render.instance_ids, t.stats), options_.png_level));
     const scene::DetectedMask& det = obs.masks[i];
-    if (options_.write_pred_masks && det.detected) {
-      Image<uint8_t> pred(w, h, 1, 0);
-      for (size_t p = 0; p < pred.data.size(); ++p) pred.data[p] = det.mask.data[p] ? 255 : 0;
-      WriteFileAtomic(dir / "mask_pred" / name, EncodePng8(pred, options_.png_level));
-    }
+    if (options_.write_pred_masks && det.detected)
+      WriteFileAtomic(dir / "mask_pred" / name, pngs->PredMask(i, options_.png_level));
     const int obj_id = BopObjId(obs.frame, t.instance_id);
     gt.push_back({{"obj_id", obj_id},
                   {"cam_R_m2c", RowMajor(t.box.camera_from_object.R)},

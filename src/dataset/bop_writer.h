@@ -32,6 +32,7 @@
 #include <string>
 
 #include "core/camera.h"
+#include "dataset/frame_pngs.h"
 #include "scene/synthesis.h"
 
 namespace rbpsim::dataset {
@@ -58,7 +59,9 @@ class BopWriter {
   void WriteCamera() const;
   bool FrameDone(int scene_id, int im_id) const;
   /// All files of one frame; the fragment last.
-  void WriteFrame(const scene::Observation& obs, int scene_id, int im_id) const;
+  /// `pngs`, when given, holds `obs`'s PNGs shared with the NOCS writer.
+  void WriteFrame(const scene::Observation& obs, int scene_id, int im_id,
+                  FramePngs* pngs = nullptr) const;
   /// Merges scene_*.json when frames 0..expected_frames-1 are all done. Returns true if written.
   bool FinalizeScene(int scene_id, int expected_frames) const;
   /// Merges models/models_info.json over the given scenes when all are complete.

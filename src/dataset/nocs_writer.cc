@@ -62,12 +62,15 @@ bool NocsWriter::FrameDone(int folder, int im_id) const {
   return fs::exists(FrameStem(folder, im_id).string() + "_gt.json");
 }
 
-void NocsWriter::WriteFrame(const scene::Observation& obs, int folder, int im_id) const {
+void NocsWriter::WriteFrame(const scene::Observation& obs, int folder, int im_id,
+                            FramePngs* pngs) const {
+  FramePngs own(obs);
+  if (!pngs) pngs = &own;
   const std::string stem = FrameStem(folder, im_id).string();
   fs::create_directories(FrameStem(folder, im_id).parent_path());
   const int w = obs.camera.width, h = obs.camera.height;
   RBPSIM_CHECK_LT(obs.objects.size(), 20u);  // NOCS loaders assert < 20 ids per image
-  WriteFileAtomic(stem + "_depth.png", EncodePng16(DepthToU16(obs.depth, 1.0), options_.png_level));
+  WriteFileAtomic(stem + "_depth.png", pngs->Depth(1.0, options_.png_level));
   Image<uint8_t> mask(w, h, 1, 255);
   for (size_t p = 0; p < mask.data.size(); ++p) {
     const uint16_t id = obs.render.instance_ids.data[p];
@@ -89,10 +92,8 @@ void NocsWriter::WriteFrame(const scene::Observation& obs, int folder, int im_id
     meta += fmt::format("{} {} {}\n", t.instance_id, cls_id, t.model_name);
     const scene::DetectedMask& det = obs.masks[i];
     if (options_.write_pred_masks && det.detected) {
-      Image<uint8_t> pred(w, h, 1, 0);
-      for (size_t p = 0; p < pred.data.size(); ++p) pred.data[p] = det.mask.data[p] ? 255 : 0;
       WriteFileAtomic(fmt::format("{}_pred_{}.png", stem, t.instance_id),
-                      EncodePng8(pred, options_.png_level));
+                      pngs->PredMask(i, options_.png_level));
     }
     const Mat3d& R = t.box.camera_from_object.R;
     const Vec3d& tr = t.box.camera_from_object.t;

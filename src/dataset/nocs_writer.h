@@ -21,6 +21,7 @@
 #include <filesystem>
 #include <string>
 
+#include "dataset/frame_pngs.h"
 #include "scene/synthesis.h"
 
 namespace rbpsim::dataset {
@@ -40,7 +41,9 @@ class NocsWriter {
   NocsWriter(fs::path root, const NocsWriterOptions& options = {});
   fs::path FrameStem(int folder, int im_id) const;  ///< ROOT/split/FFFFF/IIII
   bool FrameDone(int folder, int im_id) const;
-  void WriteFrame(const scene::Observation& obs, int folder, int im_id) const;
+  /// `pngs`, when given, holds `obs`'s PNGs shared with the BOP writer.
+  void WriteFrame(const scene::Observation& obs, int folder, int im_id,
+                  FramePngs* pngs = nullptr) const;
 
  private:
   fs::path root_;

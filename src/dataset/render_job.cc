@@ -173,8 +173,9 @@ RenderJobResult RunRenderJob(const scene::Suite& suite, const RenderJobOptions& 
       ++skipped;
     } else {
       const scene::Observation obs = synth.Synthesize(k);
-      if (options.bop && !bop.FrameDone(cell, im)) bop.WriteFrame(obs, cell, im);
-      if (options.nocs && !nocs.FrameDone(cell, im)) nocs.WriteFrame(obs, cell, im);
+      FramePngs pngs(obs);  // depth and detector masks, encoded once for both layouts
+      if (options.bop && !bop.FrameDone(cell, im)) bop.WriteFrame(obs, cell, im, &pngs);
+      if (options.nocs && !nocs.FrameDone(cell, im)) nocs.WriteFrame(obs, cell, im, &pngs);
       if (obs.occluder) {
         ++targeted;
         in_range += obs.occluder->in_range;

@@ -1,9 +1,14 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstring>
+#include <limits>
 #include <nlohmann/json.hpp>
+#include <vector>
 
 #include "core/fs.h"
+#include "core/rng.h"
 #include "dataset/bop_models.h"
 #include "dataset/bop_png.h"
 #include "dataset/bop_reader.h"
@@ -346,6 +351,125 @@ TEST(BopPng, GreyMasksRoundTripAtEveryLevel) {
   Image<uint16_t> depth(5, 4, 1, 0);
   for (size_t i = 0; i < depth.data.size(); ++i) depth.data[i] = static_cast<uint16_t>(i * 3001);
   EXPECT_EQ(DecodePng16(EncodePng16(depth, 1), "d.png").data, depth.data);
+}
+
+}  // namespace
+}  // namespace rbpsim::dataset
+
+namespace rbpsim::dataset {
+namespace {
+
+// Rows that repeat the row above are deflated as cached pieces joined into
+// one stream (bop_png.cc); libpng inflates it, checking the Adler-32, to the
+// same pixels whatever the run lengths (below, at and above the shortest run
+// cached, powers of two and not), where the runs lie, the level and the kind.
+TEST(BopPng, RepeatedRowsRoundTripWhateverTheRuns) {
+  int checked = 0;
+  for (int run : {1, 7, 8, 9, 64, 255, 256, 257, 300}) {
+    for (int level : {0, 1, 6, 9}) {
+      const int h = run + 12;
+      Image<uint8_t> mask(53, h, 1, 0);
+      Image<uint8_t> colour(53, h, 3, 0);
+      Image<uint16_t> depth(53, h, 1, 0);
+      for (int v = 0; v < h; ++v) {
+        const bool in_run = v >= 5 && v < 5 + run;  // rows 5 .. 4 + run repeat row 4
+        for (int u = 0; u < 53; ++u) {
+          const int seed = in_run ? 4 * 53 + u : v * 53 + u;
+          mask.at(u, v) = static_cast<uint8_t>(seed % 3 == 0 ? 255 : seed % 11);
+          for (int c = 0; c < 3; ++c) colour.at(u, v, c) = static_cast<uint8_t>(seed * (c + 3));
+          depth.at(u, v) = static_cast<uint16_t>(700 + seed * 37 % 997);
+        }
+      }
+      EXPECT_EQ(DecodePng8(EncodePng8(mask, level), "mask.png").data, mask.data) << run << level;
+      EXPECT_EQ(DecodePng8(EncodePng8(colour, level), "coord.png").data, colour.data)
+          << run << level;
+      EXPECT_EQ(DecodePng16(EncodePng16(depth, level), "depth.png").data, depth.data)
+          << run << level;
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, 36);
+  // An image of one repeated row, and one that ends in a run.
+  const Image<uint8_t> blank(640, 480, 1, 0);
+  EXPECT_EQ(DecodePng8(EncodePng8(blank, 1), "blank.png").data, blank.data);
+  Image<uint8_t> tail(31, 40, 1, 0);
+  for (int u = 0; u < 31; ++u) tail.at(u, 0) = static_cast<uint8_t>(u * 8);
+  EXPECT_EQ(DecodePng8(EncodePng8(tail, 1), "tail.png").data, tail.data);
+}
+
+// A 640x480 mask of a small object: the empty rows cost almost nothing.
+TEST(BopPng, EmptyRowsOfAMaskAreSmall) {
+  Image<uint8_t> mask(640, 480, 1, 0);
+  for (int v = 200; v < 260; ++v)
+    for (int u = 300; u < 350; ++u) mask.at(u, v) = 255;
+  const std::string png = EncodePng8(mask, 1);
+  EXPECT_EQ(DecodePng8(png, "mask.png").data, mask.data);
+  EXPECT_LT(png.size(), 1500u);
+}
+
+// The SSE2 conversion equals the scalar rule (round half away from zero,
+// clipped to [0, 65535], NaN and non-positive to 0) on hostile values and on
+// a sweep of float bit patterns, at both scales the writers use.
+TEST(BopPng, DepthToU16MatchesTheScalarRule) {
+  auto scalar = [](float z, double scale) -> uint16_t {
+    const double x = std::min(z * 1000.0 / scale, 65535.0);
+    if (!(x > 0)) return 0;
+    return static_cast<uint16_t>(std::lround(x));
+  };
+  std::vector<float> values = {0.0f,
+                               -0.0f,
+                               -1.0f,
+                               0.0005f,
+                               0.0015f,
+                               0.0025f,
+                               1.2345f,
+                               65.535f,
+                               65.5355f,
+                               70.0f,
+                               std::numeric_limits<float>::infinity(),
+                               -std::numeric_limits<float>::infinity(),
+                               std::numeric_limits<float>::quiet_NaN(),
+                               std::numeric_limits<float>::denorm_min()};
+  for (uint64_t bits = 0; bits < (uint64_t{1} << 32); bits += 65521) {
+    float z;
+    const auto b = static_cast<uint32_t>(bits);
+    std::memcpy(&z, &b, 4);
+    values.push_back(z);
+  }
+  for (double scale : {1.0, 0.1}) {
+    DepthImage depth(static_cast<int>(values.size()), 1, 1, 0.0f);
+    depth.data = values;
+    const Image<uint16_t> out = DepthToU16(depth, scale);
+    size_t wrong = 0;
+    for (size_t i = 0; i < values.size(); ++i) wrong += out.data[i] != scalar(values[i], scale);
+    EXPECT_EQ(wrong, 0u) << scale;
+  }
+}
+
+}  // namespace
+}  // namespace rbpsim::dataset
+
+namespace rbpsim::dataset {
+namespace {
+
+// models_info's diameter is the largest distance between the mesh's vertices
+// (all of them below 400), equal bit for bit to the plain Eigen double loop.
+TEST(BopModels, DiameterIsTheLargestVertexDistance) {
+  Rng rng(17);
+  for (int n : {2, 3, 5, 8, 123, 399}) {
+    TriangleMesh mesh;
+    for (int i = 0; i < n; ++i) {
+      mesh.vertices.emplace_back(static_cast<float>(rng.Uniform(-0.1, 0.3)),
+                                 static_cast<float>(rng.Uniform(-0.2, 0.1)),
+                                 static_cast<float>(rng.Uniform(-0.05, 0.05)));
+    }
+    mesh.faces.emplace_back(0, 1, n - 1);
+    float d2 = 0;
+    for (const Vec3f& a : mesh.vertices)
+      for (const Vec3f& b : mesh.vertices) d2 = std::max(d2, (a - b).squaredNorm());
+    const nlohmann::json info = ModelInfo(mesh, Category::kMug);
+    EXPECT_EQ(info.at("diameter").get<double>(), std::sqrt(static_cast<double>(d2))) << n;
+  }
 }
 
 }  // namespace
