@@ -36,7 +36,12 @@ namespace rbpsim::renderer {
 enum class BuildQuality { kLow, kMedium, kHigh };
 
 struct RaycasterOptions {
-  BuildQuality mesh_build_quality = BuildQuality::kMedium;
+  /// Every frame stores new meshes, so their BVH builds are paid per frame:
+  /// low (Embree's Morton builder) built 8 robustness.yaml frames' meshes in
+  /// 2.4 cpu-ms a frame against medium's 6.7 and cost 0.5 ms more in the main
+  /// render (13.4 vs 12.9 ms): 19 % less for build + render, the same frames
+  /// (scratch driver, 1 thread, min of 5 alternating rounds, AMD EPYC Zen 5).
+  BuildQuality mesh_build_quality = BuildQuality::kLow;
   /// Embree RTC_SCENE_FLAG_ROBUST: watertight at shared edges and vertices.
   /// Without it a ray can slip through a closed mesh (a 512x256 sphere showed
   /// one see-through pixel per frame); it costs ~8% on the benchmark frame.
