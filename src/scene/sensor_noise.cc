@@ -39,9 +39,13 @@ class RoundedNormalTable {
   /// round(N(0, sigma^2)) from 32 random bits (sigma within Covers).
   int Sample(double sigma, uint32_t bits) const {
     const int b = static_cast<int>(sigma * (kSigmaBins / kMaxTableSigma) + 0.5);
-    const uint32_t u = bits << 1;  // 31 bits of magnitude, the lowest bit is the sign
+    const uint32_t u = (bits << 1) | 1u;  // 31 bits of magnitude, the lowest bit is the sign
+    // |k| = the first j with cumulative >= u (kMaxOffset at most); the row is
+    // nondecreasing, so that is the count of entries below u: no branch to
+    // mispredict (the scan's exit was taken at random, twice per pixel).
+    const uint32_t* row = cumulative_[b];
     int j = 0;
-    while (j < kMaxOffset && (u | 1u) > cumulative_[b][j]) ++j;
+    for (int k = 0; k < kMaxOffset; ++k) j += row[k] < u;
     return (bits >> 31) ? -j : j;
   }
 
@@ -114,7 +118,8 @@ class KinectNoise : public DepthStage {
             su = u + static_cast<int>(std::lround(sigma_px * FastNormal(pixel)));
             sv = v + static_cast<int>(std::lround(sigma_px * FastNormal(pixel)));
           }
-          if (su == u && sv == v) continue;  // the pixel keeps its own value
+          // Unshifted pixels read their own value (out[u] is still source's):
+          // a store either way, not a branch on the draw.
           if (source.Contains(su, sv)) out[u] = source.at(su, sv);
         }
       }
