@@ -39,8 +39,10 @@ struct RaycasterOptions {
   /// Every frame stores new meshes, so their BVH builds are paid per frame:
   /// low (Embree's Morton builder) built 8 robustness.yaml frames' meshes in
   /// 2.4 cpu-ms a frame against medium's 6.7 and cost 0.5 ms more in the main
-  /// render (13.4 vs 12.9 ms): 19 % less for build + render, the same frames
-  /// (scratch driver, 1 thread, min of 5 alternating rounds, AMD EPYC Zen 5).
+  /// render (13.4 vs 12.9 ms): 19 % less for build + render (scratch driver,
+  /// 1 thread, min of 5 alternating rounds, AMD EPYC Zen 5). The BVH decides
+  /// only which face is reported where faces that share no edge meet at one
+  /// depth (hit_geometry.h): 1 pixel of 48 train.yaml frames changed.
   BuildQuality mesh_build_quality = BuildQuality::kLow;
   /// Embree RTC_SCENE_FLAG_ROBUST: watertight at shared edges and vertices.
   /// Without it a ray can slip through a closed mesh (a 512x256 sphere showed
