@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <vector>
 
 namespace rbpsim::scene {
@@ -51,6 +52,36 @@ int64_t CountLabel(const LabelImage& labels, int id) {
   int64_t n = 0;
   for (uint16_t l : labels.data) n += l == id;
   return n;
+}
+
+// x - k exactly, or nothing (Knuth's TwoSum error term is zero iff the
+// rounded difference is exact).
+std::optional<double> ExactMinus(double x, int k) {
+  const double b = -static_cast<double>(k);
+  const double s = x + b;
+  const double bp = s - x;
+  const double err = (x - (s - bp)) + (b - bp);
+  if (err != 0) return std::nullopt;
+  return s;
+}
+
+// Adding an occluder only hides pixels, so the target's pixels in a render
+// with one lie in its visible box of the render without: each candidate
+// render covers that box alone (~1/10 of the frame). The cropped camera casts
+// the full camera's rays there (RayGen's (u - cx) / fx, with u and cx moved
+// by the same whole number of pixels, exactly); without an exact shift, or
+// with nothing visible, the full camera.
+Camera CropTo(const Camera& camera, const renderer::PixelBox& box) {
+  if (box.empty()) return camera;
+  const std::optional<double> cx = ExactMinus(camera.cx, box.x);
+  const std::optional<double> cy = ExactMinus(camera.cy, box.y);
+  if (!cx || !cy) return camera;
+  Camera crop = camera;
+  crop.cx = *cx;
+  crop.cy = *cy;
+  crop.width = box.w;
+  crop.height = box.h;
+  return crop;
 }
 
 struct OccluderCandidate {
@@ -129,6 +160,7 @@ std::optional<OccluderInfo> SearchOccluder(const renderer::Raycaster& raycaster,
   };
   renderer::RenderOptions labels_only = renderer::RenderOptions::DepthOnly();
   labels_only.labels = true;
+  const Camera target_view = CropTo(camera, base.objects[index].bbox_visib);
   OccluderInfo best;
   double best_miss = std::numeric_limits<double>::infinity();  // none yet
   const double mid = spec.visib_fract.Mid();
@@ -136,7 +168,7 @@ std::optional<OccluderInfo> SearchOccluder(const renderer::Raycaster& raycaster,
   // else nearest the range's middle) and returns the target's visib_fract.
   auto evaluate = [&](const OccluderCandidate& o) {
     render_scene.supports.push_back(ToPrimitive(o, spec.shape, scene.camera_from_world));
-    const renderer::Frame f = raycaster.Render(render_scene, camera, labels_only);
+    const renderer::Frame f = raycaster.Render(render_scene, target_view, labels_only);
     render_scene.supports.pop_back();
     const double visib = static_cast<double>(CountLabel(f.instance_ids, id)) / px_all;
     ++best.renders;
