@@ -435,5 +435,39 @@ TEST(RaycasterApi, DepthOnlyMatchesFullRenderDepth) {
   EXPECT_EQ(hits, raycaster.TraceBare(bench.scene, bench.camera));
 }
 
+// A camera cropped to a pixel box (principal point moved by whole pixels)
+// casts the full camera's rays there: the window of the full render, bit for
+// bit (the occluder search renders its candidates this way).
+TEST(RaycasterApi, CroppedCameraRendersTheFullFramesWindow) {
+  Raycaster raycaster;
+  const BenchmarkScene bench = MakeBenchmarkScene(&raycaster);
+  const Frame full = raycaster.Render(bench.scene, bench.camera);
+  int checked = 0;
+  for (const ObjectStats& s : full.objects) {
+    const PixelBox& b = s.bbox_visib;
+    if (b.empty()) continue;
+    Camera crop = bench.camera;
+    crop.cx -= b.x;
+    crop.cy -= b.y;
+    crop.width = b.w;
+    crop.height = b.h;
+    const Frame window = raycaster.Render(bench.scene, crop);
+    int64_t own = 0;
+    for (int v = 0; v < b.h; ++v) {
+      for (int u = 0; u < b.w; ++u) {
+        const float a = full.depth.at(b.x + u, b.y + v), c = window.depth.at(u, v);
+        ASSERT_EQ(std::memcmp(&a, &c, sizeof a), 0) << u << "," << v;
+        ASSERT_EQ(full.instance_ids.at(b.x + u, b.y + v), window.instance_ids.at(u, v));
+        for (int k = 0; k < 3; ++k)
+          ASSERT_EQ(full.nocs.at(b.x + u, b.y + v, k), window.nocs.at(u, v, k));
+        own += window.instance_ids.at(u, v) == s.instance_id;
+      }
+    }
+    EXPECT_EQ(own, s.px_count_visib);  // every visible pixel of the object is in its box
+    ++checked;
+  }
+  EXPECT_EQ(checked, 6);
+}
+
 }  // namespace
 }  // namespace rbpsim::renderer
