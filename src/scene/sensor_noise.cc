@@ -5,6 +5,10 @@
 #include <cmath>
 #include <vector>
 
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
+
 #include "core/error.h"
 #include "scene/fast_normal.h"
 #include "scene/sensor.h"
@@ -28,11 +32,11 @@ class RoundedNormalTable {
   RoundedNormalTable() {
     for (int b = 0; b <= kSigmaBins; ++b) {
       const double sigma = std::max(1e-3, kMaxTableSigma * b / kSigmaBins);
-      for (int j = 0; j <= kMaxOffset; ++j) {
+      for (int j = 0; j < kMaxOffset; ++j) {
         const double cdf = std::erf((j + 0.5) / (sigma * std::sqrt(2.0)));  // 2 Phi - 1
-        cumulative_[b][j] = static_cast<uint32_t>(std::min(4294967295.0, cdf * 4294967296.0));
+        const auto c = static_cast<uint32_t>(std::min(4294967295.0, cdf * 4294967296.0));
+        biased_[b][j] = static_cast<int32_t>(c ^ 0x80000000u);  // unsigned order as signed
       }
-      cumulative_[b][kMaxOffset] = 0xffffffffu;
     }
   }
   static bool Covers(double sigma) { return sigma <= kMaxTableSigma; }
@@ -40,17 +44,35 @@ class RoundedNormalTable {
   int Sample(double sigma, uint32_t bits) const {
     const int b = static_cast<int>(sigma * (kSigmaBins / kMaxTableSigma) + 0.5);
     const uint32_t u = (bits << 1) | 1u;  // 31 bits of magnitude, the lowest bit is the sign
-    // |k| = the first j with cumulative >= u (kMaxOffset at most); the row is
-    // nondecreasing, so that is the count of entries below u: no branch to
-    // mispredict (the scan's exit was taken at random, twice per pixel).
-    const uint32_t* row = cumulative_[b];
+    // |k| = the first j with cumulative[j] >= u, kMaxOffset at most: the row
+    // is nondecreasing, so that is the count of entries below u, taken without
+    // a branch to mispredict (a scan's exit was taken at random, twice per
+    // pixel) and, in SSE2, 4 entries per compare.
+    const int32_t x = static_cast<int32_t>(u ^ 0x80000000u);
+    const int32_t* row = biased_[b];
+#ifdef __SSE2__
+    const __m128i xs = _mm_set1_epi32(x);
+    const auto* r = reinterpret_cast<const __m128i*>(row);
+    __m128i below = _mm_add_epi32(  // -1 per entry below u
+        _mm_add_epi32(_mm_cmpgt_epi32(xs, _mm_load_si128(r)),
+                      _mm_cmpgt_epi32(xs, _mm_load_si128(r + 1))),
+        _mm_add_epi32(_mm_cmpgt_epi32(xs, _mm_load_si128(r + 2)),
+                      _mm_cmpgt_epi32(xs, _mm_load_si128(r + 3))));
+    below = _mm_add_epi32(below, _mm_shuffle_epi32(below, 0x4e));
+    below = _mm_add_epi32(below, _mm_shuffle_epi32(below, 0xb1));
+    const int j = -_mm_cvtsi128_si32(below);
+#else
     int j = 0;
-    for (int k = 0; k < kMaxOffset; ++k) j += row[k] < u;
+    for (int k = 0; k < kMaxOffset; ++k) j += row[k] < x;
+#endif
     return (bits >> 31) ? -j : j;
   }
 
  private:
-  uint32_t cumulative_[kSigmaBins + 1][kMaxOffset + 1];
+  static_assert(kMaxOffset == 16, "Sample compares 4 x 4 entries");
+  // cumulative[j] = P(|round X| <= j) · 2^32 (clipped) xor 2^31, for
+  // j < kMaxOffset; |k| = kMaxOffset where u is above them all.
+  alignas(64) int32_t biased_[kSigmaBins + 1][kMaxOffset];
 };
 
 const RoundedNormalTable& RoundedNormals() {
