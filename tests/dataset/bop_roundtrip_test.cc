@@ -13,6 +13,8 @@
 #include "dataset/bop_png.h"
 #include "dataset/bop_reader.h"
 #include "dataset/bop_writer.h"
+#include "dataset/frame_pngs.h"
+#include "dataset/nocs_writer.h"
 #include "scene/synthesis.h"
 
 namespace rbpsim::dataset {
@@ -43,6 +45,42 @@ class BopRoundTrip : public ::testing::Test {
   void TearDown() override { fs::remove_all(root_); }
   fs::path root_;
 };
+
+// Both layouts written with one FramePngs (as the render job does) hold the
+// same files as each written alone: the shared depth and detector masks are
+// the right object's, at each layout's own depth scale and level.
+TEST_F(BopRoundTrip, SharedPngsWriteTheSameFiles) {
+  const scene::Suite suite = SmallSuite();
+  const scene::FrameSynthesizer synth(suite);
+  BopWriterOptions bop_options;
+  bop_options.depth_scale = 0.1;  // not NOCS's 1 mm: the two depth PNGs differ
+  NocsWriterOptions nocs_options;
+  nocs_options.png_level = 6;  // not BOP's 1: the two pred masks differ
+  const BopWriter alone_bop(root_ / "alone/bop", suite.camera, bop_options);
+  const NocsWriter alone_nocs(root_ / "alone/nocs", nocs_options);
+  const BopWriter shared_bop(root_ / "shared/bop", suite.camera, bop_options);
+  const NocsWriter shared_nocs(root_ / "shared/nocs", nocs_options);
+  int pred_masks = 0;
+  for (int k : {0, 1, 2, 3}) {
+    const scene::Observation obs = synth.Synthesize(k);
+    alone_bop.WriteFrame(obs, 0, k);
+    alone_nocs.WriteFrame(obs, 0, k);
+    FramePngs pngs(obs);
+    shared_bop.WriteFrame(obs, 0, k, &pngs);
+    shared_nocs.WriteFrame(obs, 0, k, &pngs);
+    for (const scene::DetectedMask& m : obs.masks) pred_masks += m.detected;
+  }
+  EXPECT_GT(pred_masks, 4);
+  int files = 0;
+  for (const auto& entry : fs::recursive_directory_iterator(root_ / "alone")) {
+    if (!entry.is_regular_file()) continue;
+    const fs::path rel = fs::relative(entry.path(), root_ / "alone");
+    ASSERT_TRUE(fs::exists(root_ / "shared" / rel)) << rel;
+    EXPECT_EQ(ReadFile(entry.path()), ReadFile(root_ / "shared" / rel)) << rel;
+    ++files;
+  }
+  EXPECT_GT(files, 40);
+}
 
 TEST_F(BopRoundTrip, EveryFieldAndPixelComesBack) {
   const scene::Suite suite = SmallSuite();
