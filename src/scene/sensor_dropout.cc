@@ -6,6 +6,10 @@
 #include <limits>
 #include <vector>
 
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
+
 #include "core/error.h"
 #include "scene/sensor.h"
 
@@ -197,29 +201,82 @@ class RandomHoles : public DepthStage {
   RandomHolesOptions options_;
 };
 
+// The smallest float >= x (x a finite double): for a float z, z < x exactly
+// when z < FloatAtLeast(x), since no float lies in [x, FloatAtLeast(x)) but
+// x itself.
+float FloatAtLeast(double x) {
+  if (x > std::numeric_limits<float>::max()) return std::numeric_limits<float>::infinity();
+  if (x <= -std::numeric_limits<float>::max()) return -std::numeric_limits<float>::max();
+  float f = static_cast<float>(x);
+  if (static_cast<double>(f) < x) f = std::nextafter(f, std::numeric_limits<float>::infinity());
+  return f;
+}
+
 class RangeClip : public DepthStage {
  public:
-  explicit RangeClip(const RangeClipOptions& options) : options_(options) {}
+  explicit RangeClip(const RangeClipOptions& options)
+      : options_(options), lo_(FloatAtLeast(options.min_m)), hi_(-FloatAtLeast(-options.max_m)) {}
   std::string Name() const override { return "range_clip"; }
+  // z < min_m || z > max_m, compared in float against the bounds rounded
+  // outward (the same answer for every float, NaN kept), 4 pixels per step.
   void Apply(const SensorContext&, Rng&, DepthImage* depth) const override {
-    for (float& z : depth->data) {
-      if (z < options_.min_m || z > options_.max_m) z = 0.0f;
+    float* z = depth->data.data();
+    const size_t n = depth->data.size();
+    size_t i = 0;
+#ifdef __SSE2__
+    const __m128 lo = _mm_set1_ps(lo_), hi = _mm_set1_ps(hi_);
+    for (; i + 4 <= n; i += 4) {
+      const __m128 v = _mm_loadu_ps(z + i);
+      const __m128 out = _mm_or_ps(_mm_cmplt_ps(v, lo), _mm_cmpgt_ps(v, hi));
+      _mm_storeu_ps(z + i, _mm_andnot_ps(out, v));
+    }
+#endif
+    for (; i < n; ++i) {
+      if (z[i] < lo_ || z[i] > hi_) z[i] = 0.0f;
     }
   }
 
  private:
   RangeClipOptions options_;
+  float lo_, hi_;  // float bounds equivalent to [min_m, max_m]
 };
 
 class Quantize : public DepthStage {
  public:
   explicit Quantize(const QuantizeOptions& options) : options_(options) {}
   std::string Name() const override { return "quantize"; }
+  // z > 0: z = round(z / step) · step, in double as the scalar rule below; in
+  // SSE2 4 pixels per step where every z / step + 0.5 fits an int32 (the
+  // truncation SSE2 has), else those 4 by the rule.
   void Apply(const SensorContext&, Rng&, DepthImage* depth) const override {
     const double step = options_.step_m;
-    for (float& z : depth->data) {
-      if (z > 0) z = static_cast<float>(static_cast<int64_t>(z / step + 0.5) * step);  // z > 0
+    float* z = depth->data.data();
+    const size_t n = depth->data.size();
+    auto rule = [step](float& x) {
+      if (x > 0) x = static_cast<float>(static_cast<int64_t>(x / step + 0.5) * step);
+    };
+    size_t i = 0;
+#ifdef __SSE2__
+    const __m128d vstep = _mm_set1_pd(step), half = _mm_set1_pd(0.5);
+    const __m128d int32_end = _mm_set1_pd(2147483648.0);
+    for (; i + 4 <= n; i += 4) {
+      const __m128 v = _mm_loadu_ps(z + i);
+      const __m128d q0 = _mm_add_pd(_mm_div_pd(_mm_cvtps_pd(v), vstep), half);
+      const __m128d q1 = _mm_add_pd(_mm_div_pd(_mm_cvtps_pd(_mm_movehl_ps(v, v)), vstep), half);
+      const __m128 positive = _mm_cmpgt_ps(v, _mm_setzero_ps());
+      const int fits = _mm_movemask_pd(_mm_cmplt_pd(q0, int32_end)) |
+                       (_mm_movemask_pd(_mm_cmplt_pd(q1, int32_end)) << 2);
+      if (_mm_movemask_ps(positive) & ~fits) {  // a pixel to round that int32 cannot hold
+        for (size_t k = i; k < i + 4; ++k) rule(z[k]);
+        continue;
+      }
+      const __m128d r0 = _mm_mul_pd(_mm_cvtepi32_pd(_mm_cvttpd_epi32(q0)), vstep);
+      const __m128d r1 = _mm_mul_pd(_mm_cvtepi32_pd(_mm_cvttpd_epi32(q1)), vstep);
+      const __m128 r = _mm_movelh_ps(_mm_cvtpd_ps(r0), _mm_cvtpd_ps(r1));
+      _mm_storeu_ps(z + i, _mm_or_ps(_mm_and_ps(positive, r), _mm_andnot_ps(positive, v)));
     }
+#endif
+    for (; i < n; ++i) rule(z[i]);
   }
 
  private:

@@ -1,6 +1,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <limits>
+#include <utility>
+#include <vector>
 
 #include "scene/sensor.h"
 
@@ -170,6 +174,72 @@ TEST(RangeClipAndQuantize, Exact) {
   bad.min_m = 2;
   bad.max_m = 1;
   EXPECT_THROW(MakeRangeClip(bad), InputError);
+}
+
+// The vector loops of the range clip and the quantizer equal the scalar
+// rules (double comparisons and rounding of the float depth) on the bounds
+// and their neighbouring floats, NaN, infinities and a sweep of float bit
+// patterns (the quantizer's in the range where the rule is defined).
+TEST(RangeClipAndQuantize, EqualTheScalarRulesOnHostileValues) {
+  std::vector<float> values = {0.0f,
+                               -0.0f,
+                               std::numeric_limits<float>::quiet_NaN(),
+                               std::numeric_limits<float>::infinity(),
+                               -std::numeric_limits<float>::infinity(),
+                               1e-30f,
+                               3.0f};
+  for (double bound : {0.25, 0.4, 1.3, 4.0, 0.1 + 0.2}) {
+    float f = static_cast<float>(bound);
+    for (int k = 0; k < 3; ++k) f = std::nextafter(f, 0.0f);
+    for (int k = 0; k < 7; ++k, f = std::nextafter(f, 10.0f)) values.push_back(f);
+  }
+  for (uint64_t bits = 0; bits < (uint64_t{1} << 32); bits += 40009) {
+    float z;
+    const auto b = static_cast<uint32_t>(bits);
+    std::memcpy(&z, &b, 4);
+    values.push_back(z);
+  }
+  Camera camera;
+  camera.width = static_cast<int>(values.size());
+  camera.height = 1;
+  auto same = [](float a, float b) { return std::memcmp(&a, &b, 4) == 0; };
+  for (auto [lo, hi] :
+       {std::pair{0.4, 4.0}, {0.1 + 0.2, 1.3}, {1.3, 4.0}, {0.25, 0.4}, {0.0, 1e30}}) {
+    RangeClipOptions o;
+    o.min_m = lo;
+    o.max_m = hi;
+    DepthImage depth(camera.width, 1);
+    depth.data = values;
+    Rng rng(1);
+    MakeRangeClip(o)->Apply({camera, nullptr, 1.0}, rng, &depth);
+    size_t wrong = 0;
+    for (size_t i = 0; i < values.size(); ++i) {
+      const float z = values[i];
+      wrong += !same(depth.data[i], (z < lo || z > hi) ? 0.0f : z);
+    }
+    EXPECT_EQ(wrong, 0u) << lo << " " << hi;
+  }
+  for (double step : {0.001, 0.0005, 0.3}) {
+    std::vector<float> in;  // where z / step + 0.5 fits an int64 (the rule's cast)
+    for (float z : values)
+      if (!(z > 0) || z / step < 1e18) in.push_back(z);
+    in.push_back(static_cast<float>(3e9 * step));  // beyond int32, within int64
+    in.push_back(static_cast<float>(2147483647.6 * step));
+    QuantizeOptions o;
+    o.step_m = step;
+    DepthImage depth(static_cast<int>(in.size()), 1);
+    depth.data = in;
+    Rng rng(1);
+    camera.width = depth.width;
+    MakeQuantize(o)->Apply({camera, nullptr, 1.0}, rng, &depth);
+    size_t wrong = 0;
+    for (size_t i = 0; i < in.size(); ++i) {
+      float z = in[i];
+      if (z > 0) z = static_cast<float>(static_cast<int64_t>(z / step + 0.5) * step);
+      wrong += !same(depth.data[i], z);
+    }
+    EXPECT_EQ(wrong, 0u) << step;
+  }
 }
 
 TEST(SamplePoisson, MeanAndVariance) {
