@@ -37,11 +37,14 @@ std::string Id6(int id) { return fmt::format("{:06d}", id); }
 Image<uint8_t> AmodalInImage(const renderer::ObjectStats& s, int width, int height) {
   Image<uint8_t> out(width, height, 1, 0);
   const auto& box = s.amodal_box;
-  for (int j = 0; j < s.amodal_mask.height; ++j) {
-    for (int i = 0; i < s.amodal_mask.width; ++i) {
-      const int u = box.x + i, v = box.y + j;
-      if (out.Contains(u, v) && s.amodal_mask.at(i, j)) out.at(u, v) = 255;
-    }
+  // The mask's rows and columns inside the image, by raw pointers (see
+  // FramePngs::PredMask).
+  const int i0 = std::max(0, -box.x), i1 = std::min(s.amodal_mask.width, width - box.x);
+  const int j0 = std::max(0, -box.y), j1 = std::min(s.amodal_mask.height, height - box.y);
+  for (int j = j0; j < j1; ++j) {
+    const uint8_t* in = &s.amodal_mask.at(0, j);
+    uint8_t* row = &out.at(0, box.y + j);
+    for (int i = i0; i < i1; ++i) row[box.x + i] = in[i] ? 255 : 0;
   }
   return out;
 }
@@ -54,7 +57,9 @@ Image<uint8_t> VisibleMask(const LabelImage& ids, const renderer::ObjectStats& s
   if (b.empty()) return out;
   const int u0 = std::max(b.x, 0), u1 = std::min(b.x + b.w, ids.width);
   for (int v = std::max(b.y, 0); v < std::min(b.y + b.h, ids.height); ++v) {
-    for (int u = u0; u < u1; ++u) out.at(u, v) = ids.at(u, v) == s.instance_id ? 255 : 0;
+    const uint16_t* in = &ids.at(0, v);
+    uint8_t* row = &out.at(0, v);  // raw pointers: see FramePngs::PredMask
+    for (int u = u0; u < u1; ++u) row[u] = in[u] == s.instance_id ? 255 : 0;
   }
   return out;
 }

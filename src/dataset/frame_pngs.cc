@@ -18,7 +18,12 @@ const std::string& FramePngs::PredMask(size_t i, int png_level) {
   std::string& png = pred_[{i, png_level}];
   if (png.empty()) {
     Image<uint8_t> pred(det.mask.width, det.mask.height, 1, 0);
-    for (size_t p = 0; p < pred.data.size(); ++p) pred.data[p] = det.mask.data[p] ? 255 : 0;
+    // Raw pointers: stores through a vector's uint8_t data may alias the
+    // vector itself, and reloading its pointer per byte kept GCC from
+    // vectorising the loop (1.4 % of a render job in perf).
+    const uint8_t* in = det.mask.data.data();
+    uint8_t* out = pred.data.data();
+    for (size_t p = 0; p < pred.data.size(); ++p) out[p] = in[p] ? 255 : 0;
     png = EncodePng8(pred, png_level);
   }
   return png;

@@ -72,10 +72,10 @@ void NocsWriter::WriteFrame(const scene::Observation& obs, int folder, int im_id
   RBPSIM_CHECK_LT(obs.objects.size(), 20u);  // NOCS loaders assert < 20 ids per image
   WriteFileAtomic(stem + "_depth.png", pngs->Depth(1.0, options_.png_level));
   Image<uint8_t> mask(w, h, 1, 255);
-  for (size_t p = 0; p < mask.data.size(); ++p) {
-    const uint16_t id = obs.render.instance_ids.data[p];
-    if (id) mask.data[p] = static_cast<uint8_t>(id);
-  }
+  const uint16_t* ids = obs.render.instance_ids.data.data();
+  uint8_t* out = mask.data.data();  // raw pointers: see FramePngs::PredMask
+  for (size_t p = 0; p < mask.data.size(); ++p)
+    out[p] = ids[p] ? static_cast<uint8_t>(ids[p]) : 255;
   WriteFileAtomic(stem + "_mask.png", EncodePng8(mask, options_.png_level));
   WriteFileAtomic(
       stem + "_coord.png",

@@ -150,7 +150,9 @@ std::vector<DetectedMask> SegmentationModel::Apply(const LabelImage& instances,
     const double jitter = level * o.jitter_px;
     if (level == 0 || o.IsIdentity() ||
         (k == 0 && jitter == 0 && o.bleed_background_px == 0 && o.bleed_behind_px == 0)) {
-      for (size_t i = 0; i < instances.data.size(); ++i) det.mask.data[i] = instances.data[i] == id;
+      const uint16_t* in = instances.data.data();
+      uint8_t* mask = det.mask.data.data();  // a raw pointer: uint8_t stores may alias the vector
+      for (size_t i = 0; i < instances.data.size(); ++i) mask[i] = in[i] == id;
       det.pixel_count = visible;
       out.push_back(std::move(det));
       continue;
