@@ -1,8 +1,13 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <vector>
 
 #include "core/fs.h"
 #include "dataset/bop_png.h"
@@ -129,6 +134,53 @@ TEST_F(NocsRoundTrip, CoordEncodingMatchesTheNocsLoader) {
 
 // A CAMERA25-style frame another tool wrote: 3-channel depth (cv2 [1]*256 + [2]),
 // 3-channel mask read through cv2 channel [2], 4-token meta with a distractor.
+// The coord encoding is std::lround(clamp(x, 0, 1) · 255) per channel (z
+// flipped): on the half-way points between codes and their float neighbours,
+// the ends, NaN and a sweep of float bit patterns; background pixels stay 0.
+// (A branch-free rounding passed this on every float, but saved only 0.25 %
+// of a render job: not kept.)
+TEST_F(NocsRoundTrip, CoordEncodingRoundsAsLround) {
+  std::vector<float> values = {0.0f,
+                               -0.0f,
+                               1.0f,
+                               -1.0f,
+                               2.0f,
+                               std::numeric_limits<float>::quiet_NaN(),
+                               std::numeric_limits<float>::infinity()};
+  for (int k = 0; k < 256; ++k) {
+    for (double centre : {k / 255.0, (k + 0.5) / 255.0}) {
+      float x = static_cast<float>(centre);
+      for (int i = 0; i < 3; ++i) x = std::nextafter(x, -1.0f);
+      for (int i = 0; i < 7; ++i, x = std::nextafter(x, 2.0f)) values.push_back(x);
+    }
+  }
+  for (uint64_t bits = 0; bits < (uint64_t{1} << 32); bits += 65521) {
+    float x;
+    const auto b = static_cast<uint32_t>(bits);
+    std::memcpy(&x, &b, 4);
+    values.push_back(x);
+  }
+  const int n = static_cast<int>(values.size());
+  Image<float> nocs(n, 2, 3, 0.0f);
+  LabelImage ids(n, 2, 1, 0);
+  for (int u = 0; u < n; ++u) {
+    for (int c = 0; c < 3; ++c) nocs.at(u, 0, c) = values[(u + 97 * c) % n];
+    ids.at(u, 0) = 1;  // row 1 is background
+  }
+  const Image<uint8_t> rgb = EncodeNocsCoord(nocs, ids);
+  auto lround255 = [](float x) {
+    return static_cast<uint8_t>(std::lround(std::clamp(x, 0.0f, 1.0f) * 255));
+  };
+  int wrong = 0;
+  for (int u = 0; u < n; ++u) {
+    wrong += rgb.at(u, 0, 0) != lround255(nocs.at(u, 0, 0));
+    wrong += rgb.at(u, 0, 1) != lround255(nocs.at(u, 0, 1));
+    wrong += rgb.at(u, 0, 2) != lround255(1.0f - nocs.at(u, 0, 2));
+    wrong += rgb.at(u, 1, 0) + rgb.at(u, 1, 1) + rgb.at(u, 1, 2) != 0;
+  }
+  EXPECT_EQ(wrong, 0);
+}
+
 TEST_F(NocsRoundTrip, ReadsCameraStyleFrames) {
   const fs::path dir = root_ / "val" / "00007";
   fs::create_directories(dir);
