@@ -137,8 +137,6 @@ TEST_F(NocsRoundTrip, CoordEncodingMatchesTheNocsLoader) {
 // The coord encoding is std::lround(clamp(x, 0, 1) · 255) per channel (z
 // flipped): on the half-way points between codes and their float neighbours,
 // the ends, NaN and a sweep of float bit patterns; background pixels stay 0.
-// (A branch-free rounding passed this on every float, but saved only 0.25 %
-// of a render job: not kept.)
 TEST_F(NocsRoundTrip, CoordEncodingRoundsAsLround) {
   std::vector<float> values = {0.0f,
                                -0.0f,
