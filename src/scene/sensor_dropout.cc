@@ -64,19 +64,24 @@ class EdgeDropout : public DepthStage {
     const float jump = static_cast<float>(options_.jump_m);
     const DepthImage& surface = context.clean_depth ? *context.clean_depth : *depth;
     // A pixel is on an edge when a 4-neighbour inside the image has no
-    // surface or a depth further than `jump` away; rows at a time.
+    // surface or a depth further than `jump` away. Branch-free, rows at a
+    // time, so that it vectorises: a neighbour outside the image is the pixel
+    // itself, never apart from its own surface (jump > 0).
     for (int v = 0; v < h; ++v) {
       const float* row = &surface.at(0, v);
-      const float* above = v > 0 ? &surface.at(0, v - 1) : nullptr;
-      const float* below = v + 1 < h ? &surface.at(0, v + 1) : nullptr;
+      const float* above = v > 0 ? &surface.at(0, v - 1) : row;
+      const float* below = v + 1 < h ? &surface.at(0, v + 1) : row;
       uint8_t* out = &edge.at(0, v);
-      for (int u = 0; u < w; ++u) {
+      auto on_edge = [&](int u, float left, float right) {
         const float z = row[u];
-        if (z <= 0) continue;
-        auto apart = [&](float zn) { return zn <= 0 || std::fabs(zn - z) > jump; };
-        out[u] = (u + 1 < w && apart(row[u + 1])) || (u > 0 && apart(row[u - 1])) ||
-                 (below && apart(below[u])) || (above && apart(above[u]));
-      }
+        auto apart = [z, jump](float zn) { return (zn <= 0) | (std::fabs(zn - z) > jump); };
+        const bool surface = !(z <= 0);  // as the scan's skip: NaN counts
+        return static_cast<uint8_t>(
+            surface & (apart(right) | apart(left) | apart(below[u]) | apart(above[u])));
+      };
+      out[0] = on_edge(0, row[0], row[std::min(1, w - 1)]);
+      for (int u = 1; u + 1 < w; ++u) out[u] = on_edge(u, row[u - 1], row[u + 1]);
+      if (w > 1) out[w - 1] = on_edge(w - 1, row[w - 2], row[w - 1]);
     }
     const int r = options_.width_px - 1;
     const uint64_t key = rng.NextU64();
