@@ -16,6 +16,7 @@
 #include "dataset/frame_pngs.h"
 #include "dataset/nocs_writer.h"
 #include "scene/synthesis.h"
+#include "testing/float_values.h"
 
 namespace rbpsim::dataset {
 namespace {
@@ -468,12 +469,7 @@ TEST(BopPng, DepthToU16MatchesTheScalarRule) {
                                -std::numeric_limits<float>::infinity(),
                                std::numeric_limits<float>::quiet_NaN(),
                                std::numeric_limits<float>::denorm_min()};
-  for (uint64_t bits = 0; bits < (uint64_t{1} << 32); bits += 65521) {
-    float z;
-    const auto b = static_cast<uint32_t>(bits);
-    std::memcpy(&z, &b, 4);
-    values.push_back(z);
-  }
+  testing::AppendFloatBitPatterns(65521, &values);
   for (double scale : {1.0, 0.1}) {
     DepthImage depth(static_cast<int>(values.size()), 1, 1, 0.0f);
     depth.data = values;

@@ -15,6 +15,7 @@
 #include "dataset/nocs_reader.h"
 #include "dataset/nocs_writer.h"
 #include "scene/synthesis.h"
+#include "testing/float_values.h"
 
 namespace rbpsim::dataset {
 namespace {
@@ -146,18 +147,10 @@ TEST_F(NocsRoundTrip, CoordEncodingRoundsAsLround) {
                                std::numeric_limits<float>::quiet_NaN(),
                                std::numeric_limits<float>::infinity()};
   for (int k = 0; k < 256; ++k) {
-    for (double centre : {k / 255.0, (k + 0.5) / 255.0}) {
-      float x = static_cast<float>(centre);
-      for (int i = 0; i < 3; ++i) x = std::nextafter(x, -1.0f);
-      for (int i = 0; i < 7; ++i, x = std::nextafter(x, 2.0f)) values.push_back(x);
-    }
+    for (double centre : {k / 255.0, (k + 0.5) / 255.0})
+      testing::AppendFloatNeighbours(centre, &values);
   }
-  for (uint64_t bits = 0; bits < (uint64_t{1} << 32); bits += 65521) {
-    float x;
-    const auto b = static_cast<uint32_t>(bits);
-    std::memcpy(&x, &b, 4);
-    values.push_back(x);
-  }
+  testing::AppendFloatBitPatterns(65521, &values);
   const int n = static_cast<int>(values.size());
   Image<float> nocs(n, 2, 3, 0.0f);
   LabelImage ids(n, 2, 1, 0);

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "scene/sensor.h"
+#include "testing/float_values.h"
 
 namespace rbpsim::scene {
 namespace {
@@ -188,17 +189,9 @@ TEST(RangeClipAndQuantize, EqualTheScalarRulesOnHostileValues) {
                                -std::numeric_limits<float>::infinity(),
                                1e-30f,
                                3.0f};
-  for (double bound : {0.25, 0.4, 1.3, 4.0, 0.1 + 0.2}) {
-    float f = static_cast<float>(bound);
-    for (int k = 0; k < 3; ++k) f = std::nextafter(f, 0.0f);
-    for (int k = 0; k < 7; ++k, f = std::nextafter(f, 10.0f)) values.push_back(f);
-  }
-  for (uint64_t bits = 0; bits < (uint64_t{1} << 32); bits += 40009) {
-    float z;
-    const auto b = static_cast<uint32_t>(bits);
-    std::memcpy(&z, &b, 4);
-    values.push_back(z);
-  }
+  for (double bound : {0.25, 0.4, 1.3, 4.0, 0.1 + 0.2})
+    testing::AppendFloatNeighbours(bound, &values);
+  testing::AppendFloatBitPatterns(40009, &values);
   Camera camera;
   camera.width = static_cast<int>(values.size());
   camera.height = 1;
