@@ -77,13 +77,14 @@ void PutChunk(std::string* out, const char type[4], const std::string& data) {
 enum class Filter : uint8_t { kNone = 0, kSub = 1, kUp = 2 };
 
 // What a kind of image is filtered and deflated with, chosen by measurement
-// on robustness.yaml frames at level 1 (CPU time; the file libpng's adaptive
-// filters wrote, at level 1, in brackets): masks (runs of 0 and 255, or ids)
-// need no filter and deflate best as runs; depth (16-bit, smooth along rows,
-// noisy) 212 kB in 2.8 ms with Sub + libdeflate (zlib run-length 223 kB in
-// 5.1 ms; default strategy 221 kB, 5.8 ms); NOCS colour maps 43.8 kB in
-// 2.3 ms with Up + run-length (48.9 kB; Sub 51.8 kB, no filter 105 kB).
-// At levels 2-9 (asking for size, not speed) zlib uses its default strategy.
+// at level 1 on robustness.yaml frames (CPU time per image; a scratch driver,
+// not rbpsim bench, whose "write BOP" and "write NOCS" rows time the whole):
+// masks (runs of 0 and 255, or ids) need no filter and deflate best as runs;
+// noisy depth with Sub: libdeflate 212 kB in 2.8 ms, zlib run-length 223 kB
+// in 5.1 ms, zlib default 221 kB in 5.8 ms (8 frames); NOCS colour maps with
+// Up + run-length 43.8 kB in 2.3 ms, where libpng's adaptive filters wrote
+// 48.9 kB (Sub 51.8 kB, no filter 105 kB). At levels 2-9 (asking for size,
+// not speed) zlib uses its default strategy.
 struct Codec {
   Filter filter;
   bool smooth;  ///< depth and colour: libdeflate when deflated whole, zlib's default at levels > 1

@@ -220,7 +220,7 @@ float FloatAtLeast(double x) {
 class RangeClip : public DepthStage {
  public:
   explicit RangeClip(const RangeClipOptions& options)
-      : options_(options), lo_(FloatAtLeast(options.min_m)), hi_(-FloatAtLeast(-options.max_m)) {}
+      : lo_(FloatAtLeast(options.min_m)), hi_(-FloatAtLeast(-options.max_m)) {}
   std::string Name() const override { return "range_clip"; }
   // z < min_m || z > max_m, compared in float against the bounds rounded
   // outward (the same answer for every float, NaN kept), 4 pixels per step.
@@ -242,7 +242,6 @@ class RangeClip : public DepthStage {
   }
 
  private:
-  RangeClipOptions options_;
   float lo_, hi_;  // float bounds equivalent to [min_m, max_m]
 };
 

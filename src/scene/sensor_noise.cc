@@ -20,8 +20,8 @@ constexpr double kHalfPi = 1.5707963267948966;
 
 // Exact sampler of round(N(0, sigma^2)) for sigma on a 0.01 px grid up to
 // kMaxTableSigma: per sigma, the cumulative probabilities of |k| = 0, 1, ...
-// (P(|round X| <= j) = 2 Phi((j + 1/2) / sigma) - 1), scanned from 0 (about
-// two comparisons on average), plus a sign bit. Two 32-bit halves of one
+// (P(|round X| <= j) = 2 Phi((j + 1/2) / sigma) - 1), of which a draw's |k|
+// is the count below it (Sample), plus a sign bit. Two 32-bit halves of one
 // NextU64 give the two offsets, ~10x cheaper than two Box-Muller normals.
 constexpr double kMaxTableSigma = 3.0;
 constexpr int kSigmaBins = 300;

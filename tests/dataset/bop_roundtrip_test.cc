@@ -403,7 +403,6 @@ namespace {
 // same pixels whatever the run lengths (below, at and above the shortest run
 // cached, powers of two and not), where the runs lie, the level and the kind.
 TEST(BopPng, RepeatedRowsRoundTripWhateverTheRuns) {
-  int checked = 0;
   for (int run : {1, 7, 8, 9, 64, 255, 256, 257, 300}) {
     for (int level : {0, 1, 6, 9}) {
       const int h = run + 12;
@@ -424,10 +423,8 @@ TEST(BopPng, RepeatedRowsRoundTripWhateverTheRuns) {
           << run << level;
       EXPECT_EQ(DecodePng16(EncodePng16(depth, level), "depth.png").data, depth.data)
           << run << level;
-      ++checked;
     }
   }
-  EXPECT_EQ(checked, 36);
   // An image of one repeated row, and one that ends in a run.
   const Image<uint8_t> blank(640, 480, 1, 0);
   EXPECT_EQ(DecodePng8(EncodePng8(blank, 1), "blank.png").data, blank.data);
