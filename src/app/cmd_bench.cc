@@ -95,15 +95,22 @@ void RunBench(const BenchOptions& options) {
   if (options.repeats < 1)
     ThrowInputError("bench: --repeats must be >= 1 (got {})", options.repeats);
   const BenchSections sections = Sections();
+  const std::vector<std::string> only = SplitComma(options.only);
+  const auto here = [&](const std::string& name) {
+    return std::any_of(sections.begin(), sections.end(),
+                       [&](const BenchSection& s) { return s.name == name; });
+  };
+  // rbpsim has no LibTorch sections (train, pose): the list of all sections,
+  // and a run that may include one, are rbpsim-torch's, as one table.
+  if (BuildHasLibTorch() && !LinksLibTorch() &&
+      (options.list || only.empty() || !std::all_of(only.begin(), only.end(), here)))
+    RequireLibTorch("`rbpsim bench` with its train or pose section");
   if (options.list) {
     for (const BenchSection& s : sections) fmt::print("{:<10} {}\n", s.name, s.what);
     return;
   }
-  const std::vector<std::string> only = SplitComma(options.only);
   for (const std::string& name : only) {
-    const bool known = std::any_of(sections.begin(), sections.end(),
-                                   [&](const BenchSection& s) { return s.name == name; });
-    if (!known) {
+    if (!here(name)) {
       std::string names;
       for (const BenchSection& s : sections) names += (names.empty() ? "" : ", ") + s.name;
       ThrowInputError("bench: unknown section \"{}\" in --only (this build has: {})", name,

@@ -95,6 +95,8 @@ std::vector<int> Prefixes(int k) {
 
 void RunCoverage(CoverageOptions o) {
   if (!o.html_from.empty()) return RebuildPage(o);
+  if (harness::NeedsLibTorch(o.estimator.name))
+    RequireLibTorch(fmt::format("--estimator {}", o.estimator.name));
   if (o.train.empty()) ThrowInputError("--train is required");
   if (o.test.empty()) ThrowInputError("--test is required");
   const auto t_start = std::chrono::steady_clock::now();

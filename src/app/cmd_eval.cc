@@ -48,6 +48,8 @@ void PrintSummary(const harness::EvalRun& run, const eval::Summary& summary,
 }
 
 void RunEval(EvalOptions o) {
+  if (harness::NeedsLibTorch(o.estimator.name))
+    RequireLibTorch(fmt::format("--estimator {}", o.estimator.name));
   o.loop.threads = Globals().threads;
   if (!o.shard.empty()) o.loop.shard = ParseShardFlag(o.shard);
   o.estimator.threads = Globals().threads;

@@ -42,6 +42,8 @@ void AddInfoCommand(CLI::App& app) {
   CLI::App* cmd =
       app.add_subcommand("info", "Print the build configuration, threads and BLAS backend");
   cmd->callback([] {
+    // The BLAS line is LibTorch's: rbpsim does not load it (commands.h).
+    if (BuildHasLibTorch()) RequireLibTorch("`rbpsim info`");
     ThreadLimit limit(Globals().threads);
     fmt::print("rbpsim {}\n", RBPSIM_VERSION);
     fmt::print("threads: {}\n", limit.threads());

@@ -91,8 +91,7 @@ void RunPoseNet(const PoseNetCommandOptions& o) {
 
 void AddPoseNetCommand(CLI::App& app) {
   auto o = std::make_shared<PoseNetCommandOptions>();
-  CLI::App* cmd = app.add_subcommand(
-      "pose-net", "Run RBP-Pose on one point cloud; print the raw outputs and R, t, s as JSON");
+  CLI::App* cmd = app.add_subcommand("pose-net", kPoseNetSummary);
   cmd->add_option("--preset", o->preset, "Network preset: paper (official widths, N = 1028) or cpu")
       ->capture_default_str();
   cmd->add_option("--config", o->config,

@@ -216,8 +216,7 @@ TrainBenchResult MeasureTraining(const std::string& suite_path, int stage, int b
 
 void AddTrainCommand(CLI::App& app) {
   auto o = std::make_shared<TrainCliOptions>();
-  CLI::App* cmd = app.add_subcommand(
-      "train", "Train RBP-Pose (two stages) on on-the-fly synthetic data, resumable");
+  CLI::App* cmd = app.add_subcommand("train", kTrainSummary);
   cmd->add_option("--suite", o->suite, "Scene suite YAML (scenes/train.yaml)")
       ->required()
       ->check(CLI::ExistingFile);

@@ -19,6 +19,23 @@ struct GlobalOptions {
 };
 GlobalOptions& Globals();
 
+/// Whether this binary links LibTorch (rbpsim-torch), and whether the build
+/// has it at all (rbpsim-torch was built beside rbpsim; src/app/CMakeLists.txt).
+bool LinksLibTorch();
+bool BuildHasLibTorch();
+
+/// Called first by a command (or an option of one) that needs LibTorch.
+/// rbpsim-torch: returns. rbpsim: re-executes the whole command line as
+/// rbpsim-torch, the file beside /proc/self/exe, and does not return; in a build
+/// without LibTorch, or when that file cannot be run, throws InputError naming `what`.
+void RequireLibTorch(const std::string& what);
+
+// The summaries of rbpsim-torch's own commands, which rbpsim lists too.
+inline constexpr const char* kTrainSummary =
+    "Train RBP-Pose (two stages) on on-the-fly synthetic data, resumable";
+inline constexpr const char* kPoseNetSummary =
+    "Run RBP-Pose on one point cloud; print the raw outputs and R, t, s as JSON";
+
 /// `--shard I/N` of render and eval: core/shard.h's parse, the flag named in the error.
 inline Shard ParseShardFlag(const std::string& text) {
   try {

@@ -1,8 +1,9 @@
 # rbpsim_harness: the evaluation loop (suite or dataset -> estimator -> records),
 # the estimator registry and eval folders; what `eval` and `regress` share.
 # Needs frame synthesis (scene with shapes + renderer), the baselines and the
-# report writers; reads datasets when the dataset module is built, and offers
-# rbp:PATH when src/pose (LibTorch) is.
+# report writers; reads datasets when the dataset module is built. It does not
+# link src/pose: rbpsim_harness_libtorch (below) adds rbp:PATH and
+# torchscript:PATH to the binaries that link LibTorch (estimators.h).
 if(NOT (TARGET rbpsim_scene AND TARGET rbpsim_shapes AND TARGET rbpsim_renderer
         AND TARGET rbpsim_baselines AND TARGET rbpsim_report))
   return()
@@ -34,6 +35,8 @@ if(HARNESS_HAVE_PNG)
   target_compile_definitions(rbpsim_harness PRIVATE RBPSIM_HARNESS_HAVE_PNG)
 endif()
 if(TARGET rbpsim_pose)
-  target_link_libraries(rbpsim_harness PRIVATE rbpsim_pose)
-  target_compile_definitions(rbpsim_harness PRIVATE RBPSIM_HARNESS_HAVE_POSE)
+  rbpsim_add_library(
+    NAME rbpsim_harness_libtorch
+    SRCS libtorch_estimators.cc
+    PUBLIC_LINK_LIBS rbpsim_harness rbpsim_pose)
 endif()

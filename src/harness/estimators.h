@@ -9,8 +9,11 @@
 //                     (contract: pose/torchscript_estimator.h)
 //   exec:COMMAND  a child process speaking JSON lines        /bin/sh (harness/exec_estimator.h)
 //
-// The rbp estimator is built by src/pose (rbp_pose.h has no torch headers);
-// a build without LibTorch (RBPSIM_WITH_TORCH=OFF) rejects it with exit 2.
+// rbp: and torchscript: are built by src/pose, which links LibTorch. This
+// library does not link it, so that a binary without LibTorch (rbpsim, which
+// starts in milliseconds) can run the others: a binary linked with src/pose
+// (rbpsim-torch) installs harness/libtorch_estimators.h's factory at start-up,
+// and without it those names are rejected with exit 2.
 
 #include <memory>
 #include <string>
@@ -35,5 +38,12 @@ struct EstimatorOptions {
 
 /// Throws InputError for an unknown name, a missing file, or rbp: without LibTorch.
 std::unique_ptr<PoseEstimator> MakeEstimator(const EstimatorOptions& options);
+
+/// Whether `name` is an estimator that src/pose builds (rbp:PATH, torchscript:PATH).
+bool NeedsLibTorch(const std::string& name);
+
+/// What MakeEstimator calls for those names; null (the default) rejects them.
+using LibTorchEstimatorFactory = std::unique_ptr<PoseEstimator> (*)(const EstimatorOptions&);
+void SetLibTorchEstimatorFactory(LibTorchEstimatorFactory factory);
 
 }  // namespace rbpsim::harness

@@ -1,6 +1,7 @@
 # Runs the rbpsim binary as a user would: exit codes and messages of the CLI.
 rbpsim_add_test(NAME app/cli_test SRCS cli_test.cc LINK_LIBS rbpsim_core)
-target_compile_definitions(app_cli_test PRIVATE RBPSIM_BINARY="$<TARGET_FILE:rbpsim>")
+target_compile_definitions(app_cli_test PRIVATE RBPSIM_BINARY="$<TARGET_FILE:rbpsim>"
+                           RBPSIM_BINARY_HAS_TORCH=$<BOOL:${RBPSIM_WITH_TORCH}>)
 add_dependencies(app_cli_test rbpsim)
 
 # The bench's category frame against its committed digests (needs the renderer

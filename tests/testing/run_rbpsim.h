@@ -16,9 +16,9 @@ struct RunResult {
   std::string output;  ///< stdout and stderr together
 };
 
-/// Runs `rbpsim <args>` through the shell and collects its output.
-inline RunResult RunRbpsim(const std::string& args) {
-  const std::string command = std::string(RBPSIM_BINARY) + " " + args + " 2>&1";
+/// Runs a shell command line and collects its output (stdout and stderr).
+inline RunResult RunCommand(const std::string& command_line) {
+  const std::string command = command_line + " 2>&1";
   FILE* pipe = popen(command.c_str(), "r");
   EXPECT_NE(pipe, nullptr) << command;
   if (pipe == nullptr) return {-1, ""};
@@ -28,6 +28,11 @@ inline RunResult RunRbpsim(const std::string& args) {
   while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) output.append(buffer.data(), n);
   const int status = pclose(pipe);
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
+}
+
+/// Runs `rbpsim <args>` through the shell and collects its output.
+inline RunResult RunRbpsim(const std::string& args) {
+  return RunCommand(std::string(RBPSIM_BINARY) + " " + args);
 }
 
 }  // namespace rbpsim::testing
