@@ -10,6 +10,7 @@ PACKAGES=(
   libopenblas0-pthread     # without it LibTorch falls back to reference BLAS (~50x slower)
   libopencv-dev libopenexr-dev
   libdeflate-dev           # PNG writing (whole-buffer deflate, ~2x zlib at level 1)
+  libpng-dev zlib1g-dev    # PNG reading (src/dataset/png_read.cc) and writing
   libtinygltf-dev libassimp-dev libeigen3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   nlohmann-json3-dev libyaml-cpp-dev libcli11-dev libspdlog-dev libfmt-dev libtbb-dev

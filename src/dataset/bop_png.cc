@@ -12,51 +12,24 @@
 #include <cstring>
 #include <map>
 #include <memory>
-#include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 #include <tuple>
 #include <vector>
 
 #include "core/error.h"
 #include "dataset/image_io.h"
+#include "dataset/png_read.h"
 
 namespace rbpsim::dataset {
 namespace {
 
+// The decoded pixels of an 8- or 16-bit PNG as an image of T.
 template <typename T>
-std::string Encode(const Image<T>& image, int depth, int level) {
-  RBPSIM_CHECK(image.channels == 1 || image.channels == 3);
-  RBPSIM_CHECK(level >= 0 && level <= 9);
-  cv::Mat mat(image.height, image.width, CV_MAKETYPE(depth, image.channels),
-              const_cast<T*>(image.data.data()));
-  cv::Mat bgr = mat;
-  if (image.channels == 3) cv::cvtColor(mat, bgr, cv::COLOR_RGB2BGR);
-  std::vector<uchar> buffer;
-  const std::vector<int> params = {cv::IMWRITE_PNG_COMPRESSION, level};
-  RBPSIM_CHECK(cv::imencode(".png", bgr, buffer, params));
-  return std::string(buffer.begin(), buffer.end());
-}
-
-template <typename T>
-Image<T> Decode(const std::string& bytes, int depth, const std::string& what) {
-  CheckPngHeader(bytes, what);
-  const cv::Mat raw(1, static_cast<int>(bytes.size()), CV_8U, const_cast<char*>(bytes.data()));
-  cv::Mat mat;
-  try {
-    mat = cv::imdecode(raw, cv::IMREAD_UNCHANGED);
-  } catch (const cv::Exception& e) {
-    ThrowInputError("{}: not a readable PNG: {}", what, e.what());
-  }
-  if (mat.empty()) ThrowInputError("{}: not a readable PNG", what);
-  if (mat.depth() != depth)
-    ThrowInputError("{}: expected a {}-bit PNG", what, depth == CV_8U ? 8 : 16);
-  if (mat.channels() == 4) cv::cvtColor(mat, mat, cv::COLOR_BGRA2BGR);
-  if (mat.channels() == 3) cv::cvtColor(mat, mat, cv::COLOR_BGR2RGB);
-  Image<T> image(mat.cols, mat.rows, mat.channels());
-  for (int v = 0; v < mat.rows; ++v) {
-    std::memcpy(&image.at(0, v), mat.ptr(v), sizeof(T) * mat.cols * mat.channels());
-  }
+Image<T> Decode(const std::string& bytes, const std::string& what) {
+  const PngPixels png = ReadPngPixels(bytes, what);
+  constexpr int kBits = 8 * sizeof(T);
+  if (png.bit_depth != kBits) ThrowInputError("{}: expected a {}-bit PNG", what, kBits);
+  Image<T> image(png.width, png.height, png.channels);
+  std::memcpy(image.data.data(), png.samples.data(), png.samples.size());
   return image;
 }
 
@@ -275,27 +248,28 @@ std::string EncodeRows(const uint8_t* samples, int w, int h, int channels, int b
 std::string EncodePng8(const Image<uint8_t>& image, int level) {
   RBPSIM_CHECK(image.channels == 1 || image.channels == 3);
   RBPSIM_CHECK(level >= 0 && level <= 9);
-  if (image.width == 0 || image.height == 0) return Encode(image, CV_8U, level);
+  RBPSIM_CHECK(image.width > 0 && image.height > 0);  // PNG has no empty images
   return EncodeRows(image.data.data(), image.width, image.height, image.channels, 8,
                     image.channels == 1 ? kMaskCodec : kColourCodec, level);
 }
 std::string EncodePng16(const Image<uint16_t>& image, int level) {
+  RBPSIM_CHECK(image.channels == 1 || image.channels == 3);
   RBPSIM_CHECK(level >= 0 && level <= 9);
-  // 3-channel 16-bit PNGs (only tests write them) and empty images go through OpenCV.
-  if (image.channels != 1 || image.width == 0 || image.height == 0)
-    return Encode(image, CV_16U, level);
+  RBPSIM_CHECK(image.width > 0 && image.height > 0);  // PNG has no empty images
   std::vector<uint8_t> big_endian(image.data.size() * 2);
   for (size_t i = 0; i < image.data.size(); ++i) {
     big_endian[2 * i] = static_cast<uint8_t>(image.data[i] >> 8);
     big_endian[2 * i + 1] = static_cast<uint8_t>(image.data[i] & 0xff);
   }
-  return EncodeRows(big_endian.data(), image.width, image.height, 1, 16, kDepthCodec, level);
+  // Depth and ids; 3-channel 16-bit images are written by tests only.
+  return EncodeRows(big_endian.data(), image.width, image.height, image.channels, 16, kDepthCodec,
+                    level);
 }
 Image<uint8_t> DecodePng8(const std::string& bytes, const std::string& what) {
-  return Decode<uint8_t>(bytes, CV_8U, what);
+  return Decode<uint8_t>(bytes, what);
 }
 Image<uint16_t> DecodePng16(const std::string& bytes, const std::string& what) {
-  return Decode<uint16_t>(bytes, CV_16U, what);
+  return Decode<uint16_t>(bytes, what);
 }
 
 Image<uint16_t> DepthToU16(const DepthImage& depth, double depth_scale_mm) {

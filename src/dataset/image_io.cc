@@ -12,10 +12,11 @@
 #include <cstdint>
 #include <cstring>
 #include <map>
-#include <opencv2/imgcodecs.hpp>
 #include <set>
 
 #include "core/error.h"
+#include "dataset/bop_png.h"
+#include "dataset/png_read.h"
 
 namespace rbpsim::dataset {
 namespace {
@@ -306,14 +307,7 @@ void WriteLabelPng16(const fs::path& path, const LabelImage& labels, int level) 
   }
   if (level < 0 || level > 9)
     ThrowInputError("{}: PNG level must be 0-9 (got {})", path.string(), level);
-  const cv::Mat mat(labels.height, labels.width, CV_16UC1,
-                    const_cast<uint16_t*>(labels.data.data()));
-  std::vector<uchar> bytes;
-  if (!cv::imencode(".png", mat, bytes, {cv::IMWRITE_PNG_COMPRESSION, level})) {
-    ThrowInputError("{}: PNG encoding failed", path.string());
-  }
-  WriteFileAtomic(path,
-                  std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+  WriteFileAtomic(path, EncodePng16(labels, level));
 }
 
 void CheckPngHeader(const std::string& bytes, const std::string& what) {
@@ -332,24 +326,13 @@ void CheckPngHeader(const std::string& bytes, const std::string& what) {
 }
 
 LabelImage ReadLabelPng16(const fs::path& path) {
-  const std::string bytes = ReadFile(path);
-  CheckPngHeader(bytes, path.string());
-  const cv::Mat raw(1, static_cast<int>(bytes.size()), CV_8UC1, const_cast<char*>(bytes.data()));
-  cv::Mat mat;
-  try {
-    mat = cv::imdecode(raw, cv::IMREAD_UNCHANGED);
-  } catch (const cv::Exception& e) {
-    ThrowInputError("{}: not a readable PNG: {}", path.string(), e.what());
+  const PngPixels png = ReadPngPixels(ReadFile(path), path.string());
+  if (png.bit_depth != 16 || png.channels != 1) {
+    ThrowInputError("{}: expected a 16-bit single-channel PNG (got {}-bit with {} channels)",
+                    path.string(), png.bit_depth, png.channels);
   }
-  if (mat.empty()) ThrowInputError("{}: not a readable PNG", path.string());
-  if (mat.type() != CV_16UC1) {
-    ThrowInputError("{}: expected a 16-bit single-channel PNG (got depth {} with {} channels)",
-                    path.string(), mat.depth() == CV_8U ? "8-bit" : "other", mat.channels());
-  }
-  LabelImage labels(mat.cols, mat.rows, 1, 0);
-  for (int v = 0; v < mat.rows; ++v) {
-    std::memcpy(&labels.at(0, v), mat.ptr<uint16_t>(v), sizeof(uint16_t) * mat.cols);
-  }
+  LabelImage labels(png.width, png.height, 1, 0);
+  std::memcpy(labels.data.data(), png.samples.data(), png.samples.size());
   return labels;
 }
 

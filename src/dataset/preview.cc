@@ -2,10 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "core/error.h"
+#include "core/fs.h"
+#include "dataset/bop_png.h"
 
 namespace rbpsim::dataset {
 namespace {
@@ -145,18 +146,7 @@ void WritePreviewPng(const fs::path& path, const Image<uint8_t>& rgb) {
   if (rgb.empty() || (rgb.channels != 1 && rgb.channels != 3)) {
     ThrowInputError("{}: preview must be a non-empty 1- or 3-channel image", path.string());
   }
-  cv::Mat mat(rgb.height, rgb.width, rgb.channels == 3 ? CV_8UC3 : CV_8UC1,
-              const_cast<uint8_t*>(rgb.data.data()));
-  cv::Mat bgr;
-  if (rgb.channels == 3) {
-    cv::cvtColor(mat, bgr, cv::COLOR_RGB2BGR);
-  } else {
-    bgr = mat;
-  }
-  std::vector<uchar> bytes;
-  if (!cv::imencode(".png", bgr, bytes)) ThrowInputError("{}: PNG encoding failed", path.string());
-  WriteFileAtomic(path,
-                  std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+  WriteFileAtomic(path, EncodePng8(rgb, 6));
 }
 
 }  // namespace rbpsim::dataset
