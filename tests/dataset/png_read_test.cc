@@ -86,15 +86,15 @@ std::string Scanlines(const PngSpec& s, int w, int h,
         } else {
           acc = (acc << s.bit_depth) | value;
           bits += s.bit_depth;
-          if (bits == 8) {
-            raw.push_back(static_cast<char>(acc));
-            acc = 0;
-            bits = 0;
+          if (bits >= 8) {  // 8 at bit depths 1, 2, 4; the invalid depth 3 gets bytes too
+            bits -= 8;
+            raw.push_back(static_cast<char>(acc >> bits));
+            acc &= (1u << bits) - 1;
           }
         }
       }
     }
-    if (bits > 0) raw.push_back(static_cast<char>(acc << (8 - bits)));
+    if (bits > 0) raw.push_back(static_cast<char>(acc << (8 - bits)));  // the row's last byte
   }
   return raw;
 }
