@@ -1,5 +1,8 @@
 #include "scene/distance_transform.h"
 
+#include <algorithm>
+#include <cstdint>
+
 #include "core/error.h"
 
 namespace rbpsim::scene {
@@ -43,21 +46,41 @@ void Transform1D(const float* f, int n, float* d, std::vector<int>& v, std::vect
   }
 }
 
+// The column pass on a binary grid: each cell's squared distance to the
+// nearest feature cell of its column, or kInf. That is what Transform1D gives
+// on a column of 0 and kInf cells, whose parabolas are (q - p)^2 (the nearest
+// p wins, and the float of the same integer square); here by one sweep down
+// and one up, row after row, so that the loops vectorise.
+void ColumnPass(const std::vector<uint8_t>& feature, int width, int height, float* grid) {
+  constexpr int32_t kNone = 1 << 30;  // no feature in the column so far
+  std::vector<int32_t> g(feature.size());
+  for (int x = 0; x < width && height > 0; ++x) g[x] = feature[x] ? 0 : kNone;
+  for (int y = 1; y < height; ++y) {
+    const uint8_t* in = &feature[static_cast<size_t>(y) * width];
+    int32_t* row = &g[static_cast<size_t>(y) * width];
+    const int32_t* above = row - width;
+    for (int x = 0; x < width; ++x) row[x] = in[x] ? 0 : std::min(above[x] + 1, kNone);
+  }
+  for (int y = height - 2; y >= 0; --y) {
+    int32_t* row = &g[static_cast<size_t>(y) * width];
+    const int32_t* below = row + width;
+    for (int x = 0; x < width; ++x) row[x] = std::min(row[x], std::min(below[x] + 1, kNone));
+  }
+  for (size_t i = 0; i < g.size(); ++i) {
+    grid[i] = g[i] >= kNone ? kInf : static_cast<float>(g[i] * g[i]);
+  }
+}
+
 }  // namespace
 
 std::vector<float> SquaredDistanceTransform(const std::vector<uint8_t>& feature, int width,
                                             int height) {
   RBPSIM_CHECK_EQ(feature.size(), static_cast<size_t>(width) * height);
   std::vector<float> grid(feature.size());
-  for (size_t i = 0; i < feature.size(); ++i) grid[i] = feature[i] ? 0.0f : kInf;
-  std::vector<float> f(std::max(width, height)), d(std::max(width, height));
+  ColumnPass(feature, width, height, grid.data());
+  std::vector<float> f(width), d(width);
   std::vector<int> v;
   std::vector<double> z;
-  for (int x = 0; x < width; ++x) {  // columns
-    for (int y = 0; y < height; ++y) f[y] = grid[static_cast<size_t>(y) * width + x];
-    Transform1D(f.data(), height, d.data(), v, z);
-    for (int y = 0; y < height; ++y) grid[static_cast<size_t>(y) * width + x] = d[y];
-  }
   for (int y = 0; y < height; ++y) {  // rows
     float* row = &grid[static_cast<size_t>(y) * width];
     for (int x = 0; x < width; ++x) f[x] = row[x];

@@ -29,23 +29,32 @@ DetectedMask Detect(const Frame& f, const MaskErrorOptions& o, double level = 1.
 }
 
 TEST(DistanceTransform, MatchesBruteForce) {
-  const int w = 37, h = 23;
+  // Sparse to full grids, and the shapes where one pass has a single cell.
+  struct Case {
+    int w, h;
+    double density;
+  };
   Rng rng(5);
-  std::vector<uint8_t> feature(w * h);
-  for (auto& x : feature) x = rng.Bernoulli(0.03);
-  const std::vector<float> d2 = SquaredDistanceTransform(feature, w, h);
-  for (int y = 0; y < h; ++y) {
-    for (int x = 0; x < w; ++x) {
-      float best = 1e20f;
-      for (int j = 0; j < h; ++j)
-        for (int i = 0; i < w; ++i)
-          if (feature[j * w + i])
-            best = std::min<float>(best, (x - i) * (x - i) + (y - j) * (y - j));
-      ASSERT_EQ(d2[y * w + x], best) << x << "," << y;
+  for (const Case& c :
+       {Case{37, 23, 0.03}, Case{37, 23, 0.001}, Case{37, 23, 0.3}, Case{37, 23, 1.0},
+        Case{1, 29, 0.1}, Case{31, 1, 0.1}, Case{16, 16, 0.02}, Case{64, 3, 0.05}}) {
+    std::vector<uint8_t> feature(c.w * c.h);
+    for (auto& x : feature) x = rng.Bernoulli(c.density);
+    const std::vector<float> d2 = SquaredDistanceTransform(feature, c.w, c.h);
+    for (int y = 0; y < c.h; ++y) {
+      for (int x = 0; x < c.w; ++x) {
+        float best = 1e20f;
+        for (int j = 0; j < c.h; ++j)
+          for (int i = 0; i < c.w; ++i)
+            if (feature[j * c.w + i])
+              best = std::min<float>(best, (x - i) * (x - i) + (y - j) * (y - j));
+        ASSERT_EQ(d2[y * c.w + x], best) << c.w << "x" << c.h << " at " << x << "," << y;
+      }
     }
   }
-  const std::vector<float> none = SquaredDistanceTransform(std::vector<uint8_t>(w * h, 0), w, h);
-  EXPECT_GE(none[0], 1e19f);
+  const std::vector<float> none =
+      SquaredDistanceTransform(std::vector<uint8_t>(37 * 23, 0), 37, 23);
+  for (float d : none) EXPECT_EQ(d, 1e20f);
 }
 
 TEST(Segmentation, LevelZeroOrIdentityPassesThrough) {
