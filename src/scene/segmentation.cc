@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
+#include <vector>
 
 #include "core/error.h"
 #include "core/rng.h"
@@ -25,7 +27,8 @@ struct Box {
 // `crop` are drawn.
 class NoiseField {
  public:
-  NoiseField(uint64_t key, int image_width, double scale, const Box& crop) : scale_(scale) {
+  NoiseField(uint64_t key, int image_width, double scale, const Box& crop)
+      : u0_(crop.u0), v0_(crop.v0) {
     const int64_t stride = static_cast<int64_t>(image_width / scale) + 2;
     a0_ = static_cast<int>(crop.u0 / scale);
     b0_ = static_cast<int>(crop.v0 / scale);
@@ -38,12 +41,14 @@ class NoiseField {
         values_[static_cast<size_t>(b) * nu_ + a] = FastNormal(node);
       }
     }
+    // Each column's and row's node and fraction, once (not two divisions per pixel).
+    for (int u = crop.u0; u <= crop.u1; ++u) cols_.push_back(Split(u / scale));
+    for (int v = crop.v0; v <= crop.v1; ++v) rows_.push_back(Split(v / scale));
   }
   /// The field at image pixel (u, v), inside the crop it was built for.
   double At(int u, int v) const {
-    const double gu = u / scale_, gv = v / scale_;
-    const int iu = static_cast<int>(gu), iv = static_cast<int>(gv);
-    const double fu = gu - iu, fv = gv - iv;
+    const auto [iu, fu] = cols_[u - u0_];
+    const auto [iv, fv] = rows_[v - v0_];
     auto node = [&](int a, int b) {
       return values_[static_cast<size_t>(b - b0_) * nu_ + (a - a0_)];
     };
@@ -52,9 +57,15 @@ class NoiseField {
   }
 
  private:
-  double scale_;
+  // A grid coordinate as its node and the fraction past it.
+  static std::pair<int, double> Split(double g) {
+    const int i = static_cast<int>(g);
+    return {i, g - i};
+  }
+  int u0_, v0_;
   int a0_, b0_, nu_, nv_;
   std::vector<double> values_;
+  std::vector<std::pair<int, double>> cols_, rows_;
 };
 
 }  // namespace
