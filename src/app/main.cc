@@ -34,9 +34,8 @@ std::vector<std::string> g_command_line;  // main's argv, for RequireLibTorch
   const fs::path self = fs::read_symlink("/proc/self/exe", ec);
   const fs::path torch =
       (ec ? fs::path(g_command_line.at(0)) : self).parent_path() / RBPSIM_TORCH_BINARY;
-  std::vector<std::string> args = g_command_line;  // argv[0] as given: "Usage: rbpsim ..."
-  std::vector<char*> argv;
-  for (std::string& a : args) argv.push_back(a.data());
+  std::vector<char*> argv;  // argv[0] as given: "Usage: rbpsim ..."
+  for (std::string& a : g_command_line) argv.push_back(a.data());
   argv.push_back(nullptr);
   std::fflush(stdout);
   std::fflush(stderr);

@@ -2,8 +2,8 @@
 
 #include <png.h>
 
-#include <algorithm>
 #include <csetjmp>
+#include <cstdio>
 #include <cstring>
 
 #include "core/error.h"

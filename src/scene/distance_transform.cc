@@ -54,7 +54,8 @@ void Transform1D(const float* f, int n, float* d, std::vector<int>& v, std::vect
 void ColumnPass(const std::vector<uint8_t>& feature, int width, int height, float* grid) {
   constexpr int32_t kNone = 1 << 30;  // no feature in the column so far
   std::vector<int32_t> g(feature.size());
-  for (int x = 0; x < width && height > 0; ++x) g[x] = feature[x] ? 0 : kNone;
+  if (height > 0)
+    for (int x = 0; x < width; ++x) g[x] = feature[x] ? 0 : kNone;
   for (int y = 1; y < height; ++y) {
     const uint8_t* in = &feature[static_cast<size_t>(y) * width];
     int32_t* row = &g[static_cast<size_t>(y) * width];

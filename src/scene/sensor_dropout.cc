@@ -75,9 +75,9 @@ class EdgeDropout : public DepthStage {
       auto on_edge = [&](int u, float left, float right) {
         const float z = row[u];
         auto apart = [z, jump](float zn) { return (zn <= 0) | (std::fabs(zn - z) > jump); };
-        const bool surface = !(z <= 0);  // as the scan's skip: NaN counts
+        const bool has_surface = !(z <= 0);  // as the scan's skip: NaN counts
         return static_cast<uint8_t>(
-            surface & (apart(right) | apart(left) | apart(below[u]) | apart(above[u])));
+            has_surface & (apart(right) | apart(left) | apart(below[u]) | apart(above[u])));
       };
       out[0] = on_edge(0, row[0], row[std::min(1, w - 1)]);
       for (int u = 1; u + 1 < w; ++u) out[u] = on_edge(u, row[u - 1], row[u + 1]);

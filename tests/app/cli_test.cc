@@ -81,7 +81,6 @@ TEST(Cli, WithoutRbpsimTorchBesideItSaysSo) {
   fs::remove_all(dir);
   fs::create_directories(dir);
   fs::copy_file(RBPSIM_BINARY, dir / "rbpsim");
-  const std::string alone = (dir / "rbpsim").string();
   for (const char* args : {" train --suite scenes/train.yaml --out x", " info",
                            " eval --suite scenes/ci.yaml --estimator rbp:m.ckpt --out x"}) {
     const RunResult r = RunCommand((dir / "rbpsim").string() + args);

@@ -133,8 +133,6 @@ TEST_F(NocsRoundTrip, CoordEncodingMatchesTheNocsLoader) {
   EXPECT_NEAR(back.data[5], 1.0f, 1e-6);
 }
 
-// A CAMERA25-style frame another tool wrote: 3-channel depth (cv2 [1]*256 + [2]),
-// 3-channel mask read through cv2 channel [2], 4-token meta with a distractor.
 // The coord encoding is std::lround(clamp(x, 0, 1) · 255) per channel (z
 // flipped): on the half-way points between codes and their float neighbours,
 // the ends, NaN and a sweep of float bit patterns; background pixels stay 0.
@@ -172,6 +170,8 @@ TEST_F(NocsRoundTrip, CoordEncodingRoundsAsLround) {
   EXPECT_EQ(wrong, 0);
 }
 
+// A CAMERA25-style frame another tool wrote: 3-channel depth (cv2 [1]*256 + [2]),
+// 3-channel mask read through cv2 channel [2], 4-token meta with a distractor.
 TEST_F(NocsRoundTrip, ReadsCameraStyleFrames) {
   const fs::path dir = root_ / "val" / "00007";
   fs::create_directories(dir);
